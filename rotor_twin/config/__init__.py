@@ -1,0 +1,106 @@
+"""Model files: load a YAML file into frozen, validated specifications.
+
+>>> from rotor_twin.config import load_model
+>>> spec = load_model("config/turbine_10mw.yaml")   # doctest: +SKIP
+
+Every problem raises :class:`ConfigError` with a one-line message naming the key and what is
+allowed; the CLI prints that line and exits with status 2.
+"""
+import hashlib
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+from ._checks import ConfigError, Node
+from .driveline import DrivelineSpec, parse_driveline
+from .rotor import (BearingSpec, BearingTableSpec, DampingSpec, DiskSpec, ExcitationSpec, MaterialSpec, Profile,
+                    ReductionSpec, ShaftSpec, ShortBearingSpec, parse_bearings, parse_damping, parse_disks,
+                    parse_excitation, parse_reductions, parse_shaft)
+
+__all__ = [
+    "ConfigError", "ModelSpec", "load_model", "parse_model", "read_yaml", "yaml_load",
+    "Profile", "MaterialSpec", "ShaftSpec", "DiskSpec", "BearingTableSpec", "ShortBearingSpec", "BearingSpec",
+    "DampingSpec", "ExcitationSpec", "ReductionSpec", "DrivelineSpec",
+]
+
+TOP_KEYS = ("name", "description", "shaft", "disks", "bearings", "damping", "excitation", "reductions",
+            "driveline", "gravity_m_s2", "tables")
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """Everything a model file describes.  ``sha256`` identifies the file's content (for caches)."""
+
+    name: str
+    shaft: ShaftSpec
+    disks: tuple
+    bearings: tuple
+    damping: DampingSpec
+    excitation: ExcitationSpec
+    reductions: ReductionSpec
+    driveline: DrivelineSpec | None
+    gravity_m_s2: float = 9.81
+    sha256: str = ""
+    source: str = ""
+
+
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that also reads YAML 1.2 floats such as ``2.0e11`` and ``1e10`` as numbers."""
+
+
+_FLOAT_12 = re.compile(r"""^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$""")
+_Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_12, list("-+0123456789."))
+
+
+def yaml_load(text):
+    """Parse YAML text with the rotor_twin loader (safe, YAML 1.2 floats)."""
+    return yaml.load(text, Loader=_Loader)  # noqa: S506 - _Loader derives from SafeLoader
+
+
+def read_yaml(path):
+    """Read a YAML file into Python data; raise ConfigError for a missing or malformed file."""
+    p = Path(path)
+    try:
+        text = p.read_bytes()
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: file not found") from None
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read ({exc.strerror})") from None
+    try:
+        data = yaml_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ConfigError(f"{path}: not valid YAML{where}: {problem}") from None
+    return data, text
+
+
+def parse_model(data, source="", sha256="") -> ModelSpec:
+    """Validate parsed YAML data (a mapping) and return a :class:`ModelSpec`."""
+    prefix = f"{source}: " if source else ""
+    top = Node(data if data is not None else {}, "", prefix)
+    shaft = parse_shaft(top.child("shaft"))
+    length = shaft.length_m
+    disks = parse_disks(top.children("disks") if top.has("disks") else [], length)
+    bearings = parse_bearings(top.children("bearings"), length)
+    damping = parse_damping(top.child("damping"))
+    excitation = parse_excitation(top.child("excitation"), length)
+    reductions = parse_reductions(top.child("reductions"))
+    driveline = parse_driveline(top.child("driveline")) if top.has("driveline") else None
+    top.raw("tables", None)          # a free-form place for YAML anchors (&bearing_table) to live
+    top.raw("description", None)
+    spec = ModelSpec(name=top.text("name", "unnamed model"), shaft=shaft, disks=disks, bearings=bearings,
+                     damping=damping, excitation=excitation, reductions=reductions, driveline=driveline,
+                     gravity_m_s2=top.number("gravity_m_s2", 9.81, lo=0.0, hi=100.0), sha256=sha256,
+                     source=source)
+    top.reject_unknown(TOP_KEYS)
+    return spec
+
+
+def load_model(path) -> ModelSpec:
+    """Load and validate a model file (YAML).  Raises ConfigError with a one-line message."""
+    data, text = read_yaml(path)
+    return parse_model(data, source=str(path), sha256=hashlib.sha256(text).hexdigest())

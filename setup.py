@@ -1,0 +1,56 @@
+"""Packaging for rotor_twin: an ament_python package that also installs with plain pip.
+
+``colcon build`` puts the executables in ``<prefix>/lib/rotor_twin/`` (see setup.cfg), where
+``ros2 run rotor_twin twin_node`` finds them; ``pip install .`` puts them on PATH.  The ROS
+client libraries are not in ``install_requires``: a ROS 2 installation (apt, Jazzy or Kilted)
+provides them, and on a machine without ROS the ``ros`` extra pulls the PyPI wheels.
+"""
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "rotor_twin"
+
+ROS_WHEELS = [
+    "ros-rclpy",
+    "ros-rmw-fastrtps-cpp",
+    "ros-std-msgs",
+    "ros-geometry-msgs",
+    "ros-sensor-msgs",
+    "ros-diagnostic-msgs",
+]
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test", "test.*"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
+        ("share/" + PACKAGE, ["package.xml"]),
+        ("share/" + PACKAGE + "/config", glob("config/*.yaml")),
+        ("share/" + PACKAGE + "/config/scenarios", glob("config/scenarios/*")),
+        ("share/" + PACKAGE + "/msg_examples", glob("msg_examples/*.*")),
+    ],
+    python_requires=">=3.10",
+    install_requires=["numpy>=1.24", "scipy>=1.10", "PyYAML>=6", "mcap>=1.1", "mcap-ros2-support>=0.5",
+                      "matplotlib>=3.6", "numba>=0.58"],
+    extras_require={
+        "ros": ROS_WHEELS,
+        "test": ["pytest>=7", "ruff>=0.4"],
+        "colcon": ["colcon-core", "colcon-ros", "ros-ament-package"],
+    },
+    zip_safe=True,
+    maintainer="rotor_twin developers",
+    maintainer_email="dev@rotor-twin.org",
+    description="Real-time digital twin of wind-turbine drive-shaft bending vibration (SDE reduction, ROS 2 nodes)",
+    license="Apache-2.0",
+    tests_require=["pytest"],
+    entry_points={
+        "console_scripts": [
+            "rotor-twin = rotor_twin.cli:main",
+            "twin_node = rotor_twin.ros.twin_node:main",
+            "replay_node = rotor_twin.ros.replay_node:main",
+            "controller_node = rotor_twin.ros.controller_node:main",
+        ],
+    },
+)
