@@ -15,9 +15,24 @@ import yaml
 
 from ._checks import ConfigError, Node
 from .driveline import DrivelineSpec, parse_driveline
-from .rotor import (BearingSpec, BearingTableSpec, DampingSpec, DiskSpec, ExcitationSpec, MaterialSpec, Profile,
-                    ReductionSpec, ShaftSpec, ShortBearingSpec, parse_bearings, parse_damping, parse_disks,
-                    parse_excitation, parse_reductions, parse_shaft)
+from .rotor import (
+    BearingSpec,
+    BearingTableSpec,
+    DampingSpec,
+    DiskSpec,
+    ExcitationSpec,
+    MaterialSpec,
+    Profile,
+    ReductionSpec,
+    ShaftSpec,
+    ShortBearingSpec,
+    parse_bearings,
+    parse_damping,
+    parse_disks,
+    parse_excitation,
+    parse_reductions,
+    parse_shaft,
+)
 
 __all__ = [
     "ConfigError", "ModelSpec", "load_model", "parse_model", "read_yaml", "yaml_load",

@@ -162,7 +162,7 @@ class ReductionSpec:
     static_nominal_speed_rpm: float
     craig_bampton_inner_modes: int
     mac_threshold: float = 0.9
-    max_inserted_speeds: int = 16
+    max_inserted_speeds: int = 32
 
 
 def parse_profile(node: Node, key: str, length_m: float) -> Profile:
@@ -297,7 +297,7 @@ def parse_reductions(r: Node) -> ReductionSpec:
         static_nominal_speed_rpm=r.number("static_nominal_speed_rpm", lo=0.0, hi=1e5),
         craig_bampton_inner_modes=r.number("craig_bampton_inner_modes", 14, lo=0, hi=8000, integer=True),
         mac_threshold=r.number("mac_threshold", 0.9, lo=0.0, hi=1.0, lo_open=True),
-        max_inserted_speeds=r.number("max_inserted_speeds", 16, lo=0, hi=1000, integer=True),
+        max_inserted_speeds=r.number("max_inserted_speeds", 32, lo=0, hi=1000, integer=True),
     )
     r.reject_unknown()
     return spec

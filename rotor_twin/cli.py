@@ -1,0 +1,208 @@
+"""``rotor-twin``: command-line access to the shaft models, analyses, transient runs and benchmark.
+
+Speeds on the command line are in rpm (human-facing); everything computed is SI.  ``--json``
+prints machine-readable results on stdout; ``--png FILE`` writes a plot.  Bad input prints one
+line ``rotor-twin: error: ...`` on stderr and exits with status 2.
+"""
+import argparse
+import json
+import sys
+
+import numpy as np
+
+from .config import ConfigError, load_model
+from .units import RAD_S_TO_RPM, RPM_TO_RAD_S
+
+__all__ = ["main", "parse_speeds"]
+
+
+def parse_speeds(speeds=None, range_=None, default=None):
+    """Speeds [rad/s] from ``--speeds-rpm 1,2.5,5`` or ``--range-rpm start:stop:count``."""
+    if speeds and range_:
+        raise ConfigError("give either --speeds-rpm or --range-rpm, not both")
+    if range_:
+        parts = range_.split(":")
+        try:
+            a, b, n = float(parts[0]), float(parts[1]), int(parts[2])
+        except (ValueError, IndexError):
+            raise ConfigError(f"--range-rpm: expected start:stop:count such as 0.5:11:60, got {range_!r}") from None
+        if not (0 <= a < b) or n < 2 or n > 100000:
+            raise ConfigError(f"--range-rpm: need 0 <= start < stop and 2 <= count <= 100000, got {range_!r}")
+        rpm = np.linspace(a, b, n)
+    elif speeds:
+        try:
+            rpm = np.array([float(s) for s in speeds.split(",") if s.strip()])
+        except ValueError:
+            raise ConfigError(f"--speeds-rpm: expected comma-separated numbers such as 1,2.5,5,10, "
+                              f"got {speeds!r}") from None
+        if rpm.size == 0 or np.any(~np.isfinite(rpm)) or np.any(rpm < 0) or np.any(rpm > 1e5):
+            raise ConfigError(f"--speeds-rpm: speeds must be finite and in [0, 100000] rpm, got {speeds!r}")
+    else:
+        rpm = np.asarray(default, dtype=float)
+    return rpm * RPM_TO_RAD_S
+
+
+def _emit(obj, as_json):
+    if as_json:
+        json.dump(obj, sys.stdout, indent=1)
+        sys.stdout.write("\n")
+
+
+def cmd_campbell(args):
+    from .analysis import campbell
+    from .model import build_rotor
+    spec = load_model(args.model)
+    rotor = build_rotor(spec)
+    speeds = parse_speeds(args.speeds_rpm, args.range_rpm, np.linspace(0.5, 11.0, 45))
+    if np.any(np.diff(speeds) <= 0):
+        raise ConfigError("--speeds-rpm: speeds must be strictly increasing for a Campbell diagram")
+    res = campbell(rotor, speeds, n_modes=args.modes, damped=not args.undamped, progress=True)
+    if args.png:
+        from .analysis.plots import plot_campbell
+        plot_campbell(res, args.png, title=f"Campbell diagram, {spec.name}")
+    if args.json:
+        _emit(res.to_json(), True)
+    else:
+        print(f"{'speed_rpm':>9} " + " ".join(f"{'m' + str(j + 1):>8}" for j in range(min(args.modes, 10))))
+        for w, f in zip(res.speeds_rad_s, res.frequencies_hz):
+            print(f"{w * RAD_S_TO_RPM:9.3f} " + " ".join(f"{v:8.2f}" for v in f[:10]))
+        for m, s in res.crossings():
+            print(f"{res.pole_multiple}x speed crosses mode {m} at {s * RAD_S_TO_RPM:.2f} rpm")
+        if args.png:
+            print(f"wrote {args.png}")
+
+
+def cmd_modes(args):
+    from .analysis import mode_shapes
+    from .model import build_rotor
+    spec = load_model(args.model)
+    shapes = mode_shapes(build_rotor(spec), parse_speeds(str(args.speed_rpm))[0], args.modes)
+    if args.png:
+        from .analysis.plots import plot_mode_shapes
+        plot_mode_shapes(shapes, args.png)
+    if args.json:
+        _emit(shapes.to_json(), True)
+    else:
+        for j, (f, ax) in enumerate(zip(shapes.frequencies_hz, shapes.dominant_axis())):
+            print(f"mode {j + 1}: {f:9.3f} Hz  ({ax}-dominant)")
+        if args.png:
+            print(f"wrote {args.png}")
+
+
+def cmd_harmonic(args):
+    from .analysis import harmonic_response
+    from .reduction import build_reduced
+    spec = load_model(args.model)
+    speeds = parse_speeds(args.speeds_rpm, args.range_rpm, [5.0, 8.6, 10.9])
+    res = harmonic_response(build_reduced(spec, args.method, args.dof), speeds)
+    if args.png:
+        from .analysis.plots import plot_harmonic
+        plot_harmonic(res, args.png, title=f"Steady-state bearing forces, {spec.name} ({args.method})")
+    if args.json:
+        _emit(res.to_json(), True)
+    else:
+        print(f"{'bearing':>10} {'z_m':>5} {'speed_rpm':>9} {'fx_amp_N':>12} {'fy_amp_N':>12}")
+        for b, z in enumerate(res.bearing_z_m):
+            for w, fx, fy in zip(res.speeds_rad_s, *res.bearing(b)):
+                name = res.bearing_labels[2 * b].split(".")[0]
+                print(f"{name:>10} {z:5.2f} {w * RAD_S_TO_RPM:9.3f} {fx:12.1f} {fy:12.1f}")
+
+
+def cmd_bearings(args):
+    from .analysis import bearing_report
+    from .model import build_rotor
+    spec = load_model(args.model)
+    speeds = parse_speeds(args.speeds_rpm, args.range_rpm, [1.0, 2.5, 5.0, 10.0])
+    rep = bearing_report(build_rotor(spec), speeds)
+    if args.json:
+        _emit(rep, True)
+        return
+    for b in rep["bearings"]:
+        print(f"{b['name']} at z = {b['z_m']:g} m ({b['model']})")
+        print(f"  {'rpm':>7} {'kxx':>11} {'kxy':>11} {'kyx':>11} {'kyy':>11} {'dxx':>11} {'dyy':>11}")
+        for i, r in enumerate(rep["speeds_rpm"]):
+            print(f"  {r:7.3f} " + " ".join(f"{b[k][i]:11.4g}" for k in
+                                            ("kxx_n_m", "kxy_n_m", "kyx_n_m", "kyy_n_m", "dxx_n_s_m", "dyy_n_s_m")))
+        if "eccentricity_ratio" in b:
+            print(f"  static load {b['static_load_n']:.4g} N")
+            for i, r in enumerate(rep["speeds_rpm"]):
+                print(f"  {r:7.3f} rpm: Sommerfeld {b['sommerfeld_number'][i]:.4g}, eccentricity "
+                      f"{b['eccentricity_ratio'][i]:.4f}, h_min {b['min_film_thickness_m'][i] * 1e6:.2f} um")
+
+
+def _add_speed_args(p):
+    p.add_argument("--speeds-rpm", help="comma-separated speeds in rpm, e.g. 1,2.5,5,10")
+    p.add_argument("--range-rpm", help="start:stop:count in rpm, e.g. 0.5:11:60")
+
+
+def build_parser():
+    ap = argparse.ArgumentParser(prog="rotor-twin", description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("campbell", help="Campbell diagram (tracked modes; damped unless --undamped)")
+    p.add_argument("model", help="model file (YAML)")
+    _add_speed_args(p)
+    p.add_argument("--modes", type=int, default=20, help="number of tracked modes (default 20)")
+    p.add_argument("--undamped", action="store_true", help="K(Omega), M only, as the eigenmode reductions use")
+    p.add_argument("--json", action="store_true", help="JSON on stdout")
+    p.add_argument("--png", help="write the plot to this PNG file")
+    p.set_defaults(func=cmd_campbell)
+
+    p = sub.add_parser("modes", help="undamped mode shapes at a speed (paper Fig. 7)")
+    p.add_argument("model")
+    p.add_argument("--speed-rpm", type=float, required=True, help="shaft speed [rpm]")
+    p.add_argument("--modes", type=int, default=8)
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--png")
+    p.set_defaults(func=cmd_modes)
+
+    p = sub.add_parser("harmonic", help="steady-state bearing-force amplitudes at fixed speeds")
+    p.add_argument("model")
+    _add_speed_args(p)
+    p.add_argument("--method", default="lumped", choices=("lumped", "static", "sde", "cb"))
+    p.add_argument("--dof", type=int, default=None, help="DOF as the paper counts them (default: model file)")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--png")
+    p.set_defaults(func=cmd_harmonic)
+
+    p = sub.add_parser("bearings", help="bearing coefficients (and short-bearing operating point)")
+    p.add_argument("model")
+    _add_speed_args(p)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_bearings)
+
+    for register in _EXTRA_COMMANDS:
+        register(sub)
+    return ap
+
+
+_EXTRA_COMMANDS = []
+
+
+def _validate_common(args):
+    for name in ("modes", "dof"):
+        v = getattr(args, name, None)
+        if v is not None and v < 1:
+            raise ConfigError(f"--{name}: must be a positive integer, got {v}")
+
+
+def main(argv=None):
+    """Entry point of the ``rotor-twin`` console script."""
+    ap = build_parser()
+    args = ap.parse_args(argv)
+    try:
+        _validate_common(args)
+        args.func(args)
+    except ConfigError as exc:
+        print(f"rotor-twin: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("rotor-twin: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 0
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,130 @@
+"""The one interface every shaft model offers: the linear system at a speed, as a speed table.
+
+All four methods (lumped mass, static eigenmodes, speed-dependent eigenmodes, Craig-Bampton) give
+a second-order system in their own coordinates q (n of them)::
+
+    M q'' + (C(Omega) + Omega G(Omega)) q' + (K(Omega) + Omega' G(Omega)) q = F(Omega) u,
+    u = F_amp(Omega) [cos(p theta + xi), sin(p theta + xi)]
+    bearing forces = Yq(Omega) q + Yv(Omega) q'          (rows: b1 fx, b1 fy, b2 fx, ...)
+
+where C, K, G, F, Yq, Yv are tabulated at speeds ``speeds_rad_s`` and interpolated linearly in
+speed, held constant outside the table (paper eq. (30)).  For the lumped-mass and Craig-Bampton
+models the table speeds are the bearing-table speeds, where linear interpolation is exact (the
+bearing coefficients are themselves linear in between); for the static-eigenmode model the table
+has one speed (the nominal one); for the SDE model it holds the reference speeds.  The integrator
+and the ROS node never ask which method they hold.
+"""
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from ..config import ExcitationSpec
+
+__all__ = ["ReducedModel", "SystemAtSpeed", "interp_weights"]
+
+
+@dataclass(frozen=True)
+class SystemAtSpeed:
+    """The reduced system at one speed (see module docstring for the equation)."""
+
+    M: np.ndarray
+    C: np.ndarray
+    G: np.ndarray
+    K: np.ndarray
+    F: np.ndarray
+    Yq: np.ndarray
+    Yv: np.ndarray
+
+
+def interp_weights(speeds, omega):
+    """(i, t): omega lies between speeds[i] and speeds[i+1] at fraction t; clamped outside."""
+    k = len(speeds)
+    if k == 1 or omega <= speeds[0]:
+        return 0, 0.0
+    if omega >= speeds[-1]:
+        return k - 2, 1.0
+    i = int(np.searchsorted(speeds, omega, side="right")) - 1
+    return i, float((omega - speeds[i]) / (speeds[i + 1] - speeds[i]))
+
+
+@dataclass(frozen=True)
+class ReducedModel:
+    """A shaft model in reduced (or physical) coordinates, tabulated over speed.
+
+    Attributes
+    ----------
+    method : str
+        'lumped', 'static', 'sde' or 'cb'.
+    speeds_rad_s : ndarray, shape (k,)
+        Table speeds [rad/s].
+    M : ndarray, shape (n, n)
+        Constant mass matrix (identity for the eigenmode methods, whose modes are bi-orthonormal).
+    C, K, G : ndarray, shape (k, n, n)
+        Damping without gyroscopics, stiffness, gyroscopic matrix per unit speed.
+    F : ndarray, shape (k, n, 2)
+        Input map of a unit force (F_x, F_y) at the forced node.
+    Yq, Yv : ndarray, shape (k, 2 n_bearings, n)
+        Bearing-force output maps [N per unit q, N per unit q'].
+    dof_count : int
+        DOF as the paper counts them (4 x elements for lumped mass, modes otherwise).
+    """
+
+    method: str
+    speeds_rad_s: np.ndarray
+    M: np.ndarray
+    C: np.ndarray
+    K: np.ndarray
+    G: np.ndarray
+    F: np.ndarray
+    Yq: np.ndarray
+    Yv: np.ndarray
+    excitation: ExcitationSpec
+    bearing_labels: tuple
+    bearing_z_m: tuple
+    dof_labels: tuple
+    dof_count: int
+    info: dict = field(default_factory=dict, compare=False)
+
+    @property
+    def n(self):
+        """Number of coordinates q."""
+        return self.M.shape[0]
+
+    @property
+    def n_outputs(self):
+        return self.Yq.shape[1]
+
+    def at(self, omega_rad_s) -> SystemAtSpeed:
+        """The system at shaft speed ``omega_rad_s`` [rad/s], by linear interpolation of the table."""
+        i, t = interp_weights(self.speeds_rad_s, float(omega_rad_s))
+
+        def lerp(a):
+            if a.shape[0] == 1:
+                return a[0]
+            return a[i] if t == 0.0 else (1.0 - t) * a[i] + t * a[i + 1]
+
+        return SystemAtSpeed(self.M, lerp(self.C), lerp(self.G), lerp(self.K), lerp(self.F), lerp(self.Yq),
+                             lerp(self.Yv))
+
+    @cached_property
+    def M_inv(self):
+        """Inverse of the (constant) mass matrix, computed once."""
+        return np.linalg.inv(self.M)
+
+    def excitation_amplitude(self, omega_rad_s):
+        """F_amp(Omega) [N]."""
+        return self.excitation.amplitude_at(omega_rad_s)
+
+    def first_order(self, omega_rad_s, omega_dot_rad_s2=0.0):
+        """State-space matrices (A, B) of x = [q, q'] at a speed: x' = A x + B u, shapes (2n, 2n), (2n, 2)."""
+        s = self.at(omega_rad_s)
+        n = self.n
+        Minv = self.M_inv
+        A = np.zeros((2 * n, 2 * n))
+        A[:n, n:] = np.eye(n)
+        A[n:, :n] = -Minv @ (s.K + omega_dot_rad_s2 * s.G)
+        A[n:, n:] = -Minv @ (s.C + omega_rad_s * s.G)
+        B = np.zeros((2 * n, 2))
+        B[n:] = Minv @ s.F
+        return A, B

@@ -1,0 +1,34 @@
+"""Static (frozen) eigenmode reduction at one nominal speed (paper section 2.2, eqs. (11)-(18)).
+
+Everything, including the bearing coefficients inside K_modal and B_modal, is frozen at the
+nominal speed; only the gyroscopic term Omega G follows the running speed.  This is the method
+the paper shows failing when the speed moves away from the nominal one.
+"""
+import numpy as np
+
+from ..modal import undamped_modes
+from ..model import RotorModel
+from .base import ReducedModel
+
+__all__ = ["static_modes_model", "project_modes"]
+
+
+def project_modes(rotor: RotorModel, omega_rad_s, R, L):
+    """Modal matrices at one speed: L^T (B, K, G) R, L^T F, and bearing maps times R (eqs. (14)-(18))."""
+    yq, yv = rotor.bearing_output_maps(omega_rad_s)
+    return (L.T @ rotor.damping(omega_rad_s) @ R, L.T @ rotor.stiffness(omega_rad_s) @ R, L.T @ rotor.G @ R,
+            L.T @ rotor.force_map, yq @ R, yv @ R)
+
+
+def static_modes_model(rotor: RotorModel, n_modes, nominal_speed_rad_s) -> ReducedModel:
+    """Reduce onto the ``n_modes`` lowest undamped modes at ``nominal_speed_rad_s`` (left and right)."""
+    w = float(nominal_speed_rad_s)
+    modes = undamped_modes(rotor.stiffness(w), rotor.M, n_modes)
+    n = modes.R.shape[1]
+    C, K, G, F, Yq, Yv = project_modes(rotor, w, modes.R, modes.L)
+    return ReducedModel(
+        method="static", speeds_rad_s=np.array([w]), M=np.eye(n), C=C[None], K=K[None], G=G[None], F=F[None],
+        Yq=Yq[None], Yv=Yv[None], excitation=rotor.spec.excitation, bearing_labels=tuple(rotor.bearing_labels()),
+        bearing_z_m=tuple(b.z_m for b in rotor.bearings), dof_labels=tuple(f"mode_{i + 1}" for i in range(n)),
+        dof_count=n, info={"nominal_speed_rad_s": w, "frequencies_hz": modes.frequencies_hz,
+                           "R": modes.R, "L": modes.L})
