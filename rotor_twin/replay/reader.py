@@ -405,4 +405,4 @@ def read_float64_series(path: Source, topic: str, *, recover: bool = False) -> t
     with BagReader(path, recover=recover) as bag:
         log_time_ns, values = bag.float64_series(topic)
         start = bag.start_ns if bag.start_ns is not None else 0
-    return (log_time_ns - start) * 1e-9, values
+    return (log_time_ns - start) / 1e9, values   # division: 15e9 ns -> exactly 15.0
