@@ -1,0 +1,233 @@
+"""The combined driveline step and a whole-run kernel (numba).
+
+J dOmega/dt = T_aero(Omega, V_f, beta) - T_gen - c Omega - T_brake, one rigid inertia (the
+shaft's bending does not feed back).  Step k maps the state x_k at t_k to x_{k+1}:
+
+1. the controllers read the filtered speed Omega_f,k, the filtered wind V_f,k and the pitch of
+   the previous step; the generator torque and the pitch for [t_k, t_k+1) follow (or the external
+   commands replace them);
+2. T_aero uses Omega_k, V_f,k and the new pitch (quasi-static pitch); T_loss = c Omega_k; the
+   brake (above cut-out wind) is implicit (see :mod:`.brake`);
+3. Omega_{k+1} = Omega_k + dt Omega_dot_k (explicit Euler; the rotor time constants J/c and
+   J/|dT_aero/dOmega| are seconds to minutes, so it is accurate and stable at any practical dt);
+   theta_{k+1} = theta_k + dt (Omega_k + Omega_{k+1}) / 2 (trapezoidal: exact for the piecewise
+   linear Omega(t) that Euler produces, so theta is consistent with the speed samples);
+4. the filters (wind 1/(tau_w s + 1), speed sensor 1/(0.005 s + 1)) advance exactly with their
+   input held over the step.
+
+External commands (controller in the loop) are passed as floats, NaN meaning "use the internal
+controller": the plant applies them as given (no limits); the internal controller's state then
+tracks them so that handing control back is bumpless.
+
+The controller, aero and brake functions are compiled inline (``inline="always"``) into
+:func:`plant_step`, and it into :func:`run_driveline`: passing the parameter and table arrays
+through real calls costs reference counting on every step and doubled the run time.  Numba's
+on-disk cache keys a kernel on its own source file only, so after editing any module of this
+package delete ``rotor_twin/driveline/__pycache__/*.nb[ic]`` (``test_driveline_plant`` compares
+the compiled and the pure-Python kernels and catches a stale cache).
+"""
+import numpy as np
+
+from .._jit import njit
+from .aero import aero_torque
+from .brake import brake_torque
+from .filters import lowpass_step
+from .generator import generator_step
+from .layout import (
+    FLAG_BRAKE,
+    FLAG_CONSTANT_POWER,
+    FLAG_EXTERNAL_PITCH,
+    FLAG_EXTERNAL_TORQUE,
+    FLAG_HELD,
+    FLAG_SHUTDOWN,
+    N_OUT,
+    P_BRAKE_KINETIC,
+    P_BRAKE_STATIC,
+    P_CUT_OUT_WIND,
+    P_EFFICIENCY,
+    P_INERTIA,
+    P_LOSS_DAMPING,
+    P_OMEGA_RATED,
+    P_PITCH_TAU,
+    P_RADIUS,
+    P_RHO,
+    P_SPEED_TAU,
+    P_TSR_FLOOR,
+    P_WIND_TAU,
+    T_CP,
+    T_CP_PITCH,
+    T_CP_TSR,
+    T_GEN_SPEED,
+    T_GEN_TORQUE,
+    T_GK_FACTOR,
+    T_GK_PITCH,
+    X_ABOVE_RATED,
+    X_GEN_TORQUE,
+    X_OMEGA,
+    X_OMEGA_F,
+    X_PITCH,
+    X_PITCH_F,
+    X_PITCH_INT,
+    X_THETA,
+    X_TIME,
+    X_WIND_F,
+    Y_AERO_TORQUE,
+    Y_BRAKE_TORQUE,
+    Y_CP,
+    Y_FLAGS,
+    Y_GEN_POWER,
+    Y_GEN_TORQUE,
+    Y_LOSS_TORQUE,
+    Y_OMEGA,
+    Y_OMEGA_DOT,
+    Y_OMEGA_F,
+    Y_PITCH,
+    Y_POWER,
+    Y_REGION,
+    Y_THETA,
+    Y_TIME,
+    Y_TSR,
+    Y_WIND,
+    Y_WIND_F,
+)
+from .pitch import pitch_step
+
+__all__ = ["plant_step", "run_driveline"]
+
+
+@njit(inline="always")
+def plant_step(x, wind_m_s, dt_s, p, tables, gen_torque_cmd_n_m, pitch_cmd_rad, y):
+    """Advance the driveline by one step (x_k -> x_{k+1} in place) and fill the outputs y_k.
+
+    Parameters
+    ----------
+    x : ndarray, shape (N_STATE,)
+        State at t_k (layout X_*); overwritten with the state at t_k + dt.
+    wind_m_s : float
+        Raw (unfiltered) wind at t_k [m/s].
+    dt_s : float
+        Step [s], > 0.
+    p : ndarray, shape (N_PARAMS,)
+        Packed parameters (layout P_*).
+    tables : tuple of 7 ndarray
+        Lookup tables (layout T_*).
+    gen_torque_cmd_n_m : float
+        External generator torque [N m], NaN for the internal controller.
+    pitch_cmd_rad : float
+        External pitch [rad], NaN for the internal controller.
+    y : ndarray, shape (N_OUT,)
+        Filled with the outputs of step k (layout Y_*).
+    """
+    omega = x[X_OMEGA]
+    wind_f = x[X_WIND_F]
+    omega_f = x[X_OMEGA_F]
+    pitch_prev = x[X_PITCH]
+    flags = 0
+
+    torque, region, const_power = generator_step(x[X_GEN_TORQUE], omega_f, pitch_prev, wind_f, dt_s, p,
+                                                 tables[T_GEN_SPEED], tables[T_GEN_TORQUE])
+    if const_power:
+        flags |= FLAG_CONSTANT_POWER
+    if not np.isnan(gen_torque_cmd_n_m):
+        torque = gen_torque_cmd_n_m
+        flags |= FLAG_EXTERNAL_TORQUE
+
+    if np.isnan(pitch_cmd_rad):
+        pitch, pitch_f, integral, above, _ = pitch_step(pitch_prev, x[X_PITCH_F], x[X_PITCH_INT], x[X_ABOVE_RATED],
+                                                        omega_f, wind_f, dt_s, p, tables[T_GK_PITCH],
+                                                        tables[T_GK_FACTOR])
+    else:
+        pitch = pitch_cmd_rad
+        pitch_f = lowpass_step(x[X_PITCH_F], pitch_prev, dt_s, p[P_PITCH_TAU])
+        integral = pitch
+        above = 1.0 if omega_f > p[P_OMEGA_RATED] else 0.0
+        flags |= FLAG_EXTERNAL_PITCH
+
+    t_aero, tsr, cp = aero_torque(omega, wind_f, pitch, p[P_RHO], p[P_RADIUS], p[P_TSR_FLOOR],
+                                  tables[T_CP_PITCH], tables[T_CP_TSR], tables[T_CP])
+    t_loss = p[P_LOSS_DAMPING] * omega
+    drive = t_aero - torque - t_loss
+    inertia = p[P_INERTIA]
+    shutdown = wind_f > p[P_CUT_OUT_WIND]
+    if shutdown:
+        flags |= FLAG_SHUTDOWN | FLAG_BRAKE
+    t_brake, held = brake_torque(omega, drive, inertia, dt_s, shutdown, p[P_BRAKE_STATIC], p[P_BRAKE_KINETIC])
+    if held:
+        flags |= FLAG_HELD
+        omega_dot = -omega / dt_s
+        omega_next = 0.0
+    else:
+        omega_dot = (drive - t_brake) / inertia
+        omega_next = omega + dt_s * omega_dot
+
+    y[Y_TIME] = x[X_TIME]
+    y[Y_OMEGA] = omega
+    y[Y_THETA] = x[X_THETA]
+    y[Y_OMEGA_DOT] = omega_dot
+    y[Y_OMEGA_F] = omega_f
+    y[Y_PITCH] = pitch
+    y[Y_GEN_TORQUE] = torque
+    y[Y_AERO_TORQUE] = t_aero
+    y[Y_LOSS_TORQUE] = t_loss
+    y[Y_BRAKE_TORQUE] = t_brake
+    y[Y_GEN_POWER] = torque * omega
+    y[Y_POWER] = p[P_EFFICIENCY] * torque * omega
+    y[Y_WIND] = wind_m_s
+    y[Y_WIND_F] = wind_f
+    y[Y_TSR] = tsr
+    y[Y_CP] = cp
+    y[Y_REGION] = region
+    y[Y_FLAGS] = flags
+
+    x[X_TIME] = x[X_TIME] + dt_s
+    x[X_THETA] = x[X_THETA] + 0.5 * dt_s * (omega + omega_next)
+    x[X_OMEGA] = omega_next
+    x[X_WIND_F] = lowpass_step(wind_f, wind_m_s, dt_s, p[P_WIND_TAU])
+    x[X_OMEGA_F] = lowpass_step(omega_f, omega, dt_s, p[P_SPEED_TAU])
+    x[X_GEN_TORQUE] = torque
+    x[X_PITCH] = pitch
+    x[X_PITCH_F] = pitch_f
+    x[X_PITCH_INT] = integral
+    x[X_ABOVE_RATED] = above
+
+
+@njit
+def run_driveline(x0, wind_m_s, dt_s, p, tables, gen_torque_cmd_n_m, pitch_cmd_rad):
+    """Run ``n = len(wind_m_s)`` steps from state ``x0`` (not modified).
+
+    Parameters
+    ----------
+    x0 : ndarray, shape (N_STATE,)
+        Initial state; ``x0[X_TIME]`` is t_0.
+    wind_m_s : ndarray, shape (n,)
+        Raw wind at t_k = t_0 + k dt [m/s].
+    dt_s : float
+        Fixed step [s].
+    p, tables
+        Packed parameters and tables.
+    gen_torque_cmd_n_m, pitch_cmd_rad : ndarray, shape (n,) or (0,)
+        External commands per step (NaN entries: internal controller); empty: none.
+
+    Returns
+    -------
+    out : ndarray, shape (N_OUT, n)
+        ``out[Y_*, k]`` is output Y_* of step k (one contiguous row per quantity).
+    x : ndarray, shape (N_STATE,)
+        State after the last step (at t_0 + n dt).
+    """
+    n = wind_m_s.shape[0]
+    out = np.empty((N_OUT, n))
+    x = x0.copy()
+    y = np.empty(N_OUT)
+    t0 = x0[X_TIME]
+    use_gen = gen_torque_cmd_n_m.shape[0] > 0
+    use_pitch = pitch_cmd_rad.shape[0] > 0
+    for k in range(n):
+        x[X_TIME] = t0 + k * dt_s
+        g = gen_torque_cmd_n_m[k] if use_gen else np.nan
+        b = pitch_cmd_rad[k] if use_pitch else np.nan
+        plant_step(x, wind_m_s[k], dt_s, p, tables, g, b, y)
+        for j in range(N_OUT):
+            out[j, k] = y[j]
+    x[X_TIME] = t0 + n * dt_s
+    return out, x
