@@ -4,6 +4,9 @@ Round trips follow foxglove/mcap's python tests: write to an ``io.BytesIO`` and 
 Damaged files are made by cutting or overwriting bytes of a good bag at known places.
 """
 import io
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -237,3 +240,32 @@ def test_garbage_between_records_of_a_truncated_bag_is_corrupt():
         BagReader(io.BytesIO(bytes(data[: len(data) - 100])))
     length = int.from_bytes(bytes(range(0x21, 0x29)), "little")   # more than the file holds
     assert f"is corrupt: invalid record (opcode 0x20, length {length}) at byte {start}; " in _one_line(err)
+
+
+_NO_ROS = """
+import importlib.abc, sys
+class _BlockRos(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        top = name.split(".")[0]
+        if top in ("rclpy", "rosidl_parser", "rosidl_runtime_py", "builtin_interfaces") or top.endswith("_msgs"):
+            raise ImportError("ROS is not installed here: " + name)
+sys.meta_path.insert(0, _BlockRos())
+import io
+from rotor_twin.replay import BagReader, BagWriter, read_float64_series
+buf = io.BytesIO()
+with BagWriter(buf) as bag:
+    bag.write("/bearing_force", "geometry_msgs/msg/WrenchStamped", {"header": {"frame_id": "bearing_2"}}, 1)
+    bag.write("/wind_speed", "std_msgs/msg/Float64", {"data": 12.0}, 2)
+assert next(BagReader(buf).messages("/bearing_force")).message.header.frame_id == "bearing_2"
+assert read_float64_series(buf, "/wind_speed")[1].tolist() == [12.0]
+loaded = sorted(m for m in sys.modules if m.split(".")[0] == "rclpy" or m.split(".")[0].endswith("_msgs"))
+assert not loaded, loaded
+print("ok")
+"""
+
+
+def test_replay_needs_no_ros_install():
+    """The replay package must work on a machine without ROS: block rclpy and *_msgs, round-trip."""
+    root = Path(__file__).resolve().parents[1]
+    result = subprocess.run([sys.executable, "-c", _NO_ROS], cwd=root, capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0 and result.stdout.strip() == "ok", result.stderr
