@@ -83,7 +83,8 @@ class BagWriter:
     compression : {"zstd", "lz4", "none"}
         Chunk compression.
     fsync : bool
-        Also ``os.fsync`` at each timed flush (survives power loss, costs disk latency).
+        Also ``os.fsync`` at each timed flush of a file the writer opened (survives power loss,
+        costs disk latency); SIGKILL durability does not need it.
     message_index : bool
         Write per-chunk message indexes (rosbag2 does; about 16 bytes per message).  Without
         them readers find messages through the chunk index alone: the file is ~3x smaller.
