@@ -130,6 +130,27 @@ def cmd_bearings(args):
                       f"{b['eccentricity_ratio'][i]:.4f}, h_min {b['min_film_thickness_m'][i] * 1e6:.2f} um")
 
 
+def cmd_demo(args):
+    """The Quick-start demo (until the ROS twin lands: the rotor-core plots of the default model)."""
+    from pathlib import Path
+
+    from .analysis import campbell, harmonic_response, mode_shapes
+    from .analysis.plots import plot_campbell, plot_harmonic, plot_mode_shapes
+    from .model import build_rotor
+    from .reduction import lumped_model
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    spec = load_model(args.model)
+    rotor = build_rotor(spec)
+    res = campbell(rotor, np.linspace(0.5, 11.0, 45) * RPM_TO_RAD_S, n_modes=12, damped=False, progress=True)
+    plot_campbell(res, out / "campbell.png", title=f"Campbell diagram, {spec.name}")
+    plot_mode_shapes(mode_shapes(rotor, 8.6 * RPM_TO_RAD_S, 8), out / "modes.png")
+    plot_harmonic(harmonic_response(lumped_model(rotor), np.linspace(0.5, 11.0, 120) * RPM_TO_RAD_S),
+                  out / "harmonic.png")
+    for name in ("campbell.png", "modes.png", "harmonic.png"):
+        print(f"wrote {out / name}")
+
+
 def _add_speed_args(p):
     p.add_argument("--speeds-rpm", help="comma-separated speeds in rpm, e.g. 1,2.5,5,10")
     p.add_argument("--range-rpm", help="start:stop:count in rpm, e.g. 0.5:11:60")
@@ -171,12 +192,16 @@ def build_parser():
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_bearings)
 
-    for register in _EXTRA_COMMANDS:
-        register(sub)
+    p = sub.add_parser("demo", help="the Quick-start demo")
+    p.add_argument("model", nargs="?", default=_default_model(), help="model file (default: the 10 MW model)")
+    p.add_argument("--out", default="out/demo", help="output directory (default out/demo)")
+    p.set_defaults(func=cmd_demo)
     return ap
 
 
-_EXTRA_COMMANDS = []
+def _default_model():
+    from .resources import config_path
+    return str(config_path("turbine_10mw.yaml"))
 
 
 def _validate_common(args):

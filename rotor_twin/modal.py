@@ -40,11 +40,18 @@ class Modes:
 
 
 def _real_basis(w, v):
-    """Real vectors spanning the same space; a complex-conjugate pair becomes (Re v, Im v)."""
+    """Real vectors spanning the same space; a complex-conjugate pair becomes (Re v, Im v).
+
+    LAPACK returns exact conjugate pairs for a real matrix, also when the imaginary part of the
+    eigenvalue is only rounding (two nearly equal real eigenvalues): their real parts coincide,
+    so the pair must become (Re v, Im v), never (Re v, Re v_conj).
+    """
     out = np.empty(v.shape)
     j = 0
     while j < len(w):
-        if abs(w[j].imag) > 1e-9 * max(abs(w[j]), 1e-300) and j + 1 < len(w):
+        pair = (j + 1 < len(w) and w[j].imag != 0.0 and w[j + 1] == np.conj(w[j])
+                and np.any(v[:, j].imag != 0.0))
+        if pair:
             out[:, j] = v[:, j].real
             out[:, j + 1] = v[:, j].imag
             j += 2
@@ -94,13 +101,18 @@ def undamped_modes(K, M, n_modes=None):
     w, vl, vr = sla.eig(A, left=True, right=True)
     order = np.argsort(w.real, kind="stable")
     w, vl, vr = w[order], vl[:, order], vr[:, order]
-    m = len(w) if n_modes is None else min(int(n_modes), len(w))
-    if m < len(w) and abs(w[m - 1].imag) > 1e-9 * abs(w[m - 1]) and np.isclose(w[m - 1], np.conj(w[m])):
-        m += 1   # do not split a complex-conjugate pair
+    m_out = len(w) if n_modes is None else min(int(n_modes), len(w))
+    # Bi-orthonormalise over whole clusters of equal eigenvalues (degenerate x/y pairs of an
+    # isotropic rotor, complex-conjugate pairs): cutting a cluster would make L^T M R singular.
+    # Any subset of bi-orthonormal vectors stays bi-orthonormal, so truncate afterwards.
+    m = m_out
+    while m < len(w) and abs(w[m] - w[m - 1]) <= 1e-7 * max(abs(w[m - 1]), 1e-300) + abs(w[m - 1].imag):
+        m += 1
     w, vl, vr = w[:m], vl[:, :m], vr[:, :m]
     R = to_phys(_real_basis(w, vr))
     L = to_phys(_real_basis(np.conj(w), vl.conj()))
     R, L = biorthonormalize(R, L, M)
+    w, R, L = w[:m_out], R[:, :m_out], L[:, :m_out]
     # orient each mode so that its largest component is positive (a reproducible sign)
     s = np.sign(R[np.argmax(np.abs(R), axis=0), np.arange(R.shape[1])])
     return Modes(omega2=w.real.copy(), R=R * s, L=L * s)

@@ -83,12 +83,12 @@ def damped_modes(rotor: RotorModel, omega_rad_s, n_modes):
     n = rotor.n_dof
     K = rotor.stiffness(omega_rad_s)
     B = rotor.damping(omega_rad_s) + omega_rad_s * rotor.G
-    A = np.zeros((2 * n, 2 * n))
-    A[:n, n:] = np.eye(n)
-    Minv = np.linalg.inv(rotor.M)
-    A[n:, :n] = -Minv @ K
-    A[n:, n:] = -Minv @ B
-    lam, V = sla.eig(A)
+    # generalised linearisation [[0, I], [-K, -B]] z = lam [[I, 0], [0, M]] z: no M^-1, which
+    # keeps the low roots accurate when the model also has very stiff, very light DOFs
+    Z, I = np.zeros((n, n)), np.eye(n)
+    lam, V = sla.eig(np.block([[Z, I], [-K, -B]]), np.block([[I, Z], [Z, rotor.M]]))
+    ok = np.isfinite(lam)
+    lam, V = lam[ok], V[:, ok]
     keep = lam.imag > 1e-9 * np.abs(lam)
     lam, V = lam[keep], V[:n, keep]
     order = np.argsort(lam.imag)[:n_modes]
