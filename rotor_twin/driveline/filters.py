@@ -1,8 +1,11 @@
 """First-order low-pass filters 1/(tau s + 1), discretised exactly for a sample-and-hold input.
 
 y_{k+1} = y_k + (1 - exp(-dt/tau)) (u_k - y_k) is the exact solution of tau dy/dt = u - y over one
-step when u is held at u_k, so it is stable and exact (for a held input) at any step size.  A
-time constant of 0 means no filter (y_{k+1} = u_k).
+step when u is held at u_k, so it is stable and exact (for a held input) at any step size.
+
+The filter output at t_k is its state y_k (it depends on inputs before t_k only), so the step
+response sampled at t_k is exactly 1 - exp(-t_k / tau).  A time constant of 0 means no filter:
+the output is the current input (:func:`lowpass_output`), not the previous one.
 """
 import math
 
@@ -10,7 +13,7 @@ import numpy as np
 
 from .._jit import njit
 
-__all__ = ["lowpass_gain", "lowpass_step", "lowpass_series"]
+__all__ = ["lowpass_gain", "lowpass_step", "lowpass_output", "lowpass_series"]
 
 
 @njit(inline="always")
@@ -25,6 +28,12 @@ def lowpass_gain(dt_s, tau_s):
 def lowpass_step(y, u, dt_s, tau_s):
     """One exact step of tau dy/dt = u - y with u held over ``dt_s`` [s]; returns y_{k+1}."""
     return y + lowpass_gain(dt_s, tau_s) * (u - y)
+
+
+@njit(inline="always")
+def lowpass_output(y, u, tau_s):
+    """Filter output at t_k: the state ``y`` [any unit], or the current input ``u`` when ``tau_s`` <= 0."""
+    return u if tau_s <= 0.0 else y
 
 
 @njit(inline="always")
@@ -46,10 +55,13 @@ def lowpass_series(u, dt_s, tau_s, y0):
     -------
     ndarray, shape (n,)
         y(t_k); y[0] = y0 and y[k+1] = y[k] + a (u[k] - y[k]).  For u = 1 and y0 = 0 this is
-        exactly 1 - exp(-t_k / tau).
+        exactly 1 - exp(-t_k / tau).  With ``tau_s`` <= 0: a copy of ``u``.
     """
     n = u.shape[0]
     y = np.empty(n)
+    if tau_s <= 0.0:
+        y[:] = u
+        return y
     a = lowpass_gain(dt_s, tau_s)
     state = y0
     for k in range(n):

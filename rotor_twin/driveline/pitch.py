@@ -26,7 +26,7 @@ import numpy as np
 
 from .._jit import njit
 from ..units import DEG_TO_RAD
-from .filters import lowpass_step
+from .filters import lowpass_output, lowpass_step
 from .layout import (
     P_CUT_OUT_WIND,
     P_FEATHER,
@@ -131,7 +131,7 @@ def pitch_step(pitch_rad, pitch_f_rad, integral_rad, above_rated, omega_f_rad_s,
         integral = integral_rad
     else:
         integral = pitch_rad if above != above_rated else integral_rad
-        gk = gain_correction(pitch_f_rad, gk_pitch_rad, gk_factor)
+        gk = gain_correction(lowpass_output(pitch_f_rad, pitch_rad, p[P_PITCH_TAU]), gk_pitch_rad, gk_factor)
         cmd = gk * p[P_KP0] * err + integral
         integral = integral + gk * p[P_KI0] * err * dt_s
         integral = min(max(integral, lo), hi)

@@ -13,7 +13,7 @@ shaft's bending does not feed back).  Step k maps the state x_k at t_k to x_{k+1
    theta_{k+1} = theta_k + dt (Omega_k + Omega_{k+1}) / 2 (trapezoidal: exact for the piecewise
    linear Omega(t) that Euler produces, so theta is consistent with the speed samples);
 4. the filters (wind 1/(tau_w s + 1), speed sensor 1/(0.005 s + 1)) advance exactly with their
-   input held over the step.
+   input held over the step; their outputs at t_k are their states (with tau = 0: the input).
 
 External commands (controller in the loop) are passed as floats, NaN meaning "use the internal
 controller": the plant applies them as given (no limits); the internal controller's state then
@@ -31,7 +31,7 @@ import numpy as np
 from .._jit import njit
 from .aero import aero_torque
 from .brake import brake_torque
-from .filters import lowpass_step
+from .filters import lowpass_output, lowpass_step
 from .generator import generator_step
 from .layout import (
     FLAG_BRAKE,
@@ -119,8 +119,8 @@ def plant_step(x, wind_m_s, dt_s, p, tables, gen_torque_cmd_n_m, pitch_cmd_rad, 
         Filled with the outputs of step k (layout Y_*).
     """
     omega = x[X_OMEGA]
-    wind_f = x[X_WIND_F]
-    omega_f = x[X_OMEGA_F]
+    wind_f = lowpass_output(x[X_WIND_F], wind_m_s, p[P_WIND_TAU])
+    omega_f = lowpass_output(x[X_OMEGA_F], omega, p[P_SPEED_TAU])
     pitch_prev = x[X_PITCH]
     flags = 0
 

@@ -138,10 +138,13 @@ def _params(spec_or_params, tau_s):
 
 
 def _commands(cmd, n, name):
+    """An external command as an (n,) float array (empty for none)."""
     if cmd is None:
         return np.empty(0)
-    a = np.ascontiguousarray(np.broadcast_to(np.asarray(cmd, dtype=float), (n,)))
-    return a
+    a = np.asarray(cmd, dtype=float)
+    if a.ndim > 1 or (a.ndim == 1 and a.shape[0] != n):
+        raise ValueError(f"{name}: expected a number or {n} values (one per step), got shape {a.shape}")
+    return np.ascontiguousarray(np.broadcast_to(a, (n,)))
 
 
 def simulate_driveline(spec, wind, dt_s, t_end_s, *, t0_s=0.0, initial_speed_rad_s=0.0, initial_pitch_rad=0.0,
