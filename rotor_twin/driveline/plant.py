@@ -9,7 +9,9 @@ shaft's bending does not feed back).  Step k maps the state x_k at t_k to x_{k+1
 2. T_aero uses Omega_k, V_f,k and the new pitch (quasi-static pitch); T_loss = c Omega_k; the
    brake (above cut-out wind) is implicit (see :mod:`.brake`);
 3. Omega_{k+1} = Omega_k + dt Omega_dot_k (explicit Euler; the rotor time constants J/c and
-   J/|dT_aero/dOmega| are seconds to minutes, so it is accurate and stable at any practical dt);
+   J/|dT_aero/dOmega| are seconds to minutes and the filters and brake are exact or implicit, so
+   it stays stable at large steps; on the paper scenario the peak speed moves by 1e-3 rpm from
+   dt = 1 ms to 0.1 ms and by 0.01 rpm at 10 ms);
    theta_{k+1} = theta_k + dt (Omega_k + Omega_{k+1}) / 2 (trapezoidal: exact for the piecewise
    linear Omega(t) that Euler produces, so theta is consistent with the speed samples);
 4. the filters (wind 1/(tau_w s + 1), speed sensor 1/(0.005 s + 1)) advance exactly with their
