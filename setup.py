@@ -24,6 +24,7 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(exclude=["test", "test.*"]),
+    package_data={PACKAGE: ["data/*.csv"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),
@@ -47,10 +48,10 @@ setup(
     tests_require=["pytest"],
     entry_points={
         "console_scripts": [
-            "rotor-twin = rotor_twin.cli:main",
-            "twin_node = rotor_twin.ros.twin_node:main",
-            "replay_node = rotor_twin.ros.replay_node:main",
-            "controller_node = rotor_twin.ros.controller_node:main",
+            "rotor-twin = rotor_twin.entry:cli",
+            "twin_node = rotor_twin.entry:twin_node",
+            "replay_node = rotor_twin.entry:replay_node",
+            "controller_node = rotor_twin.entry:controller_node",
         ],
     },
 )

@@ -192,6 +192,9 @@ def build_parser():
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_bearings)
 
+    from .cli_sim import register
+    register(sub)
+
     p = sub.add_parser("demo", help="the Quick-start demo")
     p.add_argument("model", nargs="?", default=_default_model(), help="model file (default: the 10 MW model)")
     p.add_argument("--out", default="out/demo", help="output directory (default out/demo)")

@@ -11,7 +11,7 @@ MODEL = str(ROOT / "config/turbine_10mw.yaml")
 
 
 def run(*args):
-    r = subprocess.run([sys.executable, "-m", "rotor_twin.cli", *args], capture_output=True, text=True, cwd=ROOT)
+    r = subprocess.run([sys.executable, "-m", "rotor_twin", *args], capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 0, r.stderr
     return r.stdout
 
@@ -81,6 +81,6 @@ def test_bearings_json():
 
 
 def test_bad_speed_list_is_one_line():
-    r = subprocess.run([sys.executable, "-m", "rotor_twin.cli", "harmonic", MODEL, "--speeds-rpm", "5,abc"],
+    r = subprocess.run([sys.executable, "-m", "rotor_twin", "harmonic", MODEL, "--speeds-rpm", "5,abc"],
                        capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "--speeds-rpm" in r.stderr

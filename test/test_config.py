@@ -61,7 +61,7 @@ def test_bad_model_files_give_clear_errors(tmp_path, case):
 @pytest.mark.parametrize("case", ["bearing outside shaft", "unknown bearing model", "missing key"])
 def test_cli_prints_one_line_and_no_traceback(tmp_path, case):
     p = mutate(tmp_path, BAD[case][0])
-    r = subprocess.run([sys.executable, "-m", "rotor_twin.cli", "campbell", str(p), "--undamped"],
+    r = subprocess.run([sys.executable, "-m", "rotor_twin", "campbell", str(p), "--undamped"],
                        capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()

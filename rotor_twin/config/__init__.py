@@ -35,7 +35,7 @@ from .rotor import (
 )
 
 __all__ = [
-    "ConfigError", "ModelSpec", "load_model", "parse_model", "read_yaml", "yaml_load",
+    "ConfigError", "ModelSpec", "load_model", "parse_model", "read_yaml", "yaml_load", "apply_overrides",
     "Profile", "MaterialSpec", "ShaftSpec", "DiskSpec", "BearingTableSpec", "ShortBearingSpec", "BearingSpec",
     "DampingSpec", "ExcitationSpec", "ReductionSpec", "DrivelineSpec",
 ]
@@ -115,7 +115,53 @@ def parse_model(data, source="", sha256="") -> ModelSpec:
     return spec
 
 
-def load_model(path) -> ModelSpec:
-    """Load and validate a model file (YAML).  Raises ConfigError with a one-line message."""
+_PART = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)((?:\[\d+\])*)$")
+
+
+def apply_overrides(data, overrides):
+    """Set values in parsed YAML data by dotted key, e.g. ``{"bearings[1].z_m": 5.5}``.
+
+    String values are parsed as YAML (so ``"5.9e7"``, ``"true"`` and ``"[1, 2]"`` work).  The
+    data is copied first, so YAML anchors shared by several keys are not changed behind the user's
+    back.  Raises ConfigError naming the key when the path does not exist.
+    """
+    import copy
+    import json
+    data = json.loads(json.dumps(data))   # unshare anchors: an override changes one place only
+    for key, value in (overrides or {}).items():
+        if isinstance(value, str):
+            value = yaml_load(value)
+        parts = key.split(".")
+        node = data
+        for depth, part in enumerate(parts):
+            m = _PART.match(part)
+            if not m:
+                raise ConfigError(f"--set {key}: {part!r} is not a key name (use name or name[index])")
+            name, idx = m.group(1), [int(i) for i in re.findall(r"\d+", m.group(2))]
+            last = depth == len(parts) - 1 and not idx
+            if not isinstance(node, dict) or (name not in node and not last):
+                raise ConfigError(f"--set {key}: no key {'.'.join(parts[:depth + 1])} in the model file")
+            if last:
+                node[name] = copy.deepcopy(value)
+                break
+            node = node[name]
+            for j, i in enumerate(idx):
+                if not isinstance(node, list) or i >= len(node):
+                    raise ConfigError(f"--set {key}: index [{i}] is out of range")
+                if depth == len(parts) - 1 and j == len(idx) - 1:
+                    node[i] = copy.deepcopy(value)
+                else:
+                    node = node[i]
+    return data
+
+
+def load_model(path, overrides=None) -> ModelSpec:
+    """Load and validate a model file (YAML), optionally with ``overrides`` (see :func:`apply_overrides`).
+
+    Raises ConfigError with a one-line message.  ``sha256`` covers the file and the overrides.
+    """
     data, text = read_yaml(path)
+    if overrides:
+        data = apply_overrides(data, overrides)
+        text = text + repr(sorted(overrides.items())).encode()
     return parse_model(data, source=str(path), sha256=hashlib.sha256(text).hexdigest())

@@ -1,0 +1,40 @@
+"""Console-script entry points.
+
+They pin the BLAS thread pools to one thread (unless the user set them) before numpy loads: on a
+2-core machine that also runs the twin's own loop, a threaded OpenBLAS makes the small dense
+products of this package 5-50x slower under contention (measured: expm of a 170x170 matrix
+5 ms single-threaded, 30-470 ms threaded with the other core busy).
+"""
+import os
+import sys
+
+__all__ = ["cli", "twin_node", "replay_node", "controller_node"]
+
+
+def _single_thread_blas():
+    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+
+
+def cli():
+    _single_thread_blas()
+    from .cli import main
+    sys.exit(main())
+
+
+def twin_node():
+    _single_thread_blas()
+    from .ros.twin_node import main
+    sys.exit(main())
+
+
+def replay_node():
+    _single_thread_blas()
+    from .ros.replay_node import main
+    sys.exit(main())
+
+
+def controller_node():
+    _single_thread_blas()
+    from .ros.controller_node import main
+    sys.exit(main())

@@ -1,0 +1,126 @@
+"""Exact discretisation of a shaft model on a uniform speed grid.
+
+Over one step of length dt the speed is held (zero-order hold) and the excitation phase advances
+exactly: with x = [q, q'] and u = F(Omega) [cos phi, sin phi], phi = p theta + xi,
+
+    d/dt [x; u] = [[A(Omega), B(Omega)], [0, p Omega J]] [x; u],   J = [[0, -1], [1, 0]],
+
+so ``expm`` of that augmented matrix times dt gives x_{k+1} = Phi x_k + Gamma u_k exactly for a
+constant speed over the step: no stability limit from the stiff bearing modes and no phase error
+from the 200x excitation.  Phi and Gamma are tabulated at grid speeds 0, h, 2h, ... and
+interpolated linearly in speed; the bearing-force output maps [Yq | Yv] are tabulated alongside
+so that one matrix-vector product per grid point gives both the next state and the outputs.
+Omega' G q (angular acceleration) is left out of the discrete step: it is ~1e-5 of the stiffness
+terms in this application (measured against the solve_ivp reference, which keeps it).
+"""
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+
+from ..reduction import ReducedModel
+from ..units import RPM_TO_RAD_S
+
+__all__ = ["DiscreteShaft", "discretize", "default_grid_step"]
+
+J = np.array([[0.0, -1.0], [1.0, 0.0]])
+
+
+@dataclass(frozen=True)
+class DiscreteShaft:
+    """Discrete-time tables of a shaft model.
+
+    Attributes
+    ----------
+    dt_s : float
+        Step length [s].
+    grid_start_rad_s, grid_step_rad_s : float
+        Grid speeds are ``grid_start + j * grid_step`` for j in range(n_grid) [rad/s].
+    W : ndarray, shape (n_grid, 2 n + m, 2 n + 2)
+        Rows 0..2n-1: [Phi | Gamma]; rows 2n..2n+m-1: the outputs of x_k: [Yq | Yv | 0 0] (total
+        bearing forces) and, with ``elastic``, [Yq | 0 | 0 0] (the elastic part K x alone).
+    n : int
+        Coordinates q (the state has 2 n entries).
+    m : int
+        Output rows: 2 per bearing (fx, fy), doubled with ``elastic``.
+    """
+
+    dt_s: float
+    grid_start_rad_s: float
+    grid_step_rad_s: float
+    W: np.ndarray
+    n: int
+    m: int
+    model: ReducedModel
+    elastic: bool = False
+
+    @property
+    def n_grid(self):
+        return self.W.shape[0]
+
+    @property
+    def max_speed_rad_s(self):
+        return self.grid_start_rad_s + (self.n_grid - 1) * self.grid_step_rad_s
+
+    @property
+    def nbytes(self):
+        return self.W.nbytes
+
+    def excitation(self, omega_rad_s):
+        """(amplitude [N], pole multiple p, phase offset xi [rad])."""
+        e = self.model.excitation
+        return self.model.excitation_amplitude(omega_rad_s), e.pole_multiple, e.phase_rad
+
+
+def default_grid_step(n_state, speed_span_rad_s, budget_bytes=64e6, finest_rpm=0.25):
+    """Grid step [rad/s]: 0.25 rpm, coarsened (to multiples of it) to keep the tables within budget."""
+    per_point = 8.0 * (n_state + 10) * (n_state + 2)
+    h = finest_rpm * RPM_TO_RAD_S
+    points = speed_span_rad_s / h + 2
+    if points * per_point > budget_bytes:
+        h *= np.ceil(points * per_point / budget_bytes)
+    return float(h)
+
+
+def _augmented(model: ReducedModel, omega):
+    A, B = model.first_order(omega)
+    n2 = A.shape[0]
+    aug = np.zeros((n2 + 2, n2 + 2))
+    aug[:n2, :n2] = A
+    aug[:n2, n2:] = B
+    aug[n2:, n2:] = model.excitation.pole_multiple * omega * J
+    return aug
+
+
+def discretize(model: ReducedModel, dt_s, max_speed_rad_s, min_speed_rad_s=0.0, grid_step_rad_s=None,
+               batch=16, elastic=False) -> DiscreteShaft:
+    """Tabulate the exact one-step maps of ``model`` for speeds in [min, max] [rad/s].
+
+    The grid starts at a multiple of its step at or below ``min_speed_rad_s`` (so bearing-table
+    speeds that are multiples of the step, like 1, 2.5, 5, 10 rpm with the default 0.05 rpm, are
+    grid points) and ends at or above ``max_speed_rad_s``.
+    """
+    if not dt_s > 0:
+        raise ValueError("dt_s must be positive")
+    n = model.n
+    nb2 = model.n_outputs
+    m = 2 * nb2 if elastic else nb2
+    lo = max(float(min_speed_rad_s), 0.0)
+    hi = max(float(max_speed_rad_s), lo)
+    h = grid_step_rad_s or default_grid_step(2 * n, hi - lo)
+    j0 = int(np.floor(lo / h + 1e-9))
+    j1 = max(int(np.ceil(hi / h - 1e-9)), j0 + 1)
+    speeds = h * np.arange(j0, j1 + 1)
+    W = np.zeros((len(speeds), 2 * n + m, 2 * n + 2))
+    for s0 in range(0, len(speeds), batch):
+        chunk = speeds[s0:s0 + batch]
+        E = sla.expm(np.stack([_augmented(model, w) for w in chunk]) * dt_s)
+        W[s0:s0 + len(chunk), :2 * n, :] = E[:, :2 * n, :]
+        for k, w in enumerate(chunk):
+            s = model.at(w)
+            W[s0 + k, 2 * n:2 * n + nb2, :n] = s.Yq
+            W[s0 + k, 2 * n:2 * n + nb2, n:2 * n] = s.Yv
+            if elastic:
+                W[s0 + k, 2 * n + nb2:, :n] = s.Yq
+    return DiscreteShaft(dt_s=float(dt_s), grid_start_rad_s=float(speeds[0]), grid_step_rad_s=float(h), W=W, n=n,
+                         m=m, model=model, elastic=bool(elastic))

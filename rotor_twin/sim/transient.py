@@ -1,0 +1,205 @@
+"""Transient runs: the driveline's speed drives a shaft model, exactly as in the paper's case study.
+
+The shaft bending does not feed back on the rotation (paper section 3), so a run is two passes
+over the same fixed time grid: the driveline kernel produces speed and shaft angle, then the
+shaft kernel (:mod:`rotor_twin.sim.kernel`) integrates the chosen model along them.  Both are
+numba loops; compilation happens during the build and is excluded from ``wall_s``, as the
+paper's TExec excludes Simscape's compilation.
+
+Integrator: exact discretisation for a speed held over each step (zero-order hold), with the
+200x excitation advanced exactly within the step (:mod:`rotor_twin.sim.discrete`), the one-step
+maps tabulated on a speed grid and interpolated linearly.  It is unconditionally stable, so the
+step is set by output resolution, not by the stiff bearing modes.
+"""
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..config import ConfigError, ModelSpec
+from ..driveline import WindSeries, simulate_driveline
+from ..reduction import ReducedModel, build_reduced
+from .discrete import DiscreteShaft, discretize
+from .kernel import shaft_steps
+
+__all__ = ["TransientResult", "ShaftRun", "run_shaft", "simulate", "warm_up"]
+
+
+@dataclass(frozen=True, eq=False)
+class ShaftRun:
+    """Output of the shaft kernel along a trajectory.
+
+    Attributes
+    ----------
+    forces_n : ndarray, shape (k_out, m)
+        Bearing forces every ``decimate`` steps (rows b1 fx, b1 fy, ...).
+    states : ndarray, shape (k_q, 2 n)
+        [q, q'] every ``decimate_states`` steps (0 rows if not kept).
+    peak_max_n, peak_min_n, peak_abs_n : ndarray, shape (m,)
+        Maximum, minimum and largest magnitude of each force over every step.
+    wall_s : float
+        Kernel wall time.
+    """
+
+    forces_n: np.ndarray
+    states: np.ndarray
+    peak_max_n: np.ndarray
+    peak_min_n: np.ndarray
+    peak_abs_n: np.ndarray
+    final_state: np.ndarray
+    wall_s: float
+
+
+def _phase(disc: DiscreteShaft, theta_rad):
+    e = disc.model.excitation
+    return np.mod(e.pole_multiple * theta_rad + e.phase_rad, 2 * np.pi)
+
+
+def run_shaft(disc: DiscreteShaft, omega_rad_s, theta_rad, x0=None, decimate=1, decimate_states=0,
+              levels=128) -> ShaftRun:
+    """Integrate a discretised shaft model along (omega_k, theta_k) samples on its time step."""
+    om = np.ascontiguousarray(omega_rad_s, dtype=float)
+    ph = np.ascontiguousarray(_phase(disc, np.asarray(theta_rad, dtype=float)))
+    amp = np.ascontiguousarray(disc.model.excitation_amplitude(om), dtype=float)
+    k = om.shape[0]
+    x = np.zeros(2 * disc.n) if x0 is None else np.array(x0, dtype=float)
+    y = np.zeros(((k + decimate - 1) // decimate if decimate else 0, disc.m))
+    q = np.zeros(((k + decimate_states - 1) // decimate_states, 2 * disc.n) if decimate_states else (0, 2 * disc.n))
+    mx, mn, ab = np.full(disc.m, -np.inf), np.full(disc.m, np.inf), np.zeros(disc.m)
+    t0 = time.perf_counter()
+    shaft_steps(disc.W, disc.grid_start_rad_s, disc.grid_step_rad_s, x, om, ph, amp, y, q, max(decimate, 1),
+                max(decimate_states, 1), mx, mn, ab, int(levels))
+    wall = time.perf_counter() - t0
+    return ShaftRun(y, q, mx, mn, ab, x, wall)
+
+
+def warm_up(disc: DiscreteShaft):
+    """Compile (or load from cache) the shaft kernel with this model's array types."""
+    run_shaft(disc, np.zeros(3), np.zeros(3), decimate=1, decimate_states=1)
+
+
+@dataclass(frozen=True, eq=False)
+class TransientResult:
+    """A transient run of the driveline and one shaft model.
+
+    Attributes
+    ----------
+    t_s : ndarray, shape (k,)
+        Output times (every ``decimate`` steps).
+    omega_rad_s, pitch_rad, gen_torque_n_m, power_w, wind_m_s : ndarray, shape (k,)
+        Driveline outputs at ``t_s`` (power is electric).
+    forces_n : ndarray, shape (k, 2 n_bearings)
+        Total bearing forces K x + (D + beta K) x' (b1 fx, b1 fy, b2 fx, ...) at ``t_s``.
+    peak_max_n : ndarray, shape (2 n_bearings,)
+        Maximum of each total force over every step of the run (the paper's metric).
+    elastic_peak_max_n : ndarray, shape (2 n_bearings,)
+        Maximum of the elastic part K x alone (kept to test the case study's hypothesis about
+        which force the paper plots).
+    states_t_s, states : ndarray, shapes (k_q,), (k_q, 2 n)
+        Modal (or physical) coordinates [q, q'].
+    timing : dict
+        ``build_s`` (model build, reduction, discretisation and JIT), ``wall_s`` (driveline +
+        shaft integration), ``driveline_s``, ``shaft_s``, ``sim_s``.
+    """
+
+    method: str
+    dof: int
+    dt_s: float
+    t_s: np.ndarray
+    omega_rad_s: np.ndarray
+    theta_rad: np.ndarray
+    pitch_rad: np.ndarray
+    gen_torque_n_m: np.ndarray
+    power_w: np.ndarray
+    wind_m_s: np.ndarray
+    forces_n: np.ndarray
+    peak_max_n: np.ndarray
+    peak_min_n: np.ndarray
+    elastic_peak_max_n: np.ndarray
+    states_t_s: np.ndarray
+    states: np.ndarray
+    bearing_labels: tuple
+    bearing_z_m: tuple
+    dof_labels: tuple
+    timing: dict = field(default_factory=dict)
+    peak_time_s: np.ndarray | None = None
+
+    @property
+    def run_sim_ratio(self):
+        return self.timing["wall_s"] / self.timing["sim_s"]
+
+    def bearing_peaks(self):
+        """Per bearing (z order): dicts with z_m, fx_peak_n, fy_peak_n (maximum over the run)."""
+        return [{"name": self.bearing_labels[2 * b].split(".")[0], "z_m": z,
+                 "fx_peak_n": float(self.peak_max_n[2 * b]), "fy_peak_n": float(self.peak_max_n[2 * b + 1]),
+                 **({"fx_elastic_peak_n": float(self.elastic_peak_max_n[2 * b]),
+                     "fy_elastic_peak_n": float(self.elastic_peak_max_n[2 * b + 1])}
+                    if np.isfinite(self.elastic_peak_max_n[2 * b]) else {})}
+                for b, z in enumerate(self.bearing_z_m)]
+
+    def summary(self):
+        """The JSON summary of ``rotor-twin simulate``."""
+        return {"method": self.method, "dof": self.dof, "dt_s": self.dt_s, "sim_s": self.timing["sim_s"],
+                "build_s": self.timing["build_s"], "wall_s": self.timing["wall_s"],
+                "driveline_wall_s": self.timing["driveline_s"], "shaft_wall_s": self.timing["shaft_s"],
+                "run_sim_ratio": self.run_sim_ratio, "peak_speed_rpm": float(self.omega_rad_s.max() * 30 / np.pi),
+                "bearings": self.bearing_peaks()}
+
+
+def simulate(spec: ModelSpec, method: str, dof=None, wind: WindSeries = None, t_end_s=None, dt_s=1e-3,
+             decimate=1, decimate_states=10, model: ReducedModel = None, grid_step_rad_s=None,
+             t0_s=0.0, elastic=True) -> TransientResult:
+    """Run the driveline over ``wind`` and integrate the chosen shaft model along its speed.
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        Needs a ``driveline`` section.
+    method, dof
+        See :func:`rotor_twin.reduction.build_reduced` (ignored when ``model`` is given).
+    wind : WindSeries
+    t_end_s : float
+        End of the run [s] (default: the wind series' last sample).
+    dt_s : float
+        Fixed step of both passes [s].
+    decimate, decimate_states : int
+        Keep forces every ``decimate`` steps and states every ``decimate_states`` (0: none).
+    elastic : bool
+        Also track the elastic part K x of the bearing forces (17 % more work per step for SDE-20).
+
+    Returns
+    -------
+    TransientResult
+    """
+    if spec.driveline is None:
+        raise ConfigError(f"{spec.source or 'model'}: has no driveline section; a transient run needs one")
+    if wind is None:
+        raise ConfigError("a wind scenario is required")
+    t_end = float(wind.times_s[-1] if t_end_s is None else t_end_s)
+    if not (t_end > t0_s):
+        raise ConfigError(f"--t-end: must be after the start ({t0_s:g} s), got {t_end:g}")
+    tb = time.perf_counter()
+    simulate_driveline(spec, wind, dt_s, min(t0_s + 10 * dt_s, t_end), t0_s=t0_s)       # JIT warm-up
+    t_dl = time.perf_counter()
+    dl = simulate_driveline(spec, wind, dt_s, t_end, t0_s=t0_s)
+    driveline_s = time.perf_counter() - t_dl
+    model = model if model is not None else build_reduced(spec, method, dof)
+    disc = discretize(model, dt_s, float(dl.omega_rad_s.max()), float(dl.omega_rad_s.min()),
+                      grid_step_rad_s=grid_step_rad_s, elastic=elastic)
+    warm_up(disc)
+    build_s = time.perf_counter() - tb - driveline_s
+    run = run_shaft(disc, dl.omega_rad_s, dl.theta_rad, decimate=decimate, decimate_states=decimate_states)
+    nb2 = model.n_outputs
+    sel = slice(None, None, max(decimate, 1))
+    qsel = slice(None, None, decimate_states) if decimate_states else slice(0, 0)
+    timing = {"build_s": build_s, "driveline_s": driveline_s, "shaft_s": run.wall_s,
+              "wall_s": driveline_s + run.wall_s, "sim_s": t_end - t0_s, "table_bytes": disc.nbytes,
+              "grid_step_rad_s": disc.grid_step_rad_s}
+    return TransientResult(
+        method=model.method, dof=model.dof_count, dt_s=float(dt_s), t_s=dl.t_s[sel], omega_rad_s=dl.omega_rad_s[sel],
+        theta_rad=dl.theta_rad[sel], pitch_rad=dl.pitch_rad[sel], gen_torque_n_m=dl.gen_torque_n_m[sel],
+        power_w=dl.power_w[sel], wind_m_s=dl.wind_m_s[sel], forces_n=run.forces_n[:, :nb2],
+        peak_max_n=run.peak_max_n[:nb2], peak_min_n=run.peak_min_n[:nb2],
+        elastic_peak_max_n=run.peak_max_n[nb2:] if elastic else np.full(nb2, np.nan),
+        states_t_s=dl.t_s[qsel], states=run.states, bearing_labels=model.bearing_labels,
+        bearing_z_m=model.bearing_z_m, dof_labels=model.dof_labels, timing=timing)
