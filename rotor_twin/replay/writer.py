@@ -175,6 +175,30 @@ class BagWriter:
             self._dirty = True
             self._count += 1
 
+    def write_serialized(self, topic: str, schema_name: str, data: bytes, log_time_ns: int,
+                         publish_time_ns: int | None = None) -> None:
+        """Append one already CDR-serialised message (e.g. ``rclpy.serialization.serialize_message``).
+
+        The fast path for recording live ROS messages: no Python-side encoding.
+        """
+        full = normalize_type_name(schema_name)
+        with self._lock:
+            if self._closed:
+                raise BagError(f"bag {self.name} is closed; cannot write to {topic!r}")
+            entry = self._channels.get(topic)
+            if entry is None:
+                entry = self._register(topic, full)
+            channel_id, registered, _ = entry
+            if registered != full:
+                raise ValueError(f"topic {topic!r} was first written as {registered}, not {full}")
+            seq = self._sequence[topic] = self._sequence[topic] + 1
+            log_time_ns = int(log_time_ns)
+            self._writer.add_message(channel_id=channel_id, log_time=log_time_ns, data=bytes(data),
+                                     publish_time=log_time_ns if publish_time_ns is None else int(publish_time_ns),
+                                     sequence=seq)
+            self._dirty = True
+            self._count += 1
+
     @property
     def message_count(self) -> int:
         """Number of messages written so far."""

@@ -1,0 +1,40 @@
+# Parameters of twin_node (ros2 run rotor_twin twin_node --ros-args --params-file config/twin_node.yaml).
+# SI units (rad/s, N, m, s); rpm only where a name says so.  Generated from rotor_twin/twin/settings.py;
+# test/test_twin_settings.py checks that this file and the declared parameters agree.
+twin_node:
+  ros__parameters:
+    model_file: ""                                    # model file (YAML); empty: the packaged 10 MW model
+    method: sde                                       # shaft model: lumped, static, sde or cb
+    dof: 0                                            # DOF as the paper counts them (0: the model file's default)
+    dt_s: 0.0005                                      # integration step [s]
+    publish_rate_hz: 100.0                            # tick and publish rate [Hz]
+    mode: follow                                      # follow: shaft speed comes in on a topic; plant: the twin integrates the driveline itself and publishes the speed
+    controller: builtin                               # plant mode: builtin controllers, external commands, or external with fallback to builtin when commands go stale
+    command_timeout_s: 0.5                            # external commands older than this are stale [s]
+    shaft_speed_topic: shaft_speed                    # shaft speed, std_msgs/Float64 [rad/s]
+    wind_speed_topic: wind_speed                      # wind speed, std_msgs/Float64 [m/s]
+    generator_torque_cmd_topic: generator_torque_cmd  # plant mode: torque command [N m]
+    pitch_cmd_topic: pitch_cmd                        # plant mode: collective pitch command [rad]
+    bearing_forces_topic: bearing_forces              # prefix: WrenchStamped per bearing at <prefix>/<bearing>
+    bearing_peaks_topic: bearing_force_peaks          # prefix: moving-window peak |force| per bearing and axis, WrenchStamped at <prefix>/<bearing>
+    modal_states_topic: modal_states                  # Float64MultiArray, 2 x n: q then qdot
+    status_topic: twin/status                         # Float64MultiArray [sim_time_s, ticks, late_ticks, inputs_received] after every tick (replay_node's lock-step acknowledgement)
+    initial_speed_rpm: 0.0                            # plant mode: initial rotor speed [rpm]
+    wind_filter_time_constant_s: 5.0                  # plant mode: rotor-effective wind filter 1/(tau s + 1) [s] (the paper's 5 s)
+    max_speed_rpm: 25.7                               # speeds above this are rejected as absurd [rpm] (3 x rated)
+    speed_timeout_s: 0.5                              # no accepted speed for this long: STALE [s]
+    envelope_window_s: 1.0                            # moving window of the published peak forces [s]
+    diagnostics_rate_hz: 2.0                          # /diagnostics publish rate [Hz]
+    record_file: ""                                   # record the outputs to this MCAP file (empty: no recording)
+    record_flush_period_s: 0.5                        # recording: flush to disk at least this often [s]
+    cache_dir: ""                                     # cache of built models keyed by model-file content (empty: ~/.cache/rotor_twin/models; 'off': no cache)
+    alarm:
+      warn_force_n: [30000.0]                         # WARN limit per bearing [N] (one value: all bearings)
+      error_force_n: [40000.0]                        # ERROR limit per bearing [N] (one value: all)
+      hysteresis: 0.1                                 # a level clears below limit x (1 - hysteresis) [-]
+      on_delay_s: 0.2                                 # above a limit this long before the level rises [s]
+      off_delay_s: 1.0                                # below the clear level this long before it falls [s]
+    predict:
+      enabled: true                                   # forecast exceedances from the steady-state response and speed trend
+      horizon_s: 30.0                                 # look-ahead of the forecast [s]
+      trend_window_s: 2.0                             # speed-trend fit window [s]

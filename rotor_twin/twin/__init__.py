@@ -1,0 +1,1 @@
+"""The live twin without ROS: settings, the fixed-step core, model cache and health monitoring."""

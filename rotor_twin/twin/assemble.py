@@ -1,0 +1,60 @@
+"""Build everything a live twin needs from a model spec and its settings (once, at start-up)."""
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..analysis.harmonic import harmonic_response
+from ..config import ConfigError, ModelSpec
+from ..reduction import ReducedModel, build_reduced
+from ..units import RPM_TO_RAD_S
+from .cache import ModelCache
+from .core import TwinCore
+from .settings import TwinSettings
+
+__all__ = ["Twin", "assemble_twin", "forecast_table"]
+
+
+@dataclass
+class Twin:
+    """The assembled twin: model, core, health monitor and what start-up cost."""
+
+    spec: ModelSpec
+    model: ReducedModel
+    core: TwinCore
+    health: object
+    bearing_names: tuple
+    forecast_speeds_rad_s: np.ndarray
+    forecast_amplitude_n: np.ndarray
+    build_s: float
+    cache_note: str
+
+
+def forecast_table(model: ReducedModel, max_speed_rad_s, step_rpm=0.05):
+    """Steady-state bearing-force amplitude over speed: (speeds (s,), amplitude (s, m)) [rad/s, N]."""
+    speeds = np.arange(0.0, max_speed_rad_s + 1e-12, step_rpm * RPM_TO_RAD_S)
+    return speeds, harmonic_response(model, speeds).amplitude_n
+
+
+def assemble_twin(spec: ModelSpec, settings: TwinSettings, log=None) -> Twin:
+    """Model (from the cache when possible), forecast table, core and health monitor."""
+    from .health import TwinHealth
+    t0 = time.perf_counter()
+    if settings.mode == "plant" and spec.driveline is None:
+        raise ConfigError(f"{spec.source}: mode plant needs a driveline section in the model file")
+    cache = ModelCache(settings.cache_dir or None)
+    dof = settings.dof or None
+    max_speed = settings.max_speed_rpm * RPM_TO_RAD_S
+    model = cache.get_or_build(("model", spec.sha256, settings.method, dof),
+                               lambda: build_reduced(spec, settings.method, dof))
+    speeds, amp = cache.get_or_build(("forecast", spec.sha256, settings.method, dof, settings.max_speed_rpm),
+                                     lambda: forecast_table(model, max_speed))
+    core = TwinCore(model, settings.dt_s, max_speed, driveline=spec if settings.mode == "plant" else None,
+                    mode=settings.mode, wind_filter_time_constant_s=settings.wind_filter_time_constant_s,
+                    initial_speed_rad_s=settings.initial_speed_rpm * RPM_TO_RAD_S)
+    names = tuple(model.bearing_labels[2 * b].split(".")[0] for b in range(len(model.bearing_z_m)))
+    health = TwinHealth(settings, names, speeds, amp)
+    note = f"model cache: {cache.hits} hit(s), {cache.misses} build(s)" if cache.dir else "model cache off"
+    if log:
+        log(f"twin built in {time.perf_counter() - t0:.2f} s; {note}")
+    return Twin(spec, model, core, health, names, speeds, amp, time.perf_counter() - t0, note)

@@ -1,0 +1,194 @@
+"""Settings of the live twin: one table of parameters shared by the ROS node, its YAML file and tests.
+
+Each :class:`ParamDef` carries the name (dots group them: ``alarm.warn_force_n``), type, default,
+a description with units, and the allowed range or choices.  :func:`validate` turns a mapping of
+values into frozen :class:`TwinSettings`, raising ConfigError that names the parameter and its
+allowed range; the node uses the same table to declare ROS parameters with descriptors and to
+check changes in its parameter callback.
+"""
+from dataclasses import dataclass
+
+from ..config import ConfigError
+from ..config._checks import check_number
+
+__all__ = ["ParamDef", "PARAMS", "TwinSettings", "validate", "defaults", "load_params_yaml"]
+
+
+@dataclass(frozen=True)
+class ParamDef:
+    name: str
+    kind: str                  # 'double', 'int', 'bool', 'string', 'double_array'
+    default: object
+    description: str
+    lo: float | None = None
+    hi: float | None = None
+    choices: tuple = ()
+    read_only: bool = True     # needs a restart (model, step, mode, topics); False: may change live
+
+    @property
+    def attr(self):
+        return self.name.replace(".", "_")
+
+
+PARAMS = (
+    ParamDef("model_file", "string", "", "model file (YAML); empty: the packaged 10 MW model"),
+    ParamDef("method", "string", "sde", "shaft model: lumped, static, sde or cb", choices=("lumped", "static", "sde", "cb")),
+    ParamDef("dof", "int", 0, "DOF as the paper counts them (0: the model file's default)", 0, 2000),
+    ParamDef("dt_s", "double", 5e-4, "integration step [s]", 1e-5, 1e-2),
+    ParamDef("publish_rate_hz", "double", 100.0, "tick and publish rate [Hz]", 1.0, 1000.0),
+    ParamDef("mode", "string", "follow", "follow: shaft speed comes in on a topic; plant: the twin integrates the "
+             "driveline itself and publishes the speed", choices=("follow", "plant")),
+    ParamDef("controller", "string", "builtin", "plant mode: builtin controllers, external commands, or external with "
+             "fallback to builtin when commands go stale", choices=("builtin", "external", "external_with_fallback")),
+    ParamDef("command_timeout_s", "double", 0.5, "external commands older than this are stale [s]", 0.01, 60.0),
+    ParamDef("shaft_speed_topic", "string", "shaft_speed", "shaft speed, std_msgs/Float64 [rad/s]"),
+    ParamDef("wind_speed_topic", "string", "wind_speed", "wind speed, std_msgs/Float64 [m/s]"),
+    ParamDef("generator_torque_cmd_topic", "string", "generator_torque_cmd", "plant mode: torque command [N m]"),
+    ParamDef("pitch_cmd_topic", "string", "pitch_cmd", "plant mode: collective pitch command [rad]"),
+    ParamDef("bearing_forces_topic", "string", "bearing_forces", "prefix: WrenchStamped per bearing at <prefix>/<bearing>"),
+    ParamDef("bearing_peaks_topic", "string", "bearing_force_peaks",
+             "prefix: moving-window peak |force| per bearing and axis, WrenchStamped at <prefix>/<bearing>"),
+    ParamDef("modal_states_topic", "string", "modal_states", "Float64MultiArray, 2 x n: q then qdot"),
+    ParamDef("status_topic", "string", "twin/status", "Float64MultiArray [sim_time_s, ticks, late_ticks, "
+             "inputs_received] after every tick (replay_node's lock-step acknowledgement)"),
+    ParamDef("initial_speed_rpm", "double", 0.0, "plant mode: initial rotor speed [rpm]", 0.0, 100.0),
+    ParamDef("wind_filter_time_constant_s", "double", 5.0, "plant mode: rotor-effective wind filter 1/(tau s + 1) "
+             "[s] (the paper's 5 s)", 0.0, 600.0),
+    ParamDef("max_speed_rpm", "double", 25.7, "speeds above this are rejected as absurd [rpm] (3 x rated)", 0.1, 1000.0),
+    ParamDef("speed_timeout_s", "double", 0.5, "no accepted speed for this long: STALE [s]", 0.01, 3600.0),
+    ParamDef("envelope_window_s", "double", 1.0, "moving window of the published peak forces [s]", 0.01, 600.0),
+    ParamDef("alarm.warn_force_n", "double_array", [30000.0], "WARN limit per bearing [N] (one value: all bearings)",
+             0.0, 1e9, read_only=False),
+    ParamDef("alarm.error_force_n", "double_array", [40000.0], "ERROR limit per bearing [N] (one value: all)",
+             0.0, 1e9, read_only=False),
+    ParamDef("alarm.hysteresis", "double", 0.1, "a level clears below limit x (1 - hysteresis) [-]", 0.0, 0.9,
+             read_only=False),
+    ParamDef("alarm.on_delay_s", "double", 0.2, "above a limit this long before the level rises [s]", 0.0, 600.0,
+             read_only=False),
+    ParamDef("alarm.off_delay_s", "double", 1.0, "below the clear level this long before it falls [s]", 0.0, 600.0,
+             read_only=False),
+    ParamDef("predict.enabled", "bool", True, "forecast exceedances from the steady-state response and speed trend",
+             read_only=False),
+    ParamDef("predict.horizon_s", "double", 30.0, "look-ahead of the forecast [s]", 0.1, 3600.0, read_only=False),
+    ParamDef("predict.trend_window_s", "double", 2.0, "speed-trend fit window [s]", 0.05, 600.0, read_only=False),
+    ParamDef("diagnostics_rate_hz", "double", 2.0, "/diagnostics publish rate [Hz]", 0.1, 100.0),
+    ParamDef("record_file", "string", "", "record the outputs to this MCAP file (empty: no recording)"),
+    ParamDef("record_flush_period_s", "double", 0.5, "recording: flush to disk at least this often [s]", 0.01, 60.0),
+    ParamDef("cache_dir", "string", "", "cache of built models keyed by model-file content (empty: ~/.cache/"
+             "rotor_twin/models; 'off': no cache)"),
+)
+_BY_NAME = {p.name: p for p in PARAMS}
+
+
+@dataclass(frozen=True)
+class TwinSettings:
+    """Validated twin parameters; attribute names are the parameter names with dots as underscores."""
+
+    model_file: str
+    method: str
+    dof: int
+    dt_s: float
+    publish_rate_hz: float
+    mode: str
+    controller: str
+    command_timeout_s: float
+    shaft_speed_topic: str
+    wind_speed_topic: str
+    generator_torque_cmd_topic: str
+    pitch_cmd_topic: str
+    bearing_forces_topic: str
+    bearing_peaks_topic: str
+    modal_states_topic: str
+    status_topic: str
+    initial_speed_rpm: float
+    wind_filter_time_constant_s: float
+    max_speed_rpm: float
+    speed_timeout_s: float
+    envelope_window_s: float
+    alarm_warn_force_n: tuple
+    alarm_error_force_n: tuple
+    alarm_hysteresis: float
+    alarm_on_delay_s: float
+    alarm_off_delay_s: float
+    predict_enabled: bool
+    predict_horizon_s: float
+    predict_trend_window_s: float
+    diagnostics_rate_hz: float
+    record_file: str
+    record_flush_period_s: float
+    cache_dir: str
+
+    @property
+    def steps_per_tick(self):
+        """Integration steps per tick at the nominal rate (the loop integrates whatever is due)."""
+        return max(int(round(1.0 / (self.publish_rate_hz * self.dt_s))), 1)
+
+
+def _check(p: ParamDef, value):
+    where = f"parameter {p.name}"
+    if p.kind == "string":
+        if not isinstance(value, str):
+            raise ConfigError(f"{where}: expected a string, got {value!r}")
+        if p.choices and value not in p.choices:
+            raise ConfigError(f"{where}: {value!r} is not one of {', '.join(p.choices)}")
+        return value
+    if p.kind == "bool":
+        if not isinstance(value, bool):
+            raise ConfigError(f"{where}: expected true or false, got {value!r}")
+        return value
+    if p.kind == "double_array":
+        seq = [value] if isinstance(value, (int, float)) and not isinstance(value, bool) else list(value or ())
+        if not seq:
+            raise ConfigError(f"{where}: expected at least one number")
+        return tuple(check_number(v, f"{where}[{i}]", lo=p.lo, hi=p.hi) for i, v in enumerate(seq))
+    return check_number(value, where, lo=p.lo, hi=p.hi, integer=p.kind == "int")
+
+
+def defaults():
+    """{name: default} for every parameter."""
+    return {p.name: p.default for p in PARAMS}
+
+
+def validate(values=None, base: TwinSettings = None) -> TwinSettings:
+    """Settings from ``values`` (names as in :data:`PARAMS`) over ``base`` or the defaults.
+
+    Raises ConfigError naming the parameter and the allowed range, also for unknown names.
+    """
+    merged = {p.name: getattr(base, p.attr) for p in PARAMS} if base is not None else defaults()
+    for k, v in (values or {}).items():
+        if k not in _BY_NAME:
+            raise ConfigError(f"parameter {k}: unknown; known parameters: {', '.join(sorted(_BY_NAME))}")
+        merged[k] = v
+    checked = {p.attr: _check(p, merged[p.name]) for p in PARAMS}
+    s = TwinSettings(**checked)
+    for w, e in zip(s.alarm_warn_force_n, s.alarm_error_force_n):
+        if e < w:
+            raise ConfigError(f"parameter alarm.error_force_n: {e:g} N is below alarm.warn_force_n {w:g} N")
+    if s.dt_s * s.publish_rate_hz > 1.0 + 1e-9:
+        raise ConfigError(f"parameter dt_s: {s.dt_s:g} s is longer than one tick at publish_rate_hz "
+                          f"{s.publish_rate_hz:g} Hz; allowed dt_s <= {1.0 / s.publish_rate_hz:g} s")
+    return s
+
+
+def _flatten(d, prefix=""):
+    out = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(_flatten(v, key + "."))
+        else:
+            out[key] = v
+    return out
+
+
+def load_params_yaml(path, node_name="twin_node"):
+    """Flattened ``ros__parameters`` of ``node_name`` (or ``/**``) from a ROS 2 parameter file."""
+    from ..config import read_yaml
+    data, _ = read_yaml(path)
+    for key in (node_name, "/" + node_name, "/**"):
+        if isinstance(data, dict) and key in data:
+            params = data[key].get("ros__parameters", {}) if isinstance(data[key], dict) else {}
+            return _flatten(params)
+    raise ConfigError(f"{path}: no '{node_name}: ros__parameters:' section")
+
+
