@@ -32,7 +32,8 @@ class ParamDef:
 
 PARAMS = (
     ParamDef("model_file", "string", "", "model file (YAML); empty: the packaged 10 MW model"),
-    ParamDef("method", "string", "sde", "shaft model: lumped, static, sde or cb", choices=("lumped", "static", "sde", "cb")),
+    ParamDef("method", "string", "sde", "shaft model: lumped, static, sde or cb",
+             choices=("lumped", "static", "sde", "cb")),
     ParamDef("dof", "int", 0, "DOF as the paper counts them (0: the model file's default)", 0, 2000),
     ParamDef("dt_s", "double", 5e-4, "integration step [s]", 1e-5, 1e-2),
     ParamDef("publish_rate_hz", "double", 100.0, "tick and publish rate [Hz]", 1.0, 1000.0),
@@ -45,7 +46,8 @@ PARAMS = (
     ParamDef("wind_speed_topic", "string", "wind_speed", "wind speed, std_msgs/Float64 [m/s]"),
     ParamDef("generator_torque_cmd_topic", "string", "generator_torque_cmd", "plant mode: torque command [N m]"),
     ParamDef("pitch_cmd_topic", "string", "pitch_cmd", "plant mode: collective pitch command [rad]"),
-    ParamDef("bearing_forces_topic", "string", "bearing_forces", "prefix: WrenchStamped per bearing at <prefix>/<bearing>"),
+    ParamDef("bearing_forces_topic", "string", "bearing_forces",
+             "prefix: WrenchStamped per bearing at <prefix>/<bearing>"),
     ParamDef("bearing_peaks_topic", "string", "bearing_force_peaks",
              "prefix: moving-window peak |force| per bearing and axis, WrenchStamped at <prefix>/<bearing>"),
     ParamDef("modal_states_topic", "string", "modal_states", "Float64MultiArray, 2 x n: q then qdot"),
@@ -54,7 +56,8 @@ PARAMS = (
     ParamDef("initial_speed_rpm", "double", 0.0, "plant mode: initial rotor speed [rpm]", 0.0, 100.0),
     ParamDef("wind_filter_time_constant_s", "double", 5.0, "plant mode: rotor-effective wind filter 1/(tau s + 1) "
              "[s] (the paper's 5 s)", 0.0, 600.0),
-    ParamDef("max_speed_rpm", "double", 25.7, "speeds above this are rejected as absurd [rpm] (3 x rated)", 0.1, 1000.0),
+    ParamDef("max_speed_rpm", "double", 25.7, "speeds above this are rejected as absurd [rpm] (3 x rated)",
+             0.1, 1000.0),
     ParamDef("speed_timeout_s", "double", 0.5, "no accepted speed for this long: STALE [s]", 0.01, 3600.0),
     ParamDef("envelope_window_s", "double", 1.0, "moving window of the published peak forces [s]", 0.01, 600.0),
     ParamDef("alarm.warn_force_n", "double_array", [30000.0], "WARN limit per bearing [N] (one value: all bearings)",
