@@ -7,9 +7,13 @@
   (both ends, 10001 samples): piecewise linear through (t, V) = (0, 0), (30, 20), (60, 20),
   (90, 0), (100, 0).  Raw and unfiltered: the wind filter belongs to the turbine model.
 * ``/clock`` (rosgraph_msgs/msg/Clock) at the same instants, so a replay can drive sim time.
+* ``/shaft_speed`` (std_msgs/msg/Float64, [rad/s]) at the same instants: the driveline simulation of
+  the default model (``config/turbine_10mw.yaml``) under ``config/scenarios/paper_ramp.yaml`` (this
+  wind through its 5 s filter) at a 1 ms step, every 10th step, so the bag drives the twin in
+  follow mode (speed) as well as in plant mode (wind).
 
-Log times are scenario time (ns from t = 0), equal to the ``/clock`` stamps; ``/clock`` is
-written before ``/wind_speed`` at each instant.  Usage::
+Log times are scenario time (ns from t = 0), equal to the ``/clock`` stamps; at each instant
+``/clock`` is written first, then ``/wind_speed``, then ``/shaft_speed``.  Usage::
 
     python msg_examples/make_examples.py [--out DIR]
 """
@@ -21,14 +25,14 @@ import numpy as np
 
 try:
     from rotor_twin.replay import BagWriter
-    from rotor_twin.replay.schemas import CLOCK, FLOAT64
 except ImportError:   # run from a source checkout without the package installed
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
     from rotor_twin.replay import BagWriter
-    from rotor_twin.replay.schemas import CLOCK, FLOAT64
+from rotor_twin.replay.schemas import CLOCK, FLOAT64
 
 __all__ = ["WIND_KNOTS_T_S", "WIND_KNOTS_V_M_S", "RATE_HZ", "DURATION_S", "N_SAMPLES", "wind_speed_m_s",
-           "sample_times_ns", "write_wind_speed", "write_clock", "write_shaft_speed", "make_paper_wind", "main"]
+           "SIM_DT_S", "sample_times_ns", "driveline_shaft_speed_rad_s", "write_wind_speed", "write_clock",
+           "write_shaft_speed", "make_paper_wind", "main"]
 
 HERE = Path(__file__).resolve().parent
 WIND_KNOTS_T_S = (0.0, 30.0, 60.0, 90.0, 100.0)
@@ -36,6 +40,7 @@ WIND_KNOTS_V_M_S = (0.0, 20.0, 20.0, 0.0, 0.0)
 RATE_HZ = 100
 DURATION_S = 100
 N_SAMPLES = RATE_HZ * DURATION_S + 1   # 10001: rate x duration intervals, both ends included
+SIM_DT_S = 1e-3                        # driveline step; the bag takes every (1 / RATE_HZ) / SIM_DT_S = 10th
 
 
 def wind_speed_m_s(t_s):
@@ -46,6 +51,36 @@ def wind_speed_m_s(t_s):
 def sample_times_ns(rate_hz=RATE_HZ, duration_s=DURATION_S):
     """Sample instants [ns], int64 array of shape (rate_hz * duration_s + 1,), exact integers."""
     return np.arange(rate_hz * duration_s + 1, dtype=np.int64) * (1_000_000_000 // rate_hz)
+
+
+def driveline_shaft_speed_rad_s(t_s):
+    """Shaft speed [rad/s] of the default model's driveline in the paper's scenario, at ``t_s`` [s].
+
+    Runs ``simulate_driveline`` of ``config/turbine_10mw.yaml`` under
+    ``config/scenarios/paper_ramp.yaml`` (the wind of :func:`wind_speed_m_s`, filtered 1/(5 s + 1))
+    from rest, with a ``SIM_DT_S`` step to 100 s, and takes every 10th step.
+
+    Parameters
+    ----------
+    t_s : ndarray, shape (N_SAMPLES,)
+        The bag's sample instants [s]; must be 0, 0.01, ..., 100 (checked).
+
+    Returns
+    -------
+    ndarray of float64, shape (N_SAMPLES,)
+    """
+    from rotor_twin.config import load_model
+    from rotor_twin.driveline import load_wind_scenario, simulate_driveline
+    from rotor_twin.resources import config_path
+
+    _, wind = load_wind_scenario(config_path("scenarios/paper_ramp.yaml"))
+    run = simulate_driveline(load_model(config_path("turbine_10mw.yaml")), wind, SIM_DT_S, float(DURATION_S))
+    step = round(1.0 / (RATE_HZ * SIM_DT_S))
+    t_run, omega = run.t_s[::step], run.omega_rad_s[::step]
+    if t_run.shape != np.shape(t_s) or not np.allclose(t_run, t_s, rtol=0.0, atol=1e-9):
+        raise ValueError(f"driveline samples ({t_run.size}, step {step}) do not fall on the bag's {np.size(t_s)} "
+                         "sample instants")
+    return np.array(omega, dtype=float)
 
 
 def write_wind_speed(bag, t_ns, v_m_s):
@@ -61,22 +96,21 @@ def write_clock(bag, t_ns):
 def write_shaft_speed(bag, t_ns, omega_rad_s):
     """Write one ``/shaft_speed`` sample: log time ``t_ns`` [ns], shaft speed ``omega_rad_s`` [rad/s].
 
-    The hook for the driveline simulation: :func:`make_paper_wind` calls it when given
-    ``shaft_speed=`` (to be fed from ``rotor_twin.driveline`` once it can run this scenario).
+    :func:`make_paper_wind` calls it at every instant unless given ``shaft_speed=None``.
     """
     bag.write("/shaft_speed", FLOAT64, {"data": float(omega_rad_s)}, log_time_ns=t_ns)
 
 
-def make_paper_wind(path, shaft_speed=None):
+def make_paper_wind(path, shaft_speed=driveline_shaft_speed_rad_s):
     """Write the paper's wind scenario bag.
 
     Parameters
     ----------
     path : str or Path
         Output ``.mcap`` file (overwritten).
-    shaft_speed : callable, optional
-        ``shaft_speed(t_s) -> omega_rad_s``, arrays of shape (N_SAMPLES,): adds ``/shaft_speed``.
-        TODO(lead): feed it from the driveline simulation of this wind input when that API exists.
+    shaft_speed : callable or None
+        ``shaft_speed(t_s) -> omega_rad_s``, arrays of shape (N_SAMPLES,), written as
+        ``/shaft_speed``; default :func:`driveline_shaft_speed_rad_s`; None: no ``/shaft_speed``.
 
     Returns
     -------

@@ -22,6 +22,7 @@ from rotor_twin.replay import BagReader, BagWriter, read_float64_series
 from rotor_twin.ros.yaml_msg import MessageFieldError, load_yaml_message, message_from_yaml
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "msg_examples"
+CONFIG = EXAMPLES.parent / "config"
 YAML_FILES = sorted(EXAMPLES.glob("*.yaml"))
 EXPECTED_TYPES = {
     "wind_speed": "std_msgs/msg/Float64", "shaft_speed": "std_msgs/msg/Float64",
@@ -125,8 +126,9 @@ def test_paper_wind_bag_holds_the_scenario():
     path = EXAMPLES / "paper_wind.mcap"
     assert path.stat().st_size < 1_000_000
     with BagReader(path) as bag:
-        assert bag.topics() == {"/wind_speed": "std_msgs/msg/Float64", "/clock": "rosgraph_msgs/msg/Clock"}
-        assert bag.message_counts() == {"/wind_speed": 10001, "/clock": 10001}
+        assert bag.topics() == {"/wind_speed": "std_msgs/msg/Float64", "/clock": "rosgraph_msgs/msg/Clock",
+                                "/shaft_speed": "std_msgs/msg/Float64"}
+        assert bag.message_counts() == {"/wind_speed": 10001, "/clock": 10001, "/shaft_speed": 10001}
         assert (bag.start_ns, bag.end_ns) == (0, 100_000_000_000)
         clock = [(m.log_time_ns, m.message.clock.sec * 10**9 + m.message.clock.nanosec) for m in bag.messages("/clock")]
     assert all(log == stamp for log, stamp in clock)
@@ -142,7 +144,28 @@ def test_paper_wind_bag_is_what_make_examples_writes(tmp_path):
     assert make.main(["--out", str(tmp_path)]) == 0
     with BagReader(EXAMPLES / "paper_wind.mcap") as old, BagReader(tmp_path / "paper_wind.mcap") as new:
         assert old.topics() == new.topics()
-        assert list(old.raw_messages()) == list(new.raw_messages())
+        exact = ["/clock", "/wind_speed"]
+        assert list(old.raw_messages(exact)) == list(new.raw_messages(exact))
+        # the simulated speed may differ in the last bits with another libm or without numba
+        (t_old, w_old), (t_new, w_new) = old.float64_series("/shaft_speed"), new.float64_series("/shaft_speed")
+    np.testing.assert_array_equal(t_old, t_new)
+    np.testing.assert_allclose(w_old, w_new, rtol=1e-9, atol=1e-12)
+
+
+def test_paper_wind_shaft_speed_is_the_driveline_run():
+    """/shaft_speed peaks where a fresh driveline run of the default model peaks."""
+    from rotor_twin.config import load_model
+    from rotor_twin.driveline import load_wind_scenario, simulate_driveline
+    _, wind = load_wind_scenario(CONFIG / "scenarios" / "paper_ramp.yaml")
+    run = simulate_driveline(load_model(CONFIG / "turbine_10mw.yaml"), wind, 1e-3, 100.0)
+    t_s, omega = read_float64_series(EXAMPLES / "paper_wind.mcap", "/shaft_speed")
+    k_run, k_bag = int(np.argmax(run.omega_rad_s)), int(np.argmax(omega))
+    # 100 Hz samples of a smooth peak: within 1e-5 of the 1 kHz run's maximum, and 10 ms of its time
+    assert omega[k_bag] <= run.omega_rad_s[k_run] + 1e-12
+    assert omega[k_bag] == pytest.approx(run.omega_rad_s[k_run], rel=1e-5)
+    assert abs(t_s[k_bag] - run.t_s[k_run]) <= 0.01
+    np.testing.assert_allclose(omega, run.omega_rad_s[::10], rtol=1e-9, atol=1e-12)
+    assert omega[0] == 0.0 and np.all(omega >= 0.0)
 
 
 def test_shaft_speed_hook_adds_a_topic(tmp_path):
