@@ -1,0 +1,338 @@
+"""``replay_node``: replay an MCAP bag (rosbag2 layout) onto ROS 2 topics, in real time or in lock-step.
+
+The bag's CDR bytes are published as they are, under the bag's topic names (ROS remapping
+applies: ``-r /wind_speed:=/other``), each publisher created with the message class named by the
+bag's schema.  ``/clock`` (rosgraph_msgs/Clock) carries the bag's log time at every message time,
+after that time's data messages.
+
+Timing:
+
+* ``rate > 0``: the message logged at t is published at wall time start + (t - t_0) / rate.
+* ``rate == 0``, lock-step: for each log time t, publish its data messages, then /clock(t), then
+  wait until the twin reports on ``lockstep_status_topic`` (std_msgs/Float64MultiArray,
+  ``data[0]`` = its integrated sim time [s], ``layout.dim[0].label`` = ``"sim_time_s,..."``) a
+  sim time >= t - 1 ns.  While waiting, /clock(t) is re-sent every 0.5 s (the twin's TimeSource
+  subscribes best-effort); after ``lockstep_timeout_s`` a warning is logged (once) and the replay
+  moves on.  A 100 s bag then runs as fast as the twin integrates, and deterministically.
+
+Every problem with the bag or the parameters prints one line ``replay_node: error: ...`` on
+stderr and exits with status 2.  Usage::
+
+    replay_node --ros-args -p bag:=run.mcap -p rate:=0.0 -p topics:="[/wind_speed]"
+"""
+import sys
+import threading
+import time
+
+import rclpy
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+from rclpy.duration import Duration
+from rclpy.exceptions import InvalidParameterTypeException, ParameterException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from ..replay.playback import CLOCK_TOPIC, AckTracker, Pacer, describe_plan, open_plan
+from ..replay.reader import BagError
+from ..resources import example_path
+from .yaml_msg import MessageFieldError, message_class
+
+__all__ = ["PARAMS", "DATA_QOS", "CLOCK_QOS", "STATUS_QOS", "ReplayNode", "ReplayError", "main"]
+
+DATA_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.VOLATILE)
+"""Reliable: matches rclpy's and rclcpp's TimeSource (best effort, depth 1) and reliable readers alike."""
+STATUS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.BEST_EFFORT,
+                        durability=DurabilityPolicy.VOLATILE)
+"""Best effort: matches the twin's status publisher whichever reliability it offers."""
+
+DISCOVERY_GRACE_S = 1.0     # topics nobody subscribes to yet: wait this long for discovery
+CLOCK_RESEND_S = 0.5        # lock-step: re-send /clock(t) this often while waiting for the ack
+_BIG = 1e9
+
+
+def _range(lo, hi):
+    return [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
+
+
+# name, default (None: string array), description, (lo, hi) for doubles
+PARAMS = (
+    ("bag", "", "MCAP bag to replay (rosbag2 layout); default: the packaged msg_examples/paper_wind.mcap", None),
+    ("rate", 1.0, "speed-up: 1 = recorded timing, 10 = ten times faster; 0 = lock-step with the twin", (0.0, 1e6)),
+    ("topics", None, "topics to replay (string array); empty: every topic of the bag except /clock", None),
+    ("loop", False, "start again at the end of the bag (the clock jumps back)", None),
+    ("publish_clock", True, "publish /clock (rosgraph_msgs/Clock) with the bag's log time at every message time",
+     None),
+    ("start_offset_s", 0.0, "skip messages logged earlier than this after the bag's first message [s]", (0.0, _BIG)),
+    ("duration_s", 0.0, "replay this much bag time from the offset, both ends included [s]; 0: to the end",
+     (0.0, _BIG)),
+    ("recover", False, "replay what can be read from a truncated or damaged bag instead of refusing it", None),
+    ("lockstep_status_topic", "/twin/status", "lock-step: the twin's Float64MultiArray status, data[0] = sim "
+     "time [s]", None),
+    ("lockstep_timeout_s", 10.0, "lock-step: give up waiting for one acknowledgement after this long [s]",
+     (1e-3, _BIG)),
+    ("wait_for_subscribers_s", 10.0, "before starting, wait up to this long until every replayed topic with a "
+     "subscriber is matched (lock-step: and the status publisher is seen) [s]; 0: start at once", (0.0, 3600.0)),
+)
+
+
+class ReplayError(ValueError):
+    """A setting or the bag prevents the replay; the text is one line for the user."""
+
+
+def _ros_time(t_ns):
+    from builtin_interfaces.msg import Time
+    return Time(sec=t_ns // 1_000_000_000, nanosec=t_ns % 1_000_000_000)
+
+
+class ReplayNode(Node):
+    """Declares the parameters, checks the bag and creates the publishers; :meth:`run` replays it.
+
+    Raises
+    ------
+    ReplayError
+        From the constructor, before anything is published or logged.
+    """
+
+    def __init__(self, **kwargs):
+        super().__init__("replay_node", **kwargs)
+        self.settings = self._declare_parameters()
+        s = self.settings
+        if s["rate"] == 0.0 and not s["publish_clock"]:
+            raise ReplayError("rate 0 (lock-step) needs publish_clock true: the twin steps on /clock")
+        if s["publish_clock"] and CLOCK_TOPIC in s["topics"]:
+            raise ReplayError(f"topics: {CLOCK_TOPIC} is published from the bag's log time while publish_clock is "
+                              f"true; drop it from topics, or set publish_clock false to replay the bag's own")
+        try:
+            self.plan = open_plan(s["bag"], s["topics"], start_offset_s=s["start_offset_s"],
+                                  duration_s=s["duration_s"], recover=s["recover"])
+        except BagError as exc:
+            raise ReplayError(str(exc)) from None
+        self._publishers_by_topic = {}
+        for topic, type_name in self.plan.topics.items():
+            try:
+                cls = message_class(type_name)
+            except MessageFieldError as exc:
+                raise ReplayError(f"topic {topic!r} in {self.plan.path}: {exc}") from None
+            self._publishers_by_topic[topic] = self.create_publisher(cls, topic, DATA_QOS)
+        self._clock_pub = None
+        if s["publish_clock"]:
+            from rosgraph_msgs.msg import Clock
+            self._clock_cls = Clock
+            self._clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
+        self.acks = AckTracker()
+        self._status_sub = None
+        self._label_checked = False
+        if s["rate"] == 0.0:
+            from std_msgs.msg import Float64MultiArray
+            self._status_sub = self.create_subscription(Float64MultiArray, s["lockstep_status_topic"],
+                                                        self._on_status, STATUS_QOS)
+
+    # ------------------------------------------------------------------ parameters
+    def _declare_parameters(self):
+        values = {}
+        for name, default, description, bounds in PARAMS:
+            descriptor = ParameterDescriptor(description=description, read_only=True)
+            if bounds is not None:
+                descriptor.floating_point_range = _range(*bounds)
+            if name == "bag":
+                default = str(example_path("paper_wind.mcap"))
+            value = Parameter.Type.STRING_ARRAY if default is None else default
+            try:
+                values[name] = self.declare_parameter(name, value, descriptor).value
+            except InvalidParameterTypeException as exc:
+                expected = {bool: "true or false", float: "a number with a decimal point (e.g. 2.0)",
+                            str: "a string", type(None): "a list of strings, e.g. [/wind_speed]"}[type(default)]
+                raise ReplayError(f"parameter {name!r}: expected {expected} ({exc.args[0] if exc.args else exc})"
+                                  ) from None
+            except ParameterException as exc:
+                raise ReplayError(f"parameter {name!r}: {' '.join(str(exc).split())}") from None
+        values["topics"] = list(values["topics"] or [])
+        return values
+
+    # ------------------------------------------------------------------ lock-step
+    def _on_status(self, msg):
+        if not msg.data:
+            return
+        if not self._label_checked:
+            self._label_checked = True
+            label = msg.layout.dim[0].label if msg.layout.dim else ""
+            if label and label.split(",")[0].strip() != "sim_time_s":
+                self.get_logger().warning(f"{self._status_sub.topic_name}: layout label {label!r} does not start "
+                                          "with 'sim_time_s'; taking data[0] as the sim time anyway")
+        self.acks.update(msg.data[0])
+
+    def _publish_clock(self, t_ns):
+        self._clock_pub.publish(self._clock_cls(clock=_ros_time(t_ns)))
+
+    # ------------------------------------------------------------------ discovery
+    def wait_for_peers(self):
+        """Wait (``wait_for_subscribers_s`` at most) until every subscriber seen is matched.
+
+        Topics nobody subscribes to are waited for only ``DISCOVERY_GRACE_S``.  Returns the list
+        of what was still missing at the deadline (empty when everything matched).
+        """
+        wait_s = self.settings["wait_for_subscribers_s"]
+        if wait_s <= 0.0:
+            return []
+        pubs = list(self._publishers_by_topic.values()) + ([self._clock_pub] if self._clock_pub else [])
+        start = time.monotonic()
+        announced = False
+        while True:
+            missing, unseen = [], []
+            for pub in pubs:
+                seen = self.count_subscribers(pub.topic_name)
+                if pub.get_subscription_count() < seen:
+                    missing.append(f"{pub.topic_name} ({pub.get_subscription_count()} of {seen} subscribers matched)")
+                elif seen == 0:
+                    unseen.append(pub.topic_name)
+            if self._status_sub is not None and not (self.count_publishers(self._status_sub.topic_name) > 0
+                                                     and self._status_sub.get_publisher_count() > 0):
+                missing.append(f"a publisher on {self._status_sub.topic_name}")
+            elapsed = time.monotonic() - start
+            if not missing and (not unseen or elapsed >= min(wait_s, DISCOVERY_GRACE_S)):
+                return []
+            if elapsed >= wait_s or not self.context.ok():
+                return missing
+            if not announced and elapsed >= DISCOVERY_GRACE_S and missing:
+                announced = True
+                self.get_logger().info(f"waiting up to {wait_s:g} s for {', '.join(missing)}")
+            time.sleep(0.01)
+
+    # ------------------------------------------------------------------ replay
+    def _sleep(self, seconds):
+        """Sleep to an absolute deadline in slices of at most 0.1 s, stopping on shutdown."""
+        end = time.monotonic() + seconds
+        while (left := end - time.monotonic()) > 0.0:
+            if not self.context.ok():
+                raise ExternalShutdownException()
+            time.sleep(min(left, 0.1))
+
+    def run(self):
+        """Replay the plan (forever with ``loop``); returns a dict of what was done."""
+        s, plan, log = self.settings, self.plan, self.get_logger()
+        lockstep = s["rate"] == 0.0
+        pacer = None if lockstep else Pacer(s["rate"], sleep=self._sleep)
+        status = self._status_sub.topic_name if lockstep else ""
+        if plan.recovery_note:
+            log.warning(plan.recovery_note)
+        log.info(f"replaying {describe_plan(plan)}; "
+                 + (f"lock-step on {status}" if lockstep else f"rate {s['rate']:g}x")
+                 + (", looping" if s["loop"] else "") + ("" if self._clock_pub else ", no /clock"))
+        stats = {"messages": 0, "clocks": 0, "passes": 0, "timeouts": 0, "wall_s": 0.0, "bag_s": 0.0}
+        wall0 = time.monotonic()
+        try:
+            while True:
+                if pacer is not None:
+                    pacer.start(plan.start_ns)
+                self.acks.reset()
+                for t_ns, group in plan.groups():
+                    if pacer is not None:
+                        pacer.wait(t_ns)
+                    for message in group:
+                        self._publishers_by_topic[message.topic].publish(message.data)
+                    stats["messages"] += len(group)
+                    if self._clock_pub is not None:
+                        self._publish_clock(t_ns)
+                        stats["clocks"] += 1
+                    if lockstep and not self.acks.wait_for(t_ns * 1e-9, s["lockstep_timeout_s"],
+                                                           poke=lambda t=t_ns: self._publish_clock(t),
+                                                           poke_period_s=CLOCK_RESEND_S, alive=self.context.ok):
+                        if not self.context.ok():
+                            raise ExternalShutdownException()
+                        if stats["timeouts"] == 0:
+                            log.warning(f"lock-step: no acknowledgement of t = {t_ns * 1e-9:.6f} s on {status} "
+                                        f"within {s['lockstep_timeout_s']:g} s (last reported: {self.acks.latest_s});"
+                                        " continuing (warned once)")
+                        stats["timeouts"] += 1
+                stats["passes"] += 1
+                stats["bag_s"] += plan.duration_s
+                if not s["loop"]:
+                    break
+        except (KeyboardInterrupt, ExternalShutdownException):
+            stats["interrupted"] = True
+        stats["wall_s"] = time.monotonic() - wall0
+        self._flush()
+        speed = stats["bag_s"] / stats["wall_s"] if stats["wall_s"] > 0 else float("inf")
+        late = (f", {pacer.late_count} released > 1 ms late (max {pacer.max_lateness_s * 1e3:.1f} ms)"
+                if pacer is not None else f", {stats['timeouts']} ack timeouts")
+        log.info(f"{'interrupted: ' if stats.get('interrupted') else ''}published {stats['messages']} messages "
+                 f"and {stats['clocks']} clocks in {stats['wall_s']:.3f} s wall: {speed:.2f}x real time{late}")
+        return stats
+
+
+    def _flush(self):
+        """Give reliable subscribers up to 1 s to acknowledge the last messages before the process exits."""
+        if not self.context.ok():
+            return
+        for pub in list(self._publishers_by_topic.values()) + ([self._clock_pub] if self._clock_pub else []):
+            pub.wait_for_all_acked(Duration(seconds=1.0))
+
+
+def _usage():
+    lines = ["usage: replay_node [--ros-args -p NAME:=VALUE ... -r FROM:=TO ...]", "", __doc__.split("\n")[0],
+             "", "parameters:"]
+    for name, default, description, _ in PARAMS:
+        shown = "[]" if default is None else ("<packaged paper_wind.mcap>" if name == "bag" else repr(default))
+        lines.append(f"  {name} (default {shown}): {description}")
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    """Entry point of ``replay_node``; returns the exit status (0 done, 2 error)."""
+    argv = list(sys.argv if argv is None else argv)
+    extra = rclpy.utilities.remove_ros_args(argv)[1:]
+    if extra in (["-h"], ["--help"]):
+        print(_usage())
+        return 0
+    if extra:
+        print(f"replay_node: error: unexpected argument {extra[0]!r}; set parameters with "
+              "--ros-args -p name:=value (see --help)", file=sys.stderr)
+        return 2
+    rclpy.init(args=argv)
+    node = executor = thread = None
+    try:
+        try:
+            node = ReplayNode()
+        except ReplayError as exc:
+            print(f"replay_node: error: {exc}", file=sys.stderr)
+            return 2
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        thread = threading.Thread(target=_spin, args=(executor,), name="replay_node-spin", daemon=True)
+        thread.start()
+        missing = node.wait_for_peers()
+        if missing:
+            status = node._status_sub.topic_name if node._status_sub is not None else None
+            if status is not None and f"a publisher on {status}" in missing:
+                print(f"replay_node: error: lock-step (rate 0): no publisher on {status} after "
+                      f"{node.settings['wait_for_subscribers_s']:g} s; start the twin first, or replay with "
+                      "rate > 0", file=sys.stderr)
+                return 2
+            node.get_logger().warning(f"starting without {', '.join(missing)}")
+        node.run()
+        return 0
+    except KeyboardInterrupt:
+        return 0
+    finally:
+        if executor is not None:
+            executor.shutdown(timeout_sec=1.0)
+        if thread is not None:
+            thread.join(timeout=2.0)
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def _spin(executor):
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+
+
+if __name__ == "__main__":
+    sys.exit(main())
