@@ -1,0 +1,18 @@
+"""Condition monitoring behind the twin node's /diagnostics, free of ROS.
+
+Each component takes the time as an argument (seconds, float, sim or wall as documented) and
+returns results with ``level`` (OK, WARN, ERROR, STALE as in diagnostic_msgs/DiagnosticStatus),
+``message`` (one line) and ``values`` (dict of str to str), which the ROS adapter copies into
+DiagnosticStatus messages.
+
+- :mod:`.levels`: the levels, :class:`Status` and number formatting;
+- :mod:`.envelope`: moving-window peak of |force| per channel;
+- :mod:`.exceedance`: warn/error alarm per bearing axis, with hysteresis and on/off delays;
+- :mod:`.predictive`: speed trend and the look-ahead exceedance forecast;
+- :mod:`.inputs`: range checks, hold-last-good and staleness of the inputs and the sim clock;
+- :mod:`.loop`: rate, late ticks, work time and sim-time lag of the twin loop.
+"""
+from .envelope import PeakEnvelope
+from .levels import ERROR, OK, STALE, WARN, Status, level_name, worst
+
+__all__ = ["OK", "WARN", "ERROR", "STALE", "Status", "level_name", "worst", "PeakEnvelope"]
