@@ -13,6 +13,7 @@ DiagnosticStatus messages.
 - :mod:`.loop`: rate, late ticks, work time and sim-time lag of the twin loop.
 """
 from .envelope import PeakEnvelope
+from .exceedance import ChannelAlarm, ExceedanceAlarm, ExceedanceSettings
 from .levels import ERROR, OK, STALE, WARN, Status, level_name, worst
 
-__all__ = ["OK", "WARN", "ERROR", "STALE", "Status", "level_name", "worst", "PeakEnvelope"]
+__all__ = ["OK", "WARN", "ERROR", "STALE", "Status", "level_name", "worst", "PeakEnvelope", "ExceedanceSettings", "ChannelAlarm", "ExceedanceAlarm"]
