@@ -15,5 +15,6 @@ DiagnosticStatus messages.
 from .envelope import PeakEnvelope
 from .exceedance import ChannelAlarm, ExceedanceAlarm, ExceedanceSettings
 from .levels import ERROR, OK, STALE, WARN, Status, level_name, worst
+from .predictive import ExceedanceForecast, Forecast, SpeedTrend
 
-__all__ = ["OK", "WARN", "ERROR", "STALE", "Status", "level_name", "worst", "PeakEnvelope", "ExceedanceSettings", "ChannelAlarm", "ExceedanceAlarm"]
+__all__ = ["OK", "WARN", "ERROR", "STALE", "Status", "level_name", "worst", "PeakEnvelope", "ExceedanceSettings", "ChannelAlarm", "ExceedanceAlarm", "SpeedTrend", "Forecast", "ExceedanceForecast"]
