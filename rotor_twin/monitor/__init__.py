@@ -14,7 +14,21 @@ DiagnosticStatus messages.
 """
 from .envelope import PeakEnvelope
 from .exceedance import ChannelAlarm, ExceedanceAlarm, ExceedanceSettings
+from .inputs import (
+    ClockInput,
+    ScalarInput,
+    ScalarInputSpec,
+    SpeedInput,
+    Verdict,
+    pitch_command_input,
+    torque_command_input,
+    wind_input,
+)
 from .levels import ERROR, OK, STALE, WARN, Status, level_name, worst
+from .loop import LoopHealth, LoopHealthSpec
 from .predictive import ExceedanceForecast, Forecast, SpeedTrend
 
-__all__ = ["OK", "WARN", "ERROR", "STALE", "Status", "level_name", "worst", "PeakEnvelope", "ExceedanceSettings", "ChannelAlarm", "ExceedanceAlarm", "SpeedTrend", "Forecast", "ExceedanceForecast"]
+__all__ = ["OK", "WARN", "ERROR", "STALE", "Status", "level_name", "worst", "PeakEnvelope", "ExceedanceSettings",
+           "ChannelAlarm", "ExceedanceAlarm", "SpeedTrend", "Forecast", "ExceedanceForecast", "Verdict",
+           "ScalarInputSpec", "ScalarInput", "SpeedInput", "ClockInput", "wind_input", "torque_command_input",
+           "pitch_command_input", "LoopHealth", "LoopHealthSpec"]
