@@ -5,11 +5,18 @@
 client libraries are not in ``install_requires``: a ROS 2 installation (apt, Jazzy or Kilted)
 provides them, and on a machine without ROS the ``ros`` extra pulls the PyPI wheels.
 """
+import os
 from glob import glob
 
 from setuptools import find_packages, setup
 
 PACKAGE = "rotor_twin"
+
+
+def _files(pattern):
+    """Regular files matching ``pattern`` (relative to this directory), sorted: data_files takes no directories."""
+    return sorted(p for p in glob(pattern) if os.path.isfile(p))
+
 
 ROS_WHEELS = [
     "ros-rclpy",
@@ -28,9 +35,9 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),
-        ("share/" + PACKAGE + "/config", glob("config/*.yaml")),
-        ("share/" + PACKAGE + "/config/scenarios", glob("config/scenarios/*")),
-        ("share/" + PACKAGE + "/msg_examples", glob("msg_examples/*.*")),
+        ("share/" + PACKAGE + "/config", _files("config/*.yaml")),
+        ("share/" + PACKAGE + "/config/scenarios", _files("config/scenarios/*")),
+        ("share/" + PACKAGE + "/msg_examples", _files("msg_examples/*.*")),
     ],
     python_requires=">=3.10",
     install_requires=["numpy>=1.24", "scipy>=1.10", "PyYAML>=6", "mcap>=1.1", "mcap-ros2-support>=0.5",
@@ -45,7 +52,6 @@ setup(
     maintainer_email="dev@rotor-twin.org",
     description="Real-time digital twin of wind-turbine drive-shaft bending vibration (SDE reduction, ROS 2 nodes)",
     license="Apache-2.0",
-    tests_require=["pytest"],
     entry_points={
         "console_scripts": [
             "rotor-twin = rotor_twin.entry:cli",
