@@ -13,7 +13,6 @@ import threading
 import time
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
-from pathlib import Path
 
 from .reader import BagError, BagReader, RawMessage
 
@@ -267,6 +266,5 @@ class AckTracker:
 
 def describe_plan(plan: ReplayPlan) -> str:
     """One line for the log: bag, topics with counts, time span."""
-    name = Path(plan.path).name
-    return (f"{name}: {', '.join(plan.topics)}, {plan.message_count} messages at {plan.group_count} times, "
+    return (f"{plan.path}: {', '.join(plan.topics)}, {plan.message_count} messages at {plan.group_count} times, "
             f"{plan.duration_s:.3f} s from {(plan.start_ns - plan.bag_start_ns) * 1e-9:g} s")
