@@ -38,3 +38,13 @@ def controller_node():
     _single_thread_blas()
     from .ros.controller_node import main
     sys.exit(main())
+
+
+_COMMANDS = {"rotor-twin": cli, "twin_node": twin_node, "replay_node": replay_node, "controller_node": controller_node}
+
+if __name__ == "__main__":
+    # python -m rotor_twin.entry twin_node --ros-args ...  (what the demo and the tests start)
+    name = sys.argv.pop(1) if len(sys.argv) > 1 else ""
+    if name not in _COMMANDS:
+        sys.exit(f"usage: python -m rotor_twin.entry {{{','.join(_COMMANDS)}}} [args]")
+    _COMMANDS[name]()

@@ -36,7 +36,7 @@ def forecast_table(model: ReducedModel, max_speed_rad_s, step_rpm=0.05):
     return speeds, harmonic_response(model, speeds).amplitude_n
 
 
-def assemble_twin(spec: ModelSpec, settings: TwinSettings, log=None) -> Twin:
+def assemble_twin(spec: ModelSpec, settings: TwinSettings, log=None, sim_time=False) -> Twin:
     """Model (from the cache when possible), forecast table, core and health monitor."""
     from .health import TwinHealth
     t0 = time.perf_counter()
@@ -53,7 +53,7 @@ def assemble_twin(spec: ModelSpec, settings: TwinSettings, log=None) -> Twin:
                     mode=settings.mode, wind_filter_time_constant_s=settings.wind_filter_time_constant_s,
                     initial_speed_rad_s=settings.initial_speed_rpm * RPM_TO_RAD_S)
     names = tuple(model.bearing_labels[2 * b].split(".")[0] for b in range(len(model.bearing_z_m)))
-    health = TwinHealth(settings, names, speeds, amp)
+    health = TwinHealth(settings, names, speeds, amp, sim_time=sim_time)
     note = f"model cache: {cache.hits} hit(s), {cache.misses} build(s)" if cache.dir else "model cache off"
     if log:
         log(f"twin built in {time.perf_counter() - t0:.2f} s; {note}")

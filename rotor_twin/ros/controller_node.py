@@ -1,0 +1,93 @@
+"""controller_node: the built-in turbine controllers as a separate node (controller in the loop).
+
+Subscribes ``shaft_speed`` [rad/s] (published by twin_node in plant mode) and ``wind_speed``
+[m/s]; on every speed message it advances the generator-torque and pitch controllers by the
+time since the previous one (node clock: wall or /clock) and publishes ``generator_torque_cmd``
+[N m] and ``pitch_cmd`` [rad] (std_msgs/Float64).  It stands in for a controller under test.
+"""
+import sys
+
+import rclpy
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+from rclpy.node import Node
+from std_msgs.msg import Float64
+
+from ..config import ConfigError, load_model
+from ..driveline.controller import BuiltinController
+from ..resources import config_path
+from .qos import INPUT_QOS, OUTPUT_QOS
+
+__all__ = ["ControllerNode", "main"]
+
+
+class ControllerNode(Node):
+    def __init__(self):
+        super().__init__("controller_node")
+        self.declare_parameter("model_file", "", ParameterDescriptor(
+            description="model file with the driveline section (empty: the packaged 10 MW model)"))
+        self.declare_parameter("wind_filter_time_constant_s", 5.0, ParameterDescriptor(
+            description="rotor-effective wind filter the controllers see [s]",
+            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=600.0)]))
+        self.declare_parameter("max_step_s", 0.1, ParameterDescriptor(
+            description="longest controller step; longer gaps are split [s]",
+            floating_point_range=[FloatingPointRange(from_value=1e-4, to_value=10.0)]))
+        path = self.get_parameter("model_file").value or str(config_path("turbine_10mw.yaml"))
+        spec = load_model(path)
+        if spec.driveline is None:
+            raise ConfigError(f"{path}: has no driveline section")
+        self.ctrl = BuiltinController(spec, self.get_parameter("wind_filter_time_constant_s").value)
+        self.max_step = self.get_parameter("max_step_s").value
+        self.wind = 0.0
+        self.t_last = None
+        self.pub_torque = self.create_publisher(Float64, "generator_torque_cmd", OUTPUT_QOS)
+        self.pub_pitch = self.create_publisher(Float64, "pitch_cmd", OUTPUT_QOS)
+        self.create_subscription(Float64, "wind_speed", self._on_wind, INPUT_QOS)
+        self.create_subscription(Float64, "shaft_speed", self._on_speed, INPUT_QOS)
+        self.steps = 0
+        self.get_logger().info("controller_node: built-in torque and pitch controllers, waiting for shaft_speed")
+
+    def _on_wind(self, msg):
+        if msg.data == msg.data and 0.0 <= msg.data < 100.0:      # finite and plausible; else hold
+            self.wind = msg.data
+
+    def _on_speed(self, msg):
+        omega = msg.data
+        if not (omega == omega and abs(omega) < 1e3):
+            return
+        now = self.get_clock().now().nanoseconds * 1e-9
+        if self.t_last is None:
+            self.t_last = now
+            self.ctrl.reset(omega, self.wind)
+            torque, pitch = self.ctrl.torque, self.ctrl.pitch
+        else:
+            dt = now - self.t_last
+            if dt <= 0.0:
+                return
+            self.t_last = now
+            while dt > 1e-12:
+                h = min(dt, self.max_step)
+                torque, pitch = self.ctrl.step(omega, self.wind, h)
+                dt -= h
+            self.steps += 1
+        self.pub_torque.publish(Float64(data=float(torque)))
+        self.pub_pitch.publish(Float64(data=float(pitch)))
+
+
+def main(args=None):
+    """Entry point of ``controller_node``."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = ControllerNode()
+        rclpy.spin(node)
+    except ConfigError as exc:
+        print(f"controller_node: error: {exc}", file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return 0

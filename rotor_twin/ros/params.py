@@ -1,0 +1,45 @@
+"""Declare the twin's parameters from the one table in :mod:`rotor_twin.twin.settings`."""
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+
+from ..twin.settings import PARAMS, TwinSettings, validate
+
+__all__ = ["declare_twin_parameters", "read_twin_parameters", "descriptor"]
+
+_TYPES = {"double": ParameterType.PARAMETER_DOUBLE, "int": ParameterType.PARAMETER_INTEGER,
+          "bool": ParameterType.PARAMETER_BOOL, "string": ParameterType.PARAMETER_STRING,
+          "double_array": ParameterType.PARAMETER_DOUBLE_ARRAY}
+
+
+def descriptor(p):
+    """ParameterDescriptor with description, type, range and read-only flag of a ParamDef."""
+    d = ParameterDescriptor(name=p.name, type=_TYPES[p.kind], read_only=False)
+    extra = f" (one of: {', '.join(p.choices)})" if p.choices else ""
+    d.description = p.description + extra + ("" if not p.read_only else "; takes effect at start-up")
+    if p.kind == "double" and p.lo is not None:
+        d.floating_point_range = [FloatingPointRange(from_value=float(p.lo), to_value=float(p.hi), step=0.0)]
+    elif p.kind == "int" and p.lo is not None:
+        d.integer_range = [IntegerRange(from_value=int(p.lo), to_value=int(p.hi), step=1)]
+    return d
+
+
+def declare_twin_parameters(node):
+    """Declare every twin parameter on ``node`` with its descriptor and default."""
+    for p in PARAMS:
+        default = list(p.default) if p.kind == "double_array" else p.default
+        node.declare_parameter(p.name, default, descriptor(p))
+
+
+def _value(param):
+    v = param.value
+    return list(v) if isinstance(v, (list, tuple)) or hasattr(v, "tolist") else v
+
+
+def read_twin_parameters(node) -> TwinSettings:
+    """Validated settings from the node's parameters (raises ConfigError naming the parameter)."""
+    values = {p.name: _value(node.get_parameter(p.name)) for p in PARAMS}
+    for p in PARAMS:   # ROS hands integers to a double parameter given as "5" on the command line
+        if p.kind == "double" and isinstance(values[p.name], int) and not isinstance(values[p.name], bool):
+            values[p.name] = float(values[p.name])
+    return validate(values)
+
+

@@ -1,0 +1,176 @@
+"""The twin's health and alarms: inputs, sim clock, exceedance, forecast and loop, without ROS.
+
+:class:`TwinHealth` wires the :mod:`rotor_twin.monitor` components to the twin's signals and
+returns diagnostics as (name, level, message, values) tuples, which the node turns into
+diagnostic_msgs/DiagnosticStatus.  Per tick it costs about 30 us (envelope, alarm, forecast);
+the per-bearing summaries are built only at the diagnostics rate.
+"""
+import time
+
+import numpy as np
+
+from ..config import ConfigError
+from ..monitor import (
+    ERROR,
+    OK,
+    WARN,
+    ClockInput,
+    ExceedanceAlarm,
+    ExceedanceForecast,
+    ExceedanceSettings,
+    LoopHealth,
+    PeakEnvelope,
+    SpeedInput,
+    pitch_command_input,
+    torque_command_input,
+    wind_input,
+)
+from ..units import DEG_TO_RAD, RPM_TO_RAD_S
+from .settings import TwinSettings
+
+__all__ = ["TwinHealth", "channel_limits"]
+
+PREFIX = "rotor_twin: "
+MIN_FORECAST_RATE_RAD_S2 = 0.01 * RPM_TO_RAD_S      # slower trends than 0.01 rpm/s are "steady"
+
+
+def channel_limits(values, n_bearings, name):
+    """Per-bearing limits (one value or one per bearing) as per-channel (x, y) arrays."""
+    v = list(values)
+    if len(v) == 1:
+        v = v * n_bearings
+    if len(v) != n_bearings:
+        raise ConfigError(f"parameter {name}: give 1 value or {n_bearings} (one per bearing), got {len(v)}")
+    return np.repeat(np.asarray(v, dtype=float), 2)
+
+
+class TwinHealth:
+    """Monitors of one twin.
+
+    Parameters
+    ----------
+    settings : TwinSettings
+    bearing_names : sequence of str
+    forecast_speeds_rad_s, forecast_amplitude_n : ndarray, shapes (s,), (s, 2 n_bearings)
+        The model's steady-state bearing-force amplitude over speed.
+    sim_time : bool
+        The node runs on /clock (loop health then has no real-time target).
+    """
+
+    def __init__(self, settings: TwinSettings, bearing_names, forecast_speeds_rad_s, forecast_amplitude_n,
+                 sim_time=False):
+        self.names = tuple(bearing_names)
+        self.channels = tuple(f"{b}.{a}" for b in self.names for a in ("fx", "fy"))
+        self.speeds = np.asarray(forecast_speeds_rad_s)
+        self.amp = np.asarray(forecast_amplitude_n)
+        self.sim_time = sim_time
+        s = settings
+        self.inputs = {"speed": SpeedInput(s.max_speed_rpm * RPM_TO_RAD_S, s.speed_timeout_s)}
+        if s.mode == "plant":
+            self.inputs["wind"] = wind_input(max(s.speed_timeout_s, 5.0))
+            if s.controller != "builtin":
+                self.inputs["torque"] = torque_command_input(5e7, s.command_timeout_s)
+                self.inputs["pitch"] = pitch_command_input(-5 * DEG_TO_RAD, 95 * DEG_TO_RAD, s.command_timeout_s)
+        self.topics = {"speed": s.shaft_speed_topic, "wind": s.wind_speed_topic,
+                       "torque": s.generator_torque_cmd_topic, "pitch": s.pitch_cmd_topic}
+        self.clock = ClockInput(max_jump_s=1.0, timeout_s=max(5.0, 10.0 / s.publish_rate_hz))
+        self.loop = LoopHealth(s.publish_rate_hz, 5.0, real_time_factor=None if sim_time else 1.0)
+        self.faults = []
+        self.t_s = 0.0
+        self.omega = 0.0
+        self.forecast_result = None
+        self._configure(s)
+
+    def _configure(self, s: TwinSettings):
+        nb = len(self.names)
+        warn = channel_limits(s.alarm_warn_force_n, nb, "alarm.warn_force_n")
+        err = channel_limits(s.alarm_error_force_n, nb, "alarm.error_force_n")
+        if np.any(warn <= 0):
+            raise ConfigError("parameter alarm.warn_force_n: limits must be > 0 N")
+        self.settings = s
+        self.envelope = PeakEnvelope(len(self.channels), s.envelope_window_s)
+        self.alarm = ExceedanceAlarm(ExceedanceSettings(warn, err, s.alarm_hysteresis, s.alarm_on_delay_s,
+                                                        s.alarm_off_delay_s), self.channels)
+        self.forecast = None
+        if s.predict_enabled:
+            self.forecast = ExceedanceForecast(self.speeds, self.amp, warn, s.predict_horizon_s,
+                                               MIN_FORECAST_RATE_RAD_S2, s.predict_trend_window_s, self.channels)
+
+    def update_settings(self, s: TwinSettings):
+        """Apply changed alarm / forecast settings (the live-changeable parameters)."""
+        self._configure(s)
+
+    # -- inputs ----------------------------------------------------------------------------
+    def offer(self, key, t_s, value):
+        """Check an input value; returns the value to use, or None when it was rejected."""
+        verdict = self.inputs[key].offer(t_s, value)
+        return verdict.value_used if verdict.accepted else None
+
+    def clock_action(self, sim_s, core_t_s):
+        """What a tick should do with the node's sim time: 'run', 'skip' (a stamp out of order) or
+        'restart' (the clock restarted, e.g. a looped bag: the caller resets the model there)."""
+        if not self.sim_time:
+            return "run"
+        v = self.clock.offer(time.monotonic(), sim_s)
+        if v.accepted:
+            return "restart" if v.code == "restart" or sim_s < core_t_s - 1e-9 else "run"
+        return "run" if v.code == "repeat" else "skip"
+
+    def reset_signals(self):
+        self.envelope.reset()
+        self.alarm.reset()
+        if self.forecast is not None:
+            self.forecast = ExceedanceForecast(self.speeds, self.amp, self.alarm.settings.limits(len(self.channels))[0],
+                                               self.settings.predict_horizon_s, MIN_FORECAST_RATE_RAD_S2,
+                                               self.settings.predict_trend_window_s, self.channels)
+
+    def report_fault(self, t_s, message):
+        self.faults.append((t_s, message))
+        del self.faults[:-20]
+
+    # -- per tick ---------------------------------------------------------------------------
+    def after_tick(self, out):
+        """Feed one tick's outputs; returns the moving-window peak |force| per channel (never NaN)."""
+        self.t_s, self.omega = out.t_s, out.omega_rad_s
+        self.envelope.update(out.t_s, out.peak_abs_n)
+        env = np.nan_to_num(self.envelope.value(), nan=0.0, posinf=0.0)
+        self.alarm.update(out.t_s, env)
+        if self.forecast is not None:
+            self.forecast_result = self.forecast.update(out.t_s, out.omega_rad_s)
+        return env
+
+    def loop_tick(self, wall_s, sim_s, work_s, steps, late):
+        self.loop.tick(wall_s, sim_s, work_s, steps, late)
+
+    # -- diagnostics ------------------------------------------------------------------------
+    def statuses(self, t_s):
+        """All diagnostics now: list of (name, level, message, values)."""
+        out = [(f"{PREFIX}exceedance {b}", st.level, st.message, st.values)
+               for b, st in zip(self.names, self.alarm.summary(list(self.names)))]
+        if self.forecast is not None:
+            f = self.forecast_result
+            if f is None:
+                out.append((PREFIX + "forecast", OK, "no speed trend yet", {}))
+            else:
+                out.append((PREFIX + "forecast", f.level, f.message, f.values))
+        ls = self.loop.status(time.monotonic())
+        out.append((PREFIX + "loop", ls.level, ls.message, ls.values))
+        for key, inp in self.inputs.items():
+            if key == "speed" and self.settings.mode == "plant":
+                continue
+            st = inp.status(t_s)
+            out.append((f"{PREFIX}input {self.topics[key]}", st.level, st.message, st.values))
+        if self.sim_time:
+            st = self.clock.status(time.monotonic())
+            out.append((PREFIX + "sim clock", st.level, st.message, st.values))
+        recent = [(t, m) for t, m in self.faults if t_s - t < 10.0]
+        out.append((PREFIX + "model", ERROR if recent else OK,
+                     recent[-1][1] if recent else "model state finite",
+                     {"faults": str(len(self.faults)), "speed_rad_s": f"{self.omega:.6g}",
+                      "sim_time_s": f"{self.t_s:.6g}"}))
+        return out
+
+    @staticmethod
+    def worst_level(rows):
+        """Worst of OK / WARN / ERROR among diagnostics rows (STALE inputs do not count)."""
+        return max((r[1] for r in rows if r[1] in (OK, WARN, ERROR)), default=OK)
