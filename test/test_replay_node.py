@@ -10,7 +10,7 @@ import time
 import numpy as np
 import pytest
 from mcap.writer import Writer as McapWriter
-from ros_util import Peer, fresh_domain_id, ros_env, start_replay
+from ros_util import Peer, fresh_domain_id, ros_env, start_replay, wait_until
 
 from rotor_twin.replay import BagWriter, read_float64_series
 from rotor_twin.resources import example_path
@@ -96,6 +96,23 @@ def test_whole_bag_at_high_rate_keeps_count_and_order(domain_id):
             stamps = [c for _, c in rec.clock]
     assert len(values) == 2001 and values == [20.0] * 2001
     assert np.all(np.diff(stamps) > 0) and stamps[0] == 40.0 and abs(stamps[-1] - 60.0) < 1e-9
+
+
+def test_loop_restarts_the_bag_and_sigint_ends_with_a_summary(domain_id):
+    import signal
+    with Peer(domain_id) as peer:
+        rec = Recorder(peer)
+        proc = start_replay(domain_id, {"rate": 1.0, "duration_s": 0.05, "loop": True, "topics": ["/wind_speed"]})
+        try:
+            wait_until(lambda: len(rec.clock) >= 15, 20.0, "three passes of the loop")
+        finally:
+            proc.send_signal(signal.SIGINT)
+        rc, _, err = _finish(proc)
+        with rec.lock:
+            stamps = [round(c * 100) for _, c in rec.clock]
+    assert rc == 0 and "Traceback" not in err, err
+    assert stamps[:15] == [0, 1, 2, 3, 4, 5] * 2 + [0, 1, 2]
+    assert "looping" in err and "interrupted: published" in err
 
 
 # ------------------------------------------------------------------------------ (d) remapping

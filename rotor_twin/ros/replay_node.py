@@ -20,6 +20,7 @@ stderr and exits with status 2.  Usage::
 
     replay_node --ros-args -p bag:=run.mcap -p rate:=0.0 -p topics:="[/wind_speed]"
 """
+import signal
 import sys
 import threading
 import time
@@ -32,6 +33,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 
 from ..replay.playback import CLOCK_TOPIC, AckTracker, Pacer, describe_plan, open_plan
 from ..replay.reader import BagError
@@ -224,6 +226,7 @@ class ReplayNode(Node):
                  + (", looping" if s["loop"] else "") + ("" if self._clock_pub else ", no /clock"))
         stats = {"messages": 0, "clocks": 0, "passes": 0, "timeouts": 0, "wall_s": 0.0, "bag_s": 0.0}
         wall0 = time.monotonic()
+        last_ns = None
         try:
             while True:
                 if pacer is not None:
@@ -232,12 +235,18 @@ class ReplayNode(Node):
                 for t_ns, group in plan.groups():
                     if pacer is not None:
                         pacer.wait(t_ns)
-                    for message in group:
-                        self._publishers_by_topic[message.topic].publish(message.data)
-                    stats["messages"] += len(group)
-                    if self._clock_pub is not None:
-                        self._publish_clock(t_ns)
-                        stats["clocks"] += 1
+                    last_ns = t_ns
+                    try:
+                        for message in group:
+                            self._publishers_by_topic[message.topic].publish(message.data)
+                        stats["messages"] += len(group)
+                        if self._clock_pub is not None:
+                            self._publish_clock(t_ns)
+                            stats["clocks"] += 1
+                    except Exception:
+                        if self.context.ok():
+                            raise
+                        raise ExternalShutdownException() from None   # SIGINT/SIGTERM shut the context down
                     if lockstep and not self.acks.wait_for(t_ns * 1e-9, s["lockstep_timeout_s"],
                                                            poke=lambda t=t_ns: self._publish_clock(t),
                                                            poke_period_s=CLOCK_RESEND_S, alive=self.context.ok):
@@ -250,10 +259,13 @@ class ReplayNode(Node):
                         stats["timeouts"] += 1
                 stats["passes"] += 1
                 stats["bag_s"] += plan.duration_s
+                last_ns = None
                 if not s["loop"]:
                     break
         except (KeyboardInterrupt, ExternalShutdownException):
             stats["interrupted"] = True
+            if last_ns is not None:
+                stats["bag_s"] += (last_ns - plan.start_ns) * 1e-9
         stats["wall_s"] = time.monotonic() - wall0
         self._flush()
         speed = stats["bag_s"] / stats["wall_s"] if stats["wall_s"] > 0 else float("inf")
@@ -292,7 +304,11 @@ def main(argv=None):
         print(f"replay_node: error: unexpected argument {extra[0]!r}; set parameters with "
               "--ros-args -p name:=value (see --help)", file=sys.stderr)
         return 2
-    rclpy.init(args=argv)
+    # Our own handlers: rclpy's would shut the context down under the running replay; this way
+    # SIGINT/SIGTERM raise KeyboardInterrupt, the replay logs its summary and shuts down itself.
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    for signum in (signal.SIGINT, signal.SIGTERM):   # also when started with SIGINT ignored (a shell's '&')
+        signal.signal(signum, _interrupt)
     node = executor = thread = None
     try:
         try:
@@ -325,6 +341,10 @@ def main(argv=None):
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+
+
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt(signal.Signals(signum).name)
 
 
 def _spin(executor):
