@@ -15,6 +15,10 @@ Timing:
   subscribes best-effort); after ``lockstep_timeout_s`` a warning is logged (once) and the replay
   moves on.  A 100 s bag then runs as fast as the twin integrates, and deterministically.
 
+Data topics are reliable with keep-last 100: at high rates (measured: 100x on the 100 Hz
+example bag) a subscriber that falls more than 100 messages behind loses the oldest; lock-step
+never has more than one message per topic in flight.
+
 Every problem with the bag or the parameters prints one line ``replay_node: error: ...`` on
 stderr and exits with status 2.  Usage::
 
