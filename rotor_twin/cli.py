@@ -131,16 +131,27 @@ def cmd_bearings(args):
 
 
 def cmd_demo(args):
-    """The Quick-start demo (until the ROS twin lands: the rotor-core plots of the default model)."""
+    """The Quick-start demo: the paper's wind bag replayed through twin_node (see rotor_twin.demo)."""
+    from .demo import run_demo
+    try:
+        run_demo(args.out, bag=args.bag)
+    except RuntimeError as exc:
+        raise ConfigError(str(exc)) from None
+    if args.core_plots:
+        _core_plots(args.model, args.out)
+
+
+def _core_plots(model, out_dir):
+    """Campbell diagram, mode shapes and steady-state bearing forces of a model, as PNG."""
     from pathlib import Path
 
     from .analysis import campbell, harmonic_response, mode_shapes
     from .analysis.plots import plot_campbell, plot_harmonic, plot_mode_shapes
     from .model import build_rotor
     from .reduction import lumped_model
-    out = Path(args.out)
+    out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    spec = load_model(args.model)
+    spec = load_model(model)
     rotor = build_rotor(spec)
     res = campbell(rotor, np.linspace(0.5, 11.0, 45) * RPM_TO_RAD_S, n_modes=12, damped=False, progress=True)
     plot_campbell(res, out / "campbell.png", title=f"Campbell diagram, {spec.name}")
@@ -149,6 +160,12 @@ def cmd_demo(args):
                   out / "harmonic.png")
     for name in ("campbell.png", "modes.png", "harmonic.png"):
         print(f"wrote {out / name}")
+
+
+def cmd_bench_twin(args):
+    from .ros.bench_twin import main as bench_main
+    rest = ["--duration", str(args.duration), "--dt", str(args.dt), "--rate", str(args.rate)]
+    return bench_main(rest + (["--json"] if args.json else []))
 
 
 def _add_speed_args(p):
@@ -195,10 +212,20 @@ def build_parser():
     from .cli_sim import register
     register(sub)
 
-    p = sub.add_parser("demo", help="the Quick-start demo")
-    p.add_argument("model", nargs="?", default=_default_model(), help="model file (default: the 10 MW model)")
+    p = sub.add_parser("demo", help="the Quick-start demo: the paper's wind scenario through the live twin (ROS)")
+    p.add_argument("model", nargs="?", default=_default_model(), help="model file for --core-plots")
     p.add_argument("--out", default="out/demo", help="output directory (default out/demo)")
+    p.add_argument("--bag", default=None, help="wind bag to replay (default msg_examples/paper_wind.mcap)")
+    p.add_argument("--core-plots", action="store_true", help="also draw the Campbell diagram, mode shapes and "
+                                                            "steady-state bearing forces")
     p.set_defaults(func=cmd_demo)
+
+    p = sub.add_parser("bench-twin", help="real-time benchmark of twin_node in wall-clock mode (ROS)")
+    p.add_argument("--duration", type=float, default=60.0, help="measured window [s]")
+    p.add_argument("--dt", type=float, default=5e-4, help="integration step [s]")
+    p.add_argument("--rate", type=float, default=100.0, help="tick / publish rate [Hz]")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_bench_twin)
     return ap
 
 

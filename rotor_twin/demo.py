@@ -1,0 +1,209 @@
+"""The Quick-start demo: the paper's wind scenario replayed through the live twin, then a report.
+
+1. start ``twin_node`` on sim time (plant mode: it integrates the driveline with its built-in
+   controllers and the SDE shaft model, and records its outputs to an MCAP bag);
+2. start ``replay_node`` on the bundled ``msg_examples/paper_wind.mcap`` in lock-step (rate 0:
+   as fast as the twin integrates);
+3. read the recording back and write ``summary.json``, ``summary.md`` and ``demo.png`` (speed,
+   bearing forces and their moving-window peaks, and the diagnostics timeline).
+
+Both nodes are separate processes talking over DDS; discovery is kept on this machine
+(ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST) and the domain is picked at random unless
+ROS_DOMAIN_ID is set.  Nothing here imports rclpy: this module only starts and reads.
+"""
+import json
+import os
+import random
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .progress import Progress
+from .replay import BagReader
+from .resources import example_path
+from .units import RAD_S_TO_RPM
+
+__all__ = ["run_demo", "demo_env", "read_recording"]
+
+LEVELS = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
+
+
+def demo_env():
+    env = dict(os.environ)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().randint(10, 99)))
+    env.setdefault("OPENBLAS_NUM_THREADS", "1")
+    env["PYTHONUNBUFFERED"] = "1"
+    env["RCUTILS_COLORIZED_OUTPUT"] = "0"
+    return env
+
+
+def _start(name, params, env, log):
+    args = []
+    for k, v in params.items():
+        args += ["-p", f"{k}:={v}"]
+    return subprocess.Popen([sys.executable, "-m", "rotor_twin.entry", name, "--ros-args", *args], env=env,
+                            stdout=log, stderr=subprocess.STDOUT, text=True)
+
+
+def read_recording(path):
+    """Arrays from a twin recording: time, speed, forces and peaks per bearing, diagnostics."""
+    bag = BagReader(path, recover=True)
+    topics = bag.topics()
+    names = sorted(t.rsplit("/", 1)[1] for t in topics if t.startswith("/bearing_forces/"))
+    out = {"bearings": names, "forces": {}, "peaks": {}, "diagnostics": []}
+    speed = [(m.log_time_ns * 1e-9, m.message.data) for m in bag.messages(["/shaft_speed"])] if (
+        "/shaft_speed" in topics) else []
+    out["speed"] = np.array(speed) if speed else np.zeros((0, 2))
+    for b in names:
+        for key, prefix in (("forces", "/bearing_forces/"), ("peaks", "/bearing_force_peaks/")):
+            rows = [(m.log_time_ns * 1e-9, m.message.wrench.force.x, m.message.wrench.force.y)
+                    for m in bag.messages([prefix + b])]
+            out[key][b] = np.array(rows)
+    for m in bag.messages(["/diagnostics"]):
+        rows = {s.name: (s.level[0] if isinstance(s.level, bytes) else int(s.level), s.message)
+                for s in m.message.status}
+        out["diagnostics"].append((m.log_time_ns * 1e-9, rows))
+    return out
+
+
+def _timeline(diag):
+    """Level changes per diagnostic name: {name: [(t, level, message), ...]}."""
+    changes = {}
+    for t, rows in diag:
+        for name, (level, message) in rows.items():
+            seq = changes.setdefault(name, [])
+            if not seq or seq[-1][1] != level:
+                seq.append((t, level, message))
+    return changes
+
+
+def _plot(rec, timeline, path):
+    from .analysis.plots import new_figure, save
+    names = rec["bearings"]
+    fig, ax = new_figure(4, 1, figsize=(11, 12), sharex=True,
+                         gridspec_kw={"height_ratios": [1, 1.4, 1.4, 1.2]})
+    if len(rec["speed"]):
+        ax[0].plot(rec["speed"][:, 0], rec["speed"][:, 1] * RAD_S_TO_RPM, color="k")
+    ax[0].set_ylabel("shaft speed [rpm]")
+    colors = ("tab:blue", "tab:orange", "tab:green", "tab:red")
+    for j, axis in enumerate(("x", "y")):
+        a = ax[1 + j]
+        for b, c in zip(names, colors):
+            f, p = rec["forces"][b], rec["peaks"][b]
+            if len(f):
+                a.plot(f[:, 0], f[:, 1 + j] / 1e3, color=c, lw=0.3, alpha=0.35)
+                a.plot(p[:, 0], p[:, 1 + j] / 1e3, color=c, lw=1.4, label=f"{b}: peak |f{axis}| (1 s window)")
+        a.set_ylabel(f"bearing force f{axis} [kN]")
+        a.legend(fontsize=7, loc="upper right")
+    rows = [n for n in timeline if "exceedance" in n or "forecast" in n]
+    level_color = {0: "tab:green", 1: "gold", 2: "tab:red", 3: "tab:gray"}
+    t_end = rec["diagnostics"][-1][0] if rec["diagnostics"] else 1.0
+    for i, name in enumerate(rows):
+        seq = timeline[name] + [(t_end, None, "")]
+        for (t0, lv, _), (t1, _, _) in zip(seq, seq[1:]):
+            ax[3].barh(i, t1 - t0, left=t0, color=level_color.get(lv, "w"), edgecolor="none")
+    ax[3].set_yticks(range(len(rows)), [n.replace("rotor_twin: ", "") for n in rows], fontsize=8)
+    ax[3].set_xlabel("time [s]")
+    ax[3].set_title("diagnostics: green OK, yellow WARN, red ERROR, grey STALE", fontsize=9)
+    for a in ax[:3]:
+        a.grid(alpha=0.3)
+    fig.suptitle("rotor_twin demo: the paper's wind scenario replayed through twin_node (lock-step)")
+    save(fig, path)
+
+
+def run_demo(out_dir="out/demo", bag=None, timeout_s=600.0):
+    """Run the demo; returns the summary dict (also written to out_dir/summary.json)."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    rec = out / "twin.mcap"
+    if rec.exists():
+        rec.unlink()
+    env = demo_env()
+    bag = str(bag or example_path("paper_wind.mcap"))
+    print(f"demo: ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}, discovery on localhost; logs in {out}/")
+    t0 = time.monotonic()
+    with open(out / "twin_node.log", "w") as tlog, open(out / "replay_node.log", "w") as rlog:
+        twin = _start("twin_node", {"use_sim_time": "true", "mode": "plant", "record_file": str(rec),
+                                    "dof": "20"}, env, tlog)
+        replay = _start("replay_node", {"bag": bag, "rate": "0.0", "topics": "[/wind_speed]"}, env, rlog)
+        try:
+            with Progress(100, "demo: replaying 100 s of wind through the twin") as bar:
+                while replay.poll() is None:
+                    if twin.poll() is not None:
+                        raise RuntimeError(f"twin_node exited early; see {out / 'twin_node.log'}")
+                    if time.monotonic() - t0 > timeout_s:
+                        raise RuntimeError(f"demo did not finish within {timeout_s:g} s")
+                    bar.update(min(_progress(out / "replay_node.log"), 99))
+                    time.sleep(0.2)
+                bar.update(100)
+        finally:
+            if replay.poll() is None:
+                replay.terminate()
+            twin.send_signal(2)
+            try:
+                twin.wait(20)
+            except subprocess.TimeoutExpired:
+                twin.kill()
+    wall = time.monotonic() - t0
+    if replay.returncode != 0:
+        raise RuntimeError(f"replay_node failed ({replay.returncode}); see {out / 'replay_node.log'}")
+    rec_data = read_recording(rec)
+    timeline = _timeline(rec_data["diagnostics"])
+    _plot(rec_data, timeline, out / "demo.png")
+    summary = _summary(rec_data, timeline, wall)
+    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    (out / "summary.md").write_text(_markdown(summary))
+    print(_markdown(summary))
+    print(f"wrote {out / 'demo.png'}, {out / 'summary.md'}, {out / 'summary.json'}, {rec}")
+    return summary
+
+
+def _progress(log_path):
+    """Percent of the bag replayed, from the twin's acknowledgements logged by replay_node (best effort)."""
+    try:
+        text = Path(log_path).read_text()
+    except OSError:
+        return 0
+    marks = [line for line in text.splitlines() if "progress" in line]
+    if not marks:
+        return 0
+    try:
+        return int(float(marks[-1].rsplit("progress", 1)[1].split("%")[0].strip(" :")))
+    except ValueError:
+        return 0
+
+
+def _summary(rec, timeline, wall_s):
+    sim_s = float(rec["speed"][-1, 0]) if len(rec["speed"]) else 0.0
+    bearings = []
+    for b in rec["bearings"]:
+        p = rec["peaks"][b]
+        bearings.append({"name": b, "fx_peak_n": float(p[:, 1].max()), "fy_peak_n": float(p[:, 2].max()),
+                         "t_fy_peak_s": float(p[np.argmax(p[:, 2]), 0])})
+    events = []
+    for name, seq in timeline.items():
+        for t, level, message in seq[1:]:
+            events.append({"t_s": t, "diagnostic": name, "level": LEVELS.get(level, str(level)), "message": message})
+    events.sort(key=lambda e: e["t_s"])
+    return {"sim_s": sim_s, "wall_s": wall_s, "speedup": sim_s / wall_s if wall_s > 0 else None,
+            "peak_speed_rpm": float(rec["speed"][:, 1].max() * RAD_S_TO_RPM) if len(rec["speed"]) else None,
+            "bearings": bearings, "events": events}
+
+
+def _markdown(s):
+    lines = ["# rotor_twin demo\n",
+             f"{s['sim_s']:.1f} s of the paper's scenario in {s['wall_s']:.1f} s wall time "
+             f"({s['speedup']:.1f}x real time, lock-step replay, sim time), peak speed "
+             f"{s['peak_speed_rpm']:.2f} rpm.\n",
+             "| bearing | peak fx [kN] | peak fy [kN] | fy peak at [s] |", "|---|---:|---:|---:|"]
+    lines += [f"| {b['name']} | {b['fx_peak_n'] / 1e3:.2f} | {b['fy_peak_n'] / 1e3:.2f} | {b['t_fy_peak_s']:.2f} |"
+              for b in s["bearings"]]
+    lines += ["", "Alarm and forecast events (level changes):", ""]
+    interesting = [e for e in s["events"] if "exceedance" in e["diagnostic"] or "forecast" in e["diagnostic"]]
+    lines += [f"- t = {e['t_s']:6.2f} s  {e['level']:5s} {e['diagnostic'].replace('rotor_twin: ', '')}: "
+              f"{e['message']}" for e in interesting[:20]] or ["- none"]
+    return "\n".join(lines) + "\n"
