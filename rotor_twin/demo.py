@@ -83,6 +83,9 @@ def _timeline(diag):
 
 def _plot(rec, timeline, path):
     from .analysis.plots import new_figure, save
+    from .twin.settings import validate
+    defaults = validate()
+    limits = (defaults.alarm_warn_force_n[0], defaults.alarm_error_force_n[0])
     names = rec["bearings"]
     fig, ax = new_figure(4, 1, figsize=(11, 12), sharex=True,
                          gridspec_kw={"height_ratios": [1, 1.4, 1.4, 1.2]})
@@ -97,8 +100,12 @@ def _plot(rec, timeline, path):
             if len(f):
                 a.plot(f[:, 0], f[:, 1 + j] / 1e3, color=c, lw=0.3, alpha=0.35)
                 a.plot(p[:, 0], p[:, 1 + j] / 1e3, color=c, lw=1.4, label=f"{b}: peak |f{axis}| (1 s window)")
+        for lim, style in ((limits[0], "--"), (limits[1], ":")):
+            a.axhline(lim / 1e3, color="k", lw=0.8, ls=style)
+            a.axhline(-lim / 1e3, color="k", lw=0.8, ls=style)
         a.set_ylabel(f"bearing force f{axis} [kN]")
-        a.legend(fontsize=7, loc="upper right")
+        a.legend(fontsize=7, loc="upper right", title=f"--- warn {limits[0] / 1e3:g} kN, ... error {limits[1] / 1e3:g} kN",
+                 title_fontsize=7)
     rows = [n for n in timeline if "exceedance" in n or "forecast" in n]
     level_color = {0: "tab:green", 1: "gold", 2: "tab:red", 3: "tab:gray"}
     t_end = rec["diagnostics"][-1][0] if rec["diagnostics"] else 1.0

@@ -260,8 +260,10 @@ def test_parameters_are_checked_live(domain_id, tmp_path):
                 wait_until(fut.done, 10.0, f"set {name}")
                 return fut.result().results[0]
 
-            bad = set_("alarm.hysteresis", 5.0)
-            assert not bad.successful and "alarm.hysteresis" in bad.reason and "[0, 0.9]" in bad.reason
+            bad = set_("alarm.hysteresis", 5.0)           # rejected by the descriptor's range
+            assert not bad.successful and "alarm.hysteresis" in bad.reason and "0.9" in bad.reason
+            odd = set_("alarm.warn_force_n", [1000.0, 2000.0, 3000.0])    # rejected by our validation
+            assert not odd.successful and "give 1 value or 4 (one per bearing)" in odd.reason
             ro = set_("dt_s", 1e-4)
             assert not ro.successful and "restart" in ro.reason
             good = set_("alarm.warn_force_n", [1000.0])

@@ -236,10 +236,16 @@ class ReplayNode(Node):
                 if pacer is not None:
                     pacer.start(plan.start_ns)
                 self.acks.reset()
+                next_report = 10
+                span_ns = max(plan.end_ns - plan.start_ns, 1)
                 for t_ns, group in plan.groups():
                     if pacer is not None:
                         pacer.wait(t_ns)
                     last_ns = t_ns
+                    done = 100 * (t_ns - plan.start_ns) // span_ns
+                    if done >= next_report:
+                        log.info(f"progress {int(done)}% (t = {(t_ns - plan.bag_start_ns) * 1e-9:.1f} s)")
+                        next_report = 10 * (done // 10 + 1)
                     try:
                         for message in group:
                             self._publishers_by_topic[message.topic].publish(message.data)
