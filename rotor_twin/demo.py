@@ -104,8 +104,8 @@ def _plot(rec, timeline, path):
             a.axhline(lim / 1e3, color="k", lw=0.8, ls=style)
             a.axhline(-lim / 1e3, color="k", lw=0.8, ls=style)
         a.set_ylabel(f"bearing force f{axis} [kN]")
-        a.legend(fontsize=7, loc="upper right", title=f"--- warn {limits[0] / 1e3:g} kN, ... error {limits[1] / 1e3:g} kN",
-                 title_fontsize=7)
+        a.legend(fontsize=7, loc="upper right", title_fontsize=7,
+                 title=f"--- warn {limits[0] / 1e3:g} kN, ... error {limits[1] / 1e3:g} kN")
     rows = [n for n in timeline if "exceedance" in n or "forecast" in n]
     level_color = {0: "tab:green", 1: "gold", 2: "tab:red", 3: "tab:gray"}
     t_end = rec["diagnostics"][-1][0] if rec["diagnostics"] else 1.0
