@@ -44,7 +44,8 @@ setup(
                       "matplotlib>=3.6", "numba>=0.58"],
     extras_require={
         "ros": ROS_WHEELS,
-        "test": ["pytest>=7", "ruff>=0.4"],
+        # the tests also build the package with colcon (test_packaging.py), so they need it too
+        "test": ["pytest>=7", "ruff>=0.4", "colcon-core", "colcon-ros", "ros-ament-package"],
         "colcon": ["colcon-core", "colcon-ros", "ros-ament-package"],
     },
     zip_safe=True,
