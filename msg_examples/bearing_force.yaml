@@ -1,5 +1,5 @@
 # type: geometry_msgs/msg/WrenchStamped
-# Bearing reaction force on /bearing_force: force [N] in the model's transverse axes x, y
+# Bearing force on /bearing_forces/bearing_2 (one topic per bearing): force [N] on the bearing, x horizontal, y up
 # (z along the shaft, 0); torque [N m] is not modelled and stays 0.  header.frame_id names the bearing.
 header:
   stamp: {sec: 45, nanosec: 0}

@@ -108,6 +108,35 @@ def cmd_harmonic(args):
                 print(f"{name:>10} {z:5.2f} {w * RAD_S_TO_RPM:9.3f} {fx:12.1f} {fy:12.1f}")
 
 
+def cmd_reduce(args):
+    """Build a shaft model (as the twin does at start-up) and report what it holds and how long it took."""
+    import time
+
+    from .reduction import build_reduced
+    spec = load_model(args.model)
+    times = []
+    for _ in range(max(args.repeat, 1)):
+        t0 = time.perf_counter()
+        model = build_reduced(spec, args.method, args.dof)
+        times.append(time.perf_counter() - t0)
+    out = {"method": model.method, "dof": model.dof_count, "coordinates": model.n,
+           "build_s": float(np.median(times)), "build_s_all": times,
+           "table_speeds_rpm": (model.speeds_rad_s * RAD_S_TO_RPM).tolist()}
+    if model.method == "sde":
+        out["inserted_speeds_rpm"] = [w * RAD_S_TO_RPM for w in model.info["inserted_rad_s"]]
+        out["mac_min"] = float(np.min(model.info["mac_min"])) if len(model.info["mac_min"]) else 1.0
+        out["frequencies_hz_at_table_speeds"] = np.asarray(model.info["frequencies_hz"]).tolist()
+    if args.json:
+        _emit(out, True)
+        return
+    print(f"{out['method']} model, {out['dof']} DOF ({out['coordinates']} coordinates), built in "
+          f"{out['build_s']:.3f} s (median of {len(times)})")
+    print("table speeds [rpm]: " + ", ".join(f"{v:.4g}" for v in out["table_speeds_rpm"]))
+    if model.method == "sde":
+        print(f"{len(out['inserted_speeds_rpm'])} speeds inserted for tracking; smallest neighbour MAC "
+              f"{out['mac_min']:.3f}")
+
+
 def cmd_bearings(args):
     from .analysis import bearing_report
     from .model import build_rotor
@@ -202,6 +231,14 @@ def build_parser():
     p.add_argument("--json", action="store_true")
     p.add_argument("--png")
     p.set_defaults(func=cmd_harmonic)
+
+    p = sub.add_parser("reduce", help="build a shaft model (as the twin does at start-up) and time it")
+    p.add_argument("model")
+    p.add_argument("--method", default="sde", choices=("lumped", "static", "sde", "cb"))
+    p.add_argument("--dof", type=int, default=None, help="DOF as the paper counts them (default: model file)")
+    p.add_argument("--repeat", type=int, default=3, help="builds to time (median; default 3)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_reduce)
 
     p = sub.add_parser("bearings", help="bearing coefficients (and short-bearing operating point)")
     p.add_argument("model")

@@ -40,10 +40,10 @@ def cmd_simulate(args):
         t_end = args.t_end
     if not (0.0 < args.dt <= 0.01):
         raise ConfigError(f"--dt: must lie in (0, 0.01] s, got {args.dt:g}")
-    progress = sys.stderr.isatty() and not args.json
-    if progress:
-        print(f"simulate: {args.method} dof={args.dof} over {t_end:g} s ...", file=sys.stderr)
-    res = simulate(spec, args.method, args.dof, wind, t_end_s=t_end, dt_s=args.dt, elastic=args.elastic)
+    from .progress import Progress
+    with Progress(100, f"simulate {args.method} {args.dof or ''} ({t_end:g} s)".replace("  ", " ")) as bar:
+        res = simulate(spec, args.method, args.dof, wind, t_end_s=t_end, dt_s=args.dt, elastic=args.elastic,
+                       progress=bar if bar.enabled else None)
     if args.out:
         save_result(res, args.out)
     out = res.summary()

@@ -29,6 +29,8 @@ EXPECTED_TYPES = {
     "generator_torque_cmd": "std_msgs/msg/Float64", "pitch_cmd": "std_msgs/msg/Float64",
     "bearing_force": "geometry_msgs/msg/WrenchStamped", "modal_states": "std_msgs/msg/Float64MultiArray",
     "diagnostics": "diagnostic_msgs/msg/DiagnosticArray", "clock": "rosgraph_msgs/msg/Clock",
+    "bearing_force_peak": "geometry_msgs/msg/WrenchStamped", "twin_status": "std_msgs/msg/Float64MultiArray",
+    "driveline_power": "std_msgs/msg/Float64",
 }
 
 

@@ -123,3 +123,15 @@ def test_static_modes_do_not_converge_over_the_bearings(runs):
     for d in (8, 20, 40):
         assert np.abs(errors(runs, ("static", d))).max() > 5.0, d
     assert np.abs(errors(runs, ("sde", 24))).max() < np.abs(errors(runs, ("static", 40))).max()
+
+
+def test_progress_chunks_give_the_same_run(spec, driveline):
+    from rotor_twin.progress import Progress
+    wind, _ = driveline
+    a = simulate(spec, "sde", 12, wind, t_end_s=20.0, decimate=3, decimate_states=7)
+    with Progress(100, "test", enabled=False) as bar:
+        b = simulate(spec, "sde", 12, wind, t_end_s=20.0, decimate=3, decimate_states=7, progress=bar)
+    np.testing.assert_array_equal(a.forces_n, b.forces_n)
+    np.testing.assert_array_equal(a.states, b.states)
+    np.testing.assert_array_equal(a.peak_max_n, b.peak_max_n)
+    assert bar.done == 100

@@ -56,8 +56,12 @@ def _phase(disc: DiscreteShaft, theta_rad):
 
 
 def run_shaft(disc: DiscreteShaft, omega_rad_s, theta_rad, x0=None, decimate=1, decimate_states=0,
-              levels=128) -> ShaftRun:
-    """Integrate a discretised shaft model along (omega_k, theta_k) samples on its time step."""
+              levels=128, progress=None) -> ShaftRun:
+    """Integrate a discretised shaft model along (omega_k, theta_k) samples on its time step.
+
+    ``progress`` (a :class:`~rotor_twin.progress.Progress` over 100) runs the kernel in 50 chunks
+    and reports between them; the result is the same (the chunks hand over the state).
+    """
     om = np.ascontiguousarray(omega_rad_s, dtype=float)
     ph = np.ascontiguousarray(_phase(disc, np.asarray(theta_rad, dtype=float)))
     amp = np.ascontiguousarray(disc.model.excitation_amplitude(om), dtype=float)
@@ -66,9 +70,20 @@ def run_shaft(disc: DiscreteShaft, omega_rad_s, theta_rad, x0=None, decimate=1, 
     y = np.zeros(((k + decimate - 1) // decimate if decimate else 0, disc.m))
     q = np.zeros(((k + decimate_states - 1) // decimate_states, 2 * disc.n) if decimate_states else (0, 2 * disc.n))
     mx, mn, ab = np.full(disc.m, -np.inf), np.full(disc.m, np.inf), np.zeros(disc.m)
+    dy, dq = max(decimate, 1), max(decimate_states, 1)
     t0 = time.perf_counter()
-    shaft_steps(disc.W, disc.grid_start_rad_s, disc.grid_step_rad_s, x, om, ph, amp, y, q, max(decimate, 1),
-                max(decimate_states, 1), mx, mn, ab, int(levels))
+    if progress is None:
+        shaft_steps(disc.W, disc.grid_start_rad_s, disc.grid_step_rad_s, x, om, ph, amp, y, q, dy, dq, mx, mn, ab,
+                    int(levels))
+    else:
+        step = -(-k // 50)
+        step = -(-step // (dy * dq)) * dy * dq          # chunk boundaries on both output grids
+        for a in range(0, k, step):
+            b = min(a + step, k)
+            shaft_steps(disc.W, disc.grid_start_rad_s, disc.grid_step_rad_s, x, om[a:b], ph[a:b], amp[a:b],
+                        y[a // dy:] if y.shape[0] else y, q[a // dq:] if q.shape[0] else q, dy, dq, mx, mn, ab,
+                        int(levels))
+            progress.update(int(100 * b / k))
     wall = time.perf_counter() - t0
     return ShaftRun(y, q, mx, mn, ab, x, wall)
 
@@ -148,7 +163,7 @@ class TransientResult:
 
 def simulate(spec: ModelSpec, method: str, dof=None, wind: WindSeries = None, t_end_s=None, dt_s=1e-3,
              decimate=1, decimate_states=10, model: ReducedModel = None, grid_step_rad_s=None,
-             t0_s=0.0, elastic=True) -> TransientResult:
+             t0_s=0.0, elastic=True, progress=None) -> TransientResult:
     """Run the driveline over ``wind`` and integrate the chosen shaft model along its speed.
 
     Parameters
@@ -166,6 +181,8 @@ def simulate(spec: ModelSpec, method: str, dof=None, wind: WindSeries = None, t_
         Keep forces every ``decimate`` steps and states every ``decimate_states`` (0: none).
     elastic : bool
         Also track the elastic part K x of the bearing forces (17 % more work per step for SDE-20).
+    progress : Progress, optional
+        Report the shaft integration's progress (for a terminal).
 
     Returns
     -------
@@ -188,7 +205,8 @@ def simulate(spec: ModelSpec, method: str, dof=None, wind: WindSeries = None, t_
                       grid_step_rad_s=grid_step_rad_s, elastic=elastic)
     warm_up(disc)
     build_s = time.perf_counter() - tb - driveline_s
-    run = run_shaft(disc, dl.omega_rad_s, dl.theta_rad, decimate=decimate, decimate_states=decimate_states)
+    run = run_shaft(disc, dl.omega_rad_s, dl.theta_rad, decimate=decimate, decimate_states=decimate_states,
+                    progress=progress)
     nb2 = model.n_outputs
     sel = slice(None, None, max(decimate, 1))
     qsel = slice(None, None, decimate_states) if decimate_states else slice(0, 0)
