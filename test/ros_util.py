@@ -11,7 +11,7 @@ import sys
 import threading
 import time
 
-__all__ = ["fresh_domain_id", "ros_env", "wait_until", "Peer", "start_replay"]
+__all__ = ["fresh_domain_id", "ros_env", "wait_until", "Peer", "ros_args", "start_replay"]
 
 _USED: set[int] = set()
 
@@ -88,11 +88,8 @@ class Peer:
         self.close()
 
 
-def start_replay(domain_id: int, params: dict | None = None, remaps: dict | None = None, exe=None, env=None):
-    """Start ``replay_node`` (``python -m rotor_twin.ros.replay_node`` unless ``exe`` is given) as a child process.
-
-    ``params`` values are written as ROS parameter YAML values (floats with a decimal point).
-    """
+def ros_args(params: dict | None = None, remaps: dict | None = None) -> list:
+    """``--ros-args -p name:=value ... -r from:=to ...`` (values as ROS parameter YAML; [] if none)."""
     args = []
     for name, value in (params or {}).items():
         if isinstance(value, bool):
@@ -100,13 +97,22 @@ def start_replay(domain_id: int, params: dict | None = None, remaps: dict | None
         elif isinstance(value, float):
             text = repr(value)
         elif isinstance(value, (list, tuple)):
-            text = "[" + ",".join(value) + "]"
+            text = "[" + ",".join(repr(float(v)) if isinstance(v, (int, float)) else str(v) for v in value) + "]"
         else:
             text = str(value)
         args += ["-p", f"{name}:={text}"]
     for src, dst in (remaps or {}).items():
         args += ["-r", f"{src}:={dst}"]
+    return ["--ros-args", *args] if args else []
+
+
+def start_replay(domain_id: int, params: dict | None = None, remaps: dict | None = None, exe=None, env=None):
+    """Start ``replay_node`` (``python -m rotor_twin.ros.replay_node`` unless ``exe`` is given) as a child process.
+
+    ``params`` values are written as ROS parameter YAML values (floats with a decimal point).
+    """
+    args = ros_args(params, remaps)
     cmd = ([str(exe)] if exe else [sys.executable, "-m", "rotor_twin.ros.replay_node"])
-    cmd += ["--ros-args", *args] if args else []
+    cmd += args
     return subprocess.Popen(cmd, env=env or ros_env(domain_id), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)

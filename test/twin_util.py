@@ -5,26 +5,9 @@ import threading
 import time
 
 import numpy as np
-from ros_util import ros_env, wait_until
+from ros_util import ros_args, ros_env, wait_until
 
-__all__ = ["ros_args", "start_entry", "TwinProbe", "stop"]
-
-
-def ros_args(params=None, remaps=None):
-    args = []
-    for name, value in (params or {}).items():
-        if isinstance(value, bool):
-            text = "true" if value else "false"
-        elif isinstance(value, float):
-            text = repr(value)
-        elif isinstance(value, (list, tuple)):
-            text = "[" + ",".join(repr(float(v)) if isinstance(v, (int, float)) else str(v) for v in value) + "]"
-        else:
-            text = str(value)
-        args += ["-p", f"{name}:={text}"]
-    for src, dst in (remaps or {}).items():
-        args += ["-r", f"{src}:={dst}"]
-    return ["--ros-args", *args] if args else []
+__all__ = ["start_entry", "TwinProbe", "stop"]
 
 
 def start_entry(name, domain_id, params=None, remaps=None, log_path=None):

@@ -154,6 +154,26 @@ class BagWriter:
         """
         full = normalize_type_name(schema_name)
         payload = _normalize(full, message, topic)      # validate before taking the lock
+
+        def encode(encoder):
+            try:
+                return encoder(payload)
+            except Exception as exc:  # noqa: BLE001 - struct.error, float("x"), ... from the CDR encoder
+                raise ValueError(f"{topic}: cannot encode the message as {full}: {exc}") from None
+
+        self._append(topic, full, encode, log_time_ns, publish_time_ns)
+
+    def write_serialized(self, topic: str, schema_name: str, data: bytes, log_time_ns: int,
+                         publish_time_ns: int | None = None) -> None:
+        """Append one already CDR-serialised message (e.g. ``rclpy.serialization.serialize_message``).
+
+        The fast path for recording live ROS messages: no Python-side encoding.
+        """
+        self._append(topic, normalize_type_name(schema_name), lambda _encoder: bytes(data), log_time_ns,
+                     publish_time_ns)
+
+    def _append(self, topic, full, encode, log_time_ns, publish_time_ns):
+        """Register the channel on first use and add one message; ``encode(encoder) -> bytes``."""
         with self._lock:
             if self._closed:
                 raise BagError(f"bag {self.name} is closed; cannot write to {topic!r}")
@@ -163,37 +183,10 @@ class BagWriter:
             channel_id, registered, encoder = entry
             if registered != full:
                 raise ValueError(f"topic {topic!r} was first written as {registered}, not {full}")
-            try:
-                data = encoder(payload)
-            except Exception as exc:  # noqa: BLE001 - struct.error, float("x"), ... from the CDR encoder
-                raise ValueError(f"{topic}: cannot encode the message as {full}: {exc}") from None
+            data = encode(encoder)
             seq = self._sequence[topic] = self._sequence[topic] + 1
             log_time_ns = int(log_time_ns)
             self._writer.add_message(channel_id=channel_id, log_time=log_time_ns, data=data,
-                                     publish_time=log_time_ns if publish_time_ns is None else int(publish_time_ns),
-                                     sequence=seq)
-            self._dirty = True
-            self._count += 1
-
-    def write_serialized(self, topic: str, schema_name: str, data: bytes, log_time_ns: int,
-                         publish_time_ns: int | None = None) -> None:
-        """Append one already CDR-serialised message (e.g. ``rclpy.serialization.serialize_message``).
-
-        The fast path for recording live ROS messages: no Python-side encoding.
-        """
-        full = normalize_type_name(schema_name)
-        with self._lock:
-            if self._closed:
-                raise BagError(f"bag {self.name} is closed; cannot write to {topic!r}")
-            entry = self._channels.get(topic)
-            if entry is None:
-                entry = self._register(topic, full)
-            channel_id, registered, _ = entry
-            if registered != full:
-                raise ValueError(f"topic {topic!r} was first written as {registered}, not {full}")
-            seq = self._sequence[topic] = self._sequence[topic] + 1
-            log_time_ns = int(log_time_ns)
-            self._writer.add_message(channel_id=channel_id, log_time=log_time_ns, data=bytes(data),
                                      publish_time=log_time_ns if publish_time_ns is None else int(publish_time_ns),
                                      sequence=seq)
             self._dirty = True
