@@ -53,11 +53,25 @@ class Driver:
         self.speed_pub.publish(self.Float64(data=float(value)))
 
     def clock(self, t_s, wait=True):
+        """Publish /clock(t); with ``wait``, re-send it every 0.5 s until the twin acknowledges it
+        (the first stamps can reach rclpy's TimeSource subscription before the twin's tick
+        subscription is matched, as replay_node also allows for)."""
         from builtin_interfaces.msg import Time
         ns = int(round(t_s * 1e9))
-        self.clock_pub.publish(self.Clock(clock=Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)))
+        msg = self.Clock(clock=Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000))
+        self.clock_pub.publish(msg)
         if wait:
-            wait_until(lambda: (self.probe.sim_time() or -1.0) >= t_s - 1e-9, 10.0, f"twin acknowledged t = {t_s}")
+            last = [time.monotonic()]
+
+            def acked():
+                if (self.probe.sim_time() or -1.0) >= t_s - 1e-9:
+                    return True
+                if time.monotonic() - last[0] > 0.5:
+                    self.clock_pub.publish(msg)
+                    last[0] = time.monotonic()
+                return False
+
+            wait_until(acked, 10.0, f"twin acknowledged t = {t_s}")
 
 
 def start_twin(domain_id, tmp_path, **params):
