@@ -31,8 +31,6 @@ QUICK_GRID = {"lumped": [40, 80, 200], "static": [8, 20, 40], "sde": [8, 12, 16,
 CONVERGED = 0.02        # the paper's "converged": within 2 % of the reference in x and y
 PAPER_NAMES = {"lumped_mass": "lumped", "static_eigenmodes": "static", "speed_dependent_eigenmodes": "sde",
                "craig_bampton": "cb"}
-LABEL = {"lumped": "lumped mass", "static": "static eigenmodes (4.3 rpm)", "sde": "speed-dependent eigenmodes",
-         "cb": "Craig-Bampton"}
 
 
 def paper_table():

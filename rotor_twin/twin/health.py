@@ -13,7 +13,6 @@ from ..config import ConfigError
 from ..monitor import (
     ERROR,
     OK,
-    WARN,
     ClockInput,
     ExceedanceAlarm,
     ExceedanceForecast,
@@ -169,8 +168,3 @@ class TwinHealth:
                      {"faults": str(len(self.faults)), "speed_rad_s": f"{self.omega:.6g}",
                       "sim_time_s": f"{self.t_s:.6g}"}))
         return out
-
-    @staticmethod
-    def worst_level(rows):
-        """Worst of OK / WARN / ERROR among diagnostics rows (STALE inputs do not count)."""
-        return max((r[1] for r in rows if r[1] in (OK, WARN, ERROR)), default=OK)
