@@ -21,7 +21,7 @@ import numpy as np
 
 from ..config import ExcitationSpec
 
-__all__ = ["ReducedModel", "SystemAtSpeed", "interp_weights"]
+__all__ = ["ReducedModel", "SystemAtSpeed", "interp_weights", "project"]
 
 
 @dataclass(frozen=True)
@@ -35,6 +35,17 @@ class SystemAtSpeed:
     F: np.ndarray
     Yq: np.ndarray
     Yv: np.ndarray
+
+
+def project(rotor, omega_rad_s, R, L):
+    """The physical model at one speed on a basis: L^T (B, K, G) R, L^T F and the bearing maps times R.
+
+    Eigenmode reductions use left and right vectors (paper eqs. (14)-(18)); a Galerkin projection
+    (lumped mass with R = L = I, Craig-Bampton with R = L = T) uses one basis for both.
+    """
+    yq, yv = rotor.bearing_output_maps(omega_rad_s)
+    return (L.T @ rotor.damping(omega_rad_s) @ R, L.T @ rotor.stiffness(omega_rad_s) @ R, L.T @ rotor.G @ R,
+            L.T @ rotor.force_map, yq @ R, yv @ R)
 
 
 def interp_weights(speeds, omega):

@@ -7,7 +7,7 @@ linearly reproduces the full model exactly at every speed.
 import numpy as np
 
 from ..model import RotorModel
-from .base import ReducedModel
+from .base import ReducedModel, project
 
 __all__ = ["lumped_model", "tabulate_physical"]
 
@@ -21,17 +21,8 @@ def tabulate_physical(rotor: RotorModel, T=None, speeds_rad_s=None):
     speeds = rotor.speed_knots_rad_s() if speeds_rad_s is None else np.asarray(speeds_rad_s, dtype=float)
     if T is None:
         T = np.eye(rotor.n_dof)
-    C, K, Yq, Yv = [], [], [], []
-    for w in speeds:
-        C.append(T.T @ rotor.damping(w) @ T)
-        K.append(T.T @ rotor.stiffness(w) @ T)
-        yq, yv = rotor.bearing_output_maps(w)
-        Yq.append(yq @ T)
-        Yv.append(yv @ T)
-    k = len(speeds)
-    G = np.repeat((T.T @ rotor.G @ T)[None], k, axis=0)
-    F = np.repeat((T.T @ rotor.force_map)[None], k, axis=0)
-    return speeds, T.T @ rotor.M @ T, np.array(C), np.array(K), G, F, np.array(Yq), np.array(Yv)
+    C, K, G, F, Yq, Yv = (np.array(t) for t in zip(*(project(rotor, w, T, T) for w in speeds)))
+    return speeds, T.T @ rotor.M @ T, C, K, G, F, Yq, Yv
 
 
 def lumped_model(rotor: RotorModel) -> ReducedModel:

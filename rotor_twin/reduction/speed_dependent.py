@@ -13,8 +13,7 @@ import numpy as np
 
 from ..modal import track_modes, undamped_modes
 from ..model import RotorModel
-from .base import ReducedModel
-from .static_modes import project_modes
+from .base import ReducedModel, project
 
 __all__ = ["sde_model"]
 
@@ -37,7 +36,7 @@ def sde_model(rotor: RotorModel, n_modes, reference_speeds_rad_s, mac_threshold=
 
     tracked = track_modes(solve, speeds, n_keep, n_buffer=n_buffer, mac_threshold=mac_threshold,
                           max_inserted=max_inserted, M=rotor.M)
-    tabs = [project_modes(rotor, w, m.R, m.L) for w, m in zip(tracked.speeds_rad_s, tracked.modes)]
+    tabs = [project(rotor, w, m.R, m.L) for w, m in zip(tracked.speeds_rad_s, tracked.modes)]
     C, K, G, F, Yq, Yv = (np.array(t) for t in zip(*tabs))
     n = K.shape[1]
     return ReducedModel(

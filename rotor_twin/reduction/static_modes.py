@@ -8,16 +8,9 @@ import numpy as np
 
 from ..modal import undamped_modes
 from ..model import RotorModel
-from .base import ReducedModel
+from .base import ReducedModel, project
 
-__all__ = ["static_modes_model", "project_modes"]
-
-
-def project_modes(rotor: RotorModel, omega_rad_s, R, L):
-    """Modal matrices at one speed: L^T (B, K, G) R, L^T F, and bearing maps times R (eqs. (14)-(18))."""
-    yq, yv = rotor.bearing_output_maps(omega_rad_s)
-    return (L.T @ rotor.damping(omega_rad_s) @ R, L.T @ rotor.stiffness(omega_rad_s) @ R, L.T @ rotor.G @ R,
-            L.T @ rotor.force_map, yq @ R, yv @ R)
+__all__ = ["static_modes_model"]
 
 
 def static_modes_model(rotor: RotorModel, n_modes, nominal_speed_rad_s) -> ReducedModel:
@@ -25,7 +18,7 @@ def static_modes_model(rotor: RotorModel, n_modes, nominal_speed_rad_s) -> Reduc
     w = float(nominal_speed_rad_s)
     modes = undamped_modes(rotor.stiffness(w), rotor.M, n_modes)
     n = modes.R.shape[1]
-    C, K, G, F, Yq, Yv = project_modes(rotor, w, modes.R, modes.L)
+    C, K, G, F, Yq, Yv = project(rotor, w, modes.R, modes.L)
     return ReducedModel(
         method="static", speeds_rad_s=np.array([w]), M=np.eye(n), C=C[None], K=K[None], G=G[None], F=F[None],
         Yq=Yq[None], Yv=Yv[None], excitation=rotor.spec.excitation, bearing_labels=tuple(rotor.bearing_labels()),

@@ -116,12 +116,8 @@ class TwinHealth:
         return "run" if v.code == "repeat" else "skip"
 
     def reset_signals(self):
-        self.envelope.reset()
-        self.alarm.reset()
-        if self.forecast is not None:
-            self.forecast = ExceedanceForecast(self.speeds, self.amp, self.alarm.settings.limits(len(self.channels))[0],
-                                               self.settings.predict_horizon_s, MIN_FORECAST_RATE_RAD_S2,
-                                               self.settings.predict_trend_window_s, self.channels)
+        """Forget the signal history (envelope, alarm states, speed trend), e.g. after a clock restart."""
+        self._configure(self.settings)
 
     def report_fault(self, t_s, message):
         self.faults.append((t_s, message))
