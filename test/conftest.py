@@ -9,9 +9,10 @@ import random
 from pathlib import Path
 
 import pytest
+from ros_util import domain_range
 
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-os.environ.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().randint(10, 99)))
+os.environ.setdefault("ROS_DOMAIN_ID", str(random.SystemRandom().choice(domain_range())))
 os.environ["ROS_PYTHON_CHECK_FIELDS"] = "1"
 os.environ.setdefault("MPLBACKEND", "Agg")
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):

@@ -1,8 +1,9 @@
 """Helpers for tests that run real ROS 2 processes: a fresh domain per test and an in-process peer.
 
-Isolation: each test gets its own ROS_DOMAIN_ID (10..99, never reused in a run, never the run's
-own), discovery stays on loopback and rclpy checks message fields; child processes get the same
-environment through :func:`ros_env`.  Waits poll the graph or a condition, never a fixed sleep.
+Isolation: each test gets its own ROS_DOMAIN_ID (from ``ROTOR_TWIN_TEST_DOMAINS``, default
+10..99, never reused in a run, never the run's own), discovery stays on loopback and rclpy
+checks message fields; child processes get the same environment through :func:`ros_env`.
+Waits poll the graph or a condition, never a fixed sleep.
 """
 import os
 import random
@@ -11,18 +12,31 @@ import sys
 import threading
 import time
 
-__all__ = ["fresh_domain_id", "ros_env", "wait_until", "Peer", "ros_args", "start_replay"]
+__all__ = ["domain_range", "fresh_domain_id", "ros_env", "wait_until", "Peer", "ros_args", "start_replay"]
 
 _USED: set[int] = set()
 
 
+def domain_range() -> range:
+    """The ROS_DOMAIN_IDs tests may use: ``ROTOR_TWIN_TEST_DOMAINS=LO:HI`` (HI excluded), default 10:100.
+
+    Concurrent test runs on one machine (several checkouts, CI beside a developer) give each run its
+    own disjoint range so that no two tests ever share a domain.
+    """
+    text = os.environ.get("ROTOR_TWIN_TEST_DOMAINS", "10:100")
+    lo, hi = (int(v) for v in text.split(":"))
+    if not 0 <= lo < hi <= 233:
+        raise ValueError(f"ROTOR_TWIN_TEST_DOMAINS: {text!r} is not LO:HI with 0 <= LO < HI <= 233")
+    return range(lo, hi)
+
+
 def fresh_domain_id() -> int:
-    """A ROS_DOMAIN_ID in 10..99 not yet used by this test run."""
+    """A ROS_DOMAIN_ID from :func:`domain_range` not yet used by this test run."""
     run_id = int(os.environ.get("ROS_DOMAIN_ID", "-1"))
-    free = [d for d in range(10, 100) if d not in _USED and d != run_id]
+    free = [d for d in domain_range() if d not in _USED and d != run_id]
     if not free:
         _USED.clear()
-        free = [d for d in range(10, 100) if d != run_id]
+        free = [d for d in domain_range() if d != run_id]
     domain = random.SystemRandom().choice(free)
     _USED.add(domain)
     return domain
