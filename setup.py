@@ -40,7 +40,7 @@ setup(
         ("share/" + PACKAGE + "/msg_examples", _files("msg_examples/*.*")),
     ],
     python_requires=">=3.10",
-    install_requires=["numpy>=1.24", "scipy>=1.10", "PyYAML>=6", "mcap>=1.1", "mcap-ros2-support>=0.5",
+    install_requires=["numpy>=1.24", "scipy>=1.10", "PyYAML>=6", "mcap>=1.1", "mcap-ros2-support>=0.5", "rosbags>=0.10",
                       "matplotlib>=3.6", "numba>=0.58"],
     extras_require={
         "ros": ROS_WHEELS,

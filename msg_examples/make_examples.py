@@ -13,7 +13,12 @@
   follow mode (speed) as well as in plant mode (wind).
 
 Log times are scenario time (ns from t = 0), equal to the ``/clock`` stamps; at each instant
-``/clock`` is written first, then ``/wind_speed``, then ``/shaft_speed``.  Usage::
+``/clock`` is written first, then ``/wind_speed``, then ``/shaft_speed``.  The file is written as
+rosbag2 writes its MCAP storage (message and chunk indexes, statistics, the ``rosbag2`` metadata
+record, QoS profiles in the channel metadata), so ``rosbags``, ``ros2 bag play`` and the ``mcap``
+tools read it.  It is one ``.mcap`` file rather than a bag directory because package data
+(``setup.py`` ``data_files``) holds regular files only; a reader needs no ``metadata.yaml`` for it.
+Usage::
 
     python msg_examples/make_examples.py [--out DIR]
 """
@@ -28,7 +33,7 @@ try:
 except ImportError:   # run from a source checkout without the package installed
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
     from rotor_twin.replay import BagWriter
-from rotor_twin.replay.schemas import CLOCK, FLOAT64
+from rotor_twin.replay.types import CLOCK, FLOAT64
 
 __all__ = ["WIND_KNOTS_T_S", "WIND_KNOTS_V_M_S", "RATE_HZ", "DURATION_S", "N_SAMPLES", "wind_speed_m_s",
            "SIM_DT_S", "sample_times_ns", "driveline_shaft_speed_rad_s", "write_wind_speed", "write_clock",
@@ -107,7 +112,7 @@ def make_paper_wind(path, shaft_speed=driveline_shaft_speed_rad_s):
     Parameters
     ----------
     path : str or Path
-        Output ``.mcap`` file (overwritten).
+        Output ``.mcap`` file (overwritten), or a bag directory to create.
     shaft_speed : callable or None
         ``shaft_speed(t_s) -> omega_rad_s``, arrays of shape (N_SAMPLES,), written as
         ``/shaft_speed``; default :func:`driveline_shaft_speed_rad_s`; None: no ``/shaft_speed``.
@@ -123,7 +128,7 @@ def make_paper_wind(path, shaft_speed=driveline_shaft_speed_rad_s):
     omega = None if shaft_speed is None else np.asarray(shaft_speed(t_s), dtype=float)
     # Offline file: no timed flushes and no per-message index keep it small (~0.2 MB) and its
     # layout independent of wall-clock timing; readers find messages through the chunk index.
-    with BagWriter(path, flush_period_s=None, message_index=False, compression="zstd") as bag:
+    with BagWriter(path, flush_period_s=None, compression="zstd") as bag:
         for i, t in enumerate(t_ns.tolist()):
             write_clock(bag, t)
             write_wind_speed(bag, t, wind[i])

@@ -80,8 +80,8 @@ def cmd_benchmark(args):
 
 def _common(p):
     p.add_argument("model", help="model file (YAML) with a driveline section")
-    p.add_argument("--scenario", help="wind: scenario .yaml, .csv (time_s, wind_m_s) or .mcap (/wind_speed); "
-                                      "default: the paper's ramp")
+    p.add_argument("--scenario", help="wind: scenario .yaml, .csv (time_s, wind_m_s) or a rosbag2 bag "
+                                      "(directory, .mcap or .db3; /wind_speed); default: the paper's ramp")
     p.add_argument("--wind-filter-s", type=float, default=None,
                    help="rotor-effective wind filter time constant for .csv/.mcap winds [s] (default 5)")
     p.add_argument("--dt", type=float, default=1e-3, help="time step [s] (default 0.001)")

@@ -1,9 +1,11 @@
 """The Quick-start demo: the paper's wind scenario replayed through the live twin, then a report.
 
 1. start ``twin_node`` on sim time (plant mode: it integrates the driveline with its built-in
-   controllers and the SDE shaft model, and records its outputs to an MCAP bag);
-2. start ``replay_node`` on the bundled ``msg_examples/paper_wind.mcap`` in lock-step (rate 0:
-   as fast as the twin integrates);
+   controllers and the SDE shaft model, and records its inputs and outputs to a rosbag2 bag);
+2. start ``replay_node`` on the bundled ``msg_examples/paper_wind.mcap`` (or ``--bag``: any rosbag2
+   bag with a ``/wind_speed`` Float64 topic) in lock-step (rate 0: as fast as the twin
+   integrates).  The replay waits until the twin says it is ready (model built, kernels
+   compiled: 10-30 s from cold); meanwhile the demo prints what the twin is doing every 5 s;
 3. read the recording back and write ``summary.json``, ``summary.md`` and ``demo.png`` (speed,
    bearing forces and their moving-window peaks, and the diagnostics timeline).
 
@@ -14,6 +16,7 @@ ROS_DOMAIN_ID is set.  Nothing here imports rclpy: this module only starts and r
 import json
 import os
 import random
+import shutil
 import subprocess
 import sys
 import time
@@ -51,7 +54,7 @@ def _start(name, params, env, log):
 
 def read_recording(path):
     """Arrays from a twin recording: time, speed, forces and peaks per bearing, diagnostics."""
-    bag = BagReader(path, recover=True)
+    bag = BagReader(path, recover=True)      # complete after a clean stop; recover reads a killed twin's too
     topics = bag.topics()
     names = sorted(t.rsplit("/", 1)[1] for t in topics if t.startswith("/bearing_forces/"))
     out = {"bearings": names, "forces": {}, "peaks": {}, "diagnostics": []}
@@ -122,13 +125,45 @@ def _plot(rec, timeline, path):
     save(fig, path)
 
 
-def run_demo(out_dir="out/demo", bag=None, timeout_s=600.0):
+def _last_line(log_path, words):
+    """The last line of a log that contains one of ``words`` (without the ROS prefix), or ''."""
+    try:
+        lines = Path(log_path).read_text().splitlines()
+    except OSError:
+        return ""
+    for line in reversed(lines):
+        if any(w in line for w in words):
+            return line.rsplit("]: ", 1)[-1].strip()
+    return ""
+
+
+def _wait_until_ready(twin, replay, t0, out, timeout_s):
+    """Print what the twin does every 5 s until the replay reports it ready; returns the seconds waited."""
+    next_report = t0 + 5.0
+    while not _last_line(out / "replay_node.log", ["the twin is ready"]):
+        now = time.monotonic()
+        if twin.poll() is not None:
+            raise RuntimeError(f"twin_node exited ({twin.returncode}) before it was ready; see "
+                               f"{out / 'twin_node.log'}")
+        if replay.poll() is not None:
+            return now - t0
+        if now - t0 > timeout_s:
+            raise RuntimeError(f"twin_node was not ready within {timeout_s:g} s; see {out / 'twin_node.log'}")
+        if now >= next_report:
+            next_report += 5.0
+            doing = _last_line(out / "twin_node.log", ["compiling", "kernels ready", "built", "ready in"])
+            print(f"demo: waiting for twin_node to be ready, {now - t0:.0f} s: {doing or 'starting'}", flush=True)
+        time.sleep(0.2)
+    return time.monotonic() - t0
+
+
+def run_demo(out_dir="out/demo", bag=None, timeout_s=900.0):
     """Run the demo; returns the summary dict (also written to out_dir/summary.json)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    rec = out / "twin.mcap"
+    rec = out / "twin_bag"
     if rec.exists():
-        rec.unlink()
+        shutil.rmtree(rec)
     env = demo_env()
     bag = str(bag or example_path("paper_wind.mcap"))
     print(f"demo: ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}, discovery on localhost; logs in {out}/")
@@ -136,15 +171,24 @@ def run_demo(out_dir="out/demo", bag=None, timeout_s=600.0):
     with open(out / "twin_node.log", "w") as tlog, open(out / "replay_node.log", "w") as rlog:
         twin = _start("twin_node", {"use_sim_time": "true", "mode": "plant", "record_file": str(rec),
                                     "dof": "20"}, env, tlog)
-        replay = _start("replay_node", {"bag": bag, "rate": "0.0", "topics": "[/wind_speed]"}, env, rlog)
+        replay = _start("replay_node", {"bag": bag, "rate": "0.0", "topics": "[/wind_speed]",
+                                        "wait_for_twin_s": str(float(timeout_s))}, env, rlog)
         try:
-            with Progress(100, "demo: replaying 100 s of wind through the twin") as bar:
+            ready_s = _wait_until_ready(twin, replay, t0, out, timeout_s)
+            print(f"demo: twin_node ready after {ready_s:.1f} s "
+                  f"({_last_line(out / 'twin_node.log', ['kernels ready']) or 'kernels compiled'})", flush=True)
+            reported = 0
+            with Progress(100, "demo: replaying the wind through the twin") as bar:
                 while replay.poll() is None:
                     if twin.poll() is not None:
                         raise RuntimeError(f"twin_node exited early; see {out / 'twin_node.log'}")
                     if time.monotonic() - t0 > timeout_s:
                         raise RuntimeError(f"demo did not finish within {timeout_s:g} s")
-                    bar.update(min(_progress(out / "replay_node.log"), 99))
+                    done = min(_progress(out / "replay_node.log"), 99)
+                    bar.update(done)
+                    if not bar.enabled and done >= reported + 20:
+                        reported = done - done % 20
+                        print(f"demo: {reported}% replayed, {time.monotonic() - t0:.0f} s", flush=True)
                     time.sleep(0.2)
                 bar.update(100)
         finally:
@@ -152,16 +196,22 @@ def run_demo(out_dir="out/demo", bag=None, timeout_s=600.0):
                 replay.terminate()
             twin.send_signal(2)
             try:
-                twin.wait(20)
+                twin.wait(30)
             except subprocess.TimeoutExpired:
                 twin.kill()
+                twin.wait()
     wall = time.monotonic() - t0
     if replay.returncode != 0:
-        raise RuntimeError(f"replay_node failed ({replay.returncode}); see {out / 'replay_node.log'}")
+        why = _last_line(out / "replay_node.log", ["error"])
+        raise RuntimeError(f"replay_node failed ({replay.returncode}){': ' + why if why else ''}; see "
+                           f"{out / 'replay_node.log'}")
+    if twin.returncode != 0:
+        raise RuntimeError(f"twin_node exited with status {twin.returncode}; see {out / 'twin_node.log'}")
     rec_data = read_recording(rec)
     timeline = _timeline(rec_data["diagnostics"])
     _plot(rec_data, timeline, out / "demo.png")
     summary = _summary(rec_data, timeline, wall)
+    summary["twin_ready_s"] = ready_s
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     (out / "summary.md").write_text(_markdown(summary))
     print(_markdown(summary))
@@ -204,8 +254,8 @@ def _summary(rec, timeline, wall_s):
 def _markdown(s):
     lines = ["# rotor_twin demo\n",
              f"{s['sim_s']:.1f} s of the paper's scenario in {s['wall_s']:.1f} s wall time "
-             f"({s['speedup']:.1f}x real time, lock-step replay, sim time), peak speed "
-             f"{s['peak_speed_rpm']:.2f} rpm.\n",
+             f"({s['speedup']:.1f}x real time, lock-step replay, sim time; twin_node was ready after "
+             f"{s.get('twin_ready_s', 0.0):.1f} s of it), peak speed {s['peak_speed_rpm']:.2f} rpm.\n",
              "| bearing | peak fx [kN] | peak fy [kN] | fy peak at [s] |", "|---|---:|---:|---:|"]
     lines += [f"| {b['name']} | {b['fx_peak_n'] / 1e3:.2f} | {b['fy_peak_n'] / 1e3:.2f} | {b['t_fy_peak_s']:.2f} |"
               for b in s["bearings"]]

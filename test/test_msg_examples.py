@@ -11,7 +11,6 @@ import os
 os.environ["ROS_PYTHON_CHECK_FIELDS"] = "1"   # before any message module is imported: typos raise
 
 import importlib.util
-import io
 from pathlib import Path
 
 import numpy as np
@@ -48,16 +47,15 @@ def test_every_expected_example_exists_with_its_type_line():
 
 
 @pytest.mark.parametrize("path", YAML_FILES, ids=lambda p: p.stem)
-def test_yaml_builds_the_real_message_and_matches_the_bag_writer(path):
+def test_yaml_builds_the_real_message_and_matches_the_bag_writer(path, tmp_path):
     from rclpy.serialization import deserialize_message, serialize_message
     type_name, msg = load_yaml_message(path)
     cls = type(msg)
     assert f"{cls.__module__.split('.')[0]}/msg/{cls.__name__}" == type_name
     assert deserialize_message(serialize_message(msg), cls) == msg
-    buf = io.BytesIO()
-    with BagWriter(buf) as bag:   # the same YAML dict through the ROS-free writer
+    with BagWriter(tmp_path / "bag") as bag:   # the same YAML dict through the ROS-free writer
         bag.write("/example", type_name, yaml.safe_load(path.read_text()), log_time_ns=0)
-    (raw,) = list(BagReader(buf).raw_messages())
+    (raw,) = list(BagReader(tmp_path / "bag").raw_messages())
     assert deserialize_message(raw.data, cls) == msg
 
 
@@ -139,6 +137,22 @@ def test_paper_wind_bag_holds_the_scenario():
     assert wind[t_s == 15.0].tolist() == [10.0] and wind[t_s == 45.0].tolist() == [20.0]
     assert wind[t_s == 30.0].tolist() == [20.0] and wind[t_s == 75.0].tolist() == [10.0]
     assert wind[0] == 0.0 and np.all(wind[t_s >= 90.0] == 0.0) and wind.max() == 20.0
+
+
+def test_rosbags_reads_every_message_of_paper_wind_as_the_summary_counts():
+    """Issue 7: rosbags once read zero messages from this file (written without message indexes)."""
+    from mcap.reader import make_reader
+    from rosbags.rosbag2 import Reader
+    path = EXAMPLES / "paper_wind.mcap"
+    with open(path, "rb") as f:
+        stats = make_reader(f).get_summary().statistics
+    with Reader(path) as bag:
+        per_topic = {}
+        for conn, _, _ in bag.messages():
+            per_topic[conn.topic] = per_topic.get(conn.topic, 0) + 1
+        channels = {c.topic: c.id for c in bag.connections}
+    assert sum(per_topic.values()) == stats.message_count == 30003
+    assert per_topic == {topic: stats.channel_message_counts[cid] for topic, cid in channels.items()}
 
 
 def test_paper_wind_bag_is_what_make_examples_writes(tmp_path):

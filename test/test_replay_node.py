@@ -201,10 +201,10 @@ def test_lockstep_timeout_warns_once_and_continues(domain_id):
 
 
 def test_lockstep_without_a_twin_is_an_error(domain_id):
-    rc, _, err = _finish(start_replay(domain_id, {"rate": 0.0, "wait_for_subscribers_s": 0.3}))
+    rc, _, err = _finish(start_replay(domain_id, {"rate": 0.0, "wait_for_twin_s": 0.3}))
     assert rc == 2 and err.strip().splitlines() == [
-        "replay_node: error: lock-step (rate 0): no publisher on /twin/status after 0.3 s; start the twin first, "
-        "or replay with rate > 0"]
+        "replay_node: error: lock-step (rate 0): the twin was not ready within 0.3 s (no publisher on /twin/status); "
+        "start twin_node with use_sim_time true first, or replay with rate > 0"]
 
 
 # ------------------------------------------------------------------------------ (c) errors
@@ -219,19 +219,27 @@ def _unknown_type_bag(path):
 
 
 def _error_cases(tmp_path):
+    from mcap.reader import make_reader
     data = PAPER_WIND.read_bytes()
     corrupt = bytearray(data)
-    mid = len(data) // 2
+    with open(PAPER_WIND, "rb") as f:
+        chunk = make_reader(f).get_summary().chunk_indexes[2]
+    mid = chunk.chunk_start_offset + 9 + 80
     corrupt[mid:mid + 64] = bytes(64)                         # inside a zstd chunk: CRC / decompression fails
+    bad_payload = tmp_path / "short_payloads"
+    with BagWriter(bad_payload) as bag:                       # issue 8: 2-byte CDR payloads
+        for i in range(3):
+            bag.write_serialized("/wind_speed", "std_msgs/msg/Float64", b"\x00\x01", i * 10**7)
     (tmp_path / "corrupt.mcap").write_bytes(bytes(corrupt))
     (tmp_path / "truncated.mcap").write_bytes(data[: len(data) // 2])
     (tmp_path / "text.mcap").write_text("not a bag\n")
     _unknown_type_bag(tmp_path / "unknown_type.mcap")
     return {
         "corrupt": ({"bag": str(tmp_path / "corrupt.mcap")}, "is corrupt"),
-        "truncated": ({"bag": str(tmp_path / "truncated.mcap")}, "is truncated (no footer"),
-        "missing": ({"bag": str(tmp_path / "nope.mcap")}, f"bag file not found: {tmp_path / 'nope.mcap'}"),
-        "not_mcap": ({"bag": str(tmp_path / "text.mcap")}, "is not an MCAP file"),
+        "truncated": ({"bag": str(tmp_path / "truncated.mcap")}, "is truncated (its writer did not close it)"),
+        "missing": ({"bag": str(tmp_path / "nope.mcap")}, f"bag not found: {tmp_path / 'nope.mcap'}"),
+        "not_mcap": ({"bag": str(tmp_path / "text.mcap")}, "is not a rosbag2 bag"),
+        "short_payload": ({"bag": str(bad_payload)}, "does not match its schema: a 2-byte payload"),
         "unknown_topic": ({"topics": ["/wind_speed", "/nope"]},
                           f"topic '/nope' is not in {PAPER_WIND}; available topics: /clock, /shaft_speed, /wind_speed"),
         "unknown_type": ({"bag": str(tmp_path / "unknown_type.mcap")},
@@ -255,6 +263,9 @@ def test_bad_bags_and_settings_give_one_line_and_status_2(tmp_path, domain_id):
         assert len(lines) == 1 and "Traceback" not in err, (name, err)
         assert lines[0].startswith("replay_node: error: ") and cases[name][1] in lines[0], (name, lines[0])
         assert out == "", name
+        if name in ("corrupt", "truncated"):     # issue 8: the hint names replay_node's own option
+            assert lines[0].endswith("replay what is readable with -p recover:=true"), lines[0]
+            assert ("truncated" in lines[0]) == (name == "truncated"), lines[0]
 
 
 def test_truncated_bag_replays_with_recover(tmp_path, domain_id):
@@ -263,12 +274,12 @@ def test_truncated_bag_replays_with_recover(tmp_path, domain_id):
     with Peer(domain_id) as peer:
         rec = Recorder(peer)
         rc, _, err = _finish(start_replay(domain_id, {"bag": str(tmp_path / "truncated.mcap"), "recover": True,
-                                                      "topics": ["/wind_speed"],
-                                                      "rate": 20.0}))
+                                                      "topics": ["/wind_speed"], "start_offset_s": 40.0,
+                                                      "duration_s": 5.0, "rate": 5.0}))
         assert rc == 0, err
         time.sleep(0.05)
         n = len(rec.got["/wind_speed"])
-    assert 0 < n < 10001 and f"published {n} messages" in err
+    assert n == 501 and f"published {n} messages" in err
     assert "WARN" in err and "recovered" in err
 
 

@@ -111,24 +111,26 @@ def test_pacer_releases_late_messages_at_once_and_counts_them():
 
 
 def test_ack_tracker_waits_for_a_later_report_and_times_out():
+    t = 1_700_000_000_050_000_000                    # wall-clock ROS time: integer ns, exact
     acks = AckTracker()
-    assert not acks.wait_for(0.0, 0.01)         # nothing reported yet
-    timer = threading.Timer(0.05, acks.update, args=(1.0 - 1e-10,))
+    assert not acks.wait_for(0, 0.01)                # nothing reported yet
+    timer = threading.Timer(0.05, acks.update, args=(t,))
     timer.start()
     t0 = time.monotonic()
-    assert acks.wait_for(1.0, 5.0) and 0.04 < time.monotonic() - t0 < 2.0   # within the 1 ns tolerance
+    assert acks.wait_for(t, 5.0) and 0.04 < time.monotonic() - t0 < 2.0
     timer.join()
-    assert acks.wait_for(0.5, 0.0)              # a report past t counts
-    acks.update(0.2)                            # the latest report counts, not the largest
-    assert not acks.wait_for(0.5, 0.01)
+    assert not acks.wait_for(t + 1, 0.01)            # one ns short is not acknowledged
+    assert acks.wait_for(t - 500_000, 0.0)           # a report past t counts
+    acks.update(t - 500_000)                         # the latest report counts, not the largest
+    assert not acks.wait_for(t, 0.01)
     acks.reset()
-    assert acks.latest_s is None and acks.reports == 2
+    assert acks.latest_ns is None and acks.reports == 2
 
 
 def test_ack_tracker_pokes_while_waiting_and_stops_when_not_alive():
     acks, pokes = AckTracker(), []
-    assert not acks.wait_for(1.0, 0.25, poke=lambda: pokes.append(time.monotonic()), poke_period_s=0.05)
+    assert not acks.wait_for(10**9, 0.25, poke=lambda: pokes.append(time.monotonic()), poke_period_s=0.05)
     assert 3 <= len(pokes) <= 5
     t0 = time.monotonic()
-    assert not acks.wait_for(1.0, 10.0, alive=lambda: time.monotonic() - t0 < 0.05)
+    assert not acks.wait_for(10**9, 10.0, alive=lambda: time.monotonic() - t0 < 0.05)
     assert time.monotonic() - t0 < 1.0

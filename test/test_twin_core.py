@@ -27,8 +27,8 @@ def test_plant_mode_reproduces_simulate(spec, setup):
     wind, model, ref = setup
     core = TwinCore(model, 1e-3, 25.7 * RPM, driveline=spec, mode="plant")
     peak = np.zeros(8)
-    for t in np.arange(1, 4001) * 0.01:
-        out = core.advance(t, wind_m_s=float(wind.at(t - 0.01)))
+    for j in range(1, 4001):
+        out = core.advance(j * 10_000_000, wind_m_s=float(wind.at((j - 1) * 0.01)))
         peak = np.maximum(peak, out.peak_abs_n)
     np.testing.assert_allclose(peak[2:4], ref_peak(ref)[2:4], rtol=1e-3)
     assert core.t_s == pytest.approx(40.0)
@@ -39,26 +39,44 @@ def test_follow_mode_reproduces_simulate(spec, setup):
     dl = simulate_driveline(spec, wind, 1e-3, 40.0)
     core = TwinCore(model, 1e-3, 25.7 * RPM, mode="follow")
     peak = np.zeros(8)
-    for j, t in enumerate(np.arange(1, 4001) * 0.01):
-        peak = np.maximum(peak, core.advance(t, omega_rad_s=float(dl.omega_rad_s[10 * j])).peak_abs_n)
+    for j in range(4000):
+        out = core.advance((j + 1) * 10_000_000, omega_rad_s=float(dl.omega_rad_s[10 * j]))
+        peak = np.maximum(peak, out.peak_abs_n)
     np.testing.assert_allclose(peak[2:4], ref_peak(ref)[2:4], rtol=1e-3)
 
 
 def test_late_ticks_lose_no_simulated_time(setup):
     _, model, _ = setup
     core = TwinCore(model, 5e-4, 25.7 * RPM)
-    steps = [core.advance(t, omega_rad_s=1.0).steps for t in (0.01, 0.02, 0.0731, 0.08)]
+    steps = [core.advance(t, omega_rad_s=1.0).steps for t in (10_000_000, 20_000_000, 73_100_000, 80_000_000)]
     assert steps == [20, 20, 106, 14]                 # floor(t / dt) - previous: 0.0731 s is step 146.2
-    assert core.t_s == pytest.approx(0.08, abs=1e-12)
-    out = core.advance(100.0, omega_rad_s=1.0)        # a jump beyond max_catch_up_s restarts the clock
-    assert core.resets == 1 and out.steps == core.max_steps and core.t_s == pytest.approx(100.0)
+    assert core.t_ns == 80_000_000
+    out = core.advance(100_000_000_000, omega_rad_s=1.0)    # beyond max_catch_up_s: skip ahead on the grid
+    assert core.resets == 1 and out.steps == core.max_steps and core.t_ns == 100_000_000_000
+
+
+def test_wall_clock_time_steps_exactly_as_time_from_zero(setup):
+    """Integer ns: at 1.7e18 ns (wall-clock stamps) the grid, the step counts and the outputs are those at 0."""
+    _, model, _ = setup
+    start = 1_700_000_000_123_456_789
+    runs = []
+    for t0 in (0, start):
+        core = TwinCore(model, 5e-4, 25.7 * RPM)
+        core.anchor(t0)
+        outs = [core.advance(t0 + j * 50_000_000 + (j % 3) * 1_234, omega_rad_s=1.0) for j in range(1, 41)]
+        assert all((o.t_ns - t0) % 500_000 == 0 for o in outs)           # exactly on the step grid
+        assert outs[-1].t_s == pytest.approx(2.0, abs=1e-12)              # seconds since the epoch
+        runs.append(outs)
+    assert [o.steps for o in runs[0]] == [o.steps for o in runs[1]]
+    assert [o.t_ns for o in runs[1]] == [o.t_ns + start for o in runs[0]]
+    np.testing.assert_array_equal(runs[0][-1].forces_n, runs[1][-1].forces_n)
 
 
 def test_outputs_stay_finite_and_match_the_kernel(setup):
     _, model, _ = setup
     core = TwinCore(model, 5e-4, 25.7 * RPM)
-    for t in np.arange(1, 200) * 0.01:
-        out = core.advance(t, omega_rad_s=0.9)
+    for j in range(1, 200):
+        out = core.advance(j * 10_000_000, omega_rad_s=0.9)
     assert np.all(np.isfinite(out.forces_n)) and np.all(np.isfinite(out.q))
     s = model.at(0.9)
     np.testing.assert_allclose(out.forces_n, s.Yq @ out.q + s.Yv @ out.qdot, rtol=1e-9, atol=1e-6)

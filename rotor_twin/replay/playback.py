@@ -78,7 +78,7 @@ class ReplayPlan:
         if self._cached is not None:
             yield from group_by_time(self._cached)
             return
-        with BagReader(self.path, recover=self.recover) as bag:
+        with BagReader(self.path, recover=self.recover, hint="") as bag:
             yield from group_by_time(_window(bag.raw_messages(list(self.topics)), *self.window_ns))
 
 
@@ -99,13 +99,13 @@ def _seconds(x_s: float, name: str) -> int:
 
 def open_plan(path: str | os.PathLike, topics: Iterable[str] = (), *, start_offset_s: float = 0.0,
               duration_s: float = 0.0, recover: bool = False,
-              memory_budget_bytes: int = MEMORY_BUDGET_BYTES) -> ReplayPlan:
+              memory_budget_bytes: int = MEMORY_BUDGET_BYTES, hint: str = "replay it with recover true") -> ReplayPlan:
     """Open and check a bag, and select what to replay.
 
     Parameters
     ----------
     path : str or os.PathLike
-        The ``.mcap`` file.
+        A rosbag2 bag directory, or one ``.mcap`` or ``.db3`` file.
     topics : iterable of str
         Topics to replay; empty: every topic of the bag except ``/clock``.
     start_offset_s : float
@@ -116,6 +116,8 @@ def open_plan(path: str | os.PathLike, topics: Iterable[str] = (), *, start_offs
         Replay what can be read from a truncated or damaged bag instead of refusing it.
     memory_budget_bytes : int
         Keep the selected payloads in memory when they fit (a loop then reads the file once).
+    hint : str
+        How the tool's user replays a damaged bag anyway (ends the message for one).
 
     Returns
     -------
@@ -124,15 +126,18 @@ def open_plan(path: str | os.PathLike, topics: Iterable[str] = (), *, start_offs
     Raises
     ------
     BagError
-        One line: the bag is missing, not MCAP, corrupt or truncated (without ``recover``), a
-        topic is not in it (the message lists the available ones), or nothing is selected.
+        One line: the bag is missing, not a bag, corrupt or truncated (without ``recover``), a
+        topic is not in it (the message lists the available ones), a payload does not match its
+        schema (every selected message is decoded once), or nothing is selected.
     """
     path = os.fspath(path)
     lo_ns, span_ns = _seconds(start_offset_s, "start_offset_s"), _seconds(duration_s, "duration_s")
-    with BagReader(path, recover=recover) as bag:
+    with BagReader(path, recover=recover, hint=hint) as bag:
         available = bag.topics()
         wanted = list(dict.fromkeys(topics)) or [t for t in available if t != CLOCK_TOPIC]
         if not wanted:
+            if recover and bag.recovery_note:
+                raise BagError(f"nothing to replay: {bag.recovery_note}")
             raise BagError(f"{path} has no topics to replay besides {CLOCK_TOPIC}")
         raw = bag.raw_messages(wanted)       # BagError for a topic not in the bag
         if bag.start_ns is None:
@@ -142,7 +147,8 @@ def open_plan(path: str | os.PathLike, topics: Iterable[str] = (), *, start_offs
         cached: list[RawMessage] | None = []
         count = groups = size = 0
         first = last = None
-        for message in _window(raw, *window):   # the check: read every selected message once
+        for message in _window(raw, *window):   # the check: read and decode every selected message once
+            bag.check(message)
             count += 1
             if message.log_time_ns != last:
                 groups += 1
@@ -213,43 +219,43 @@ class Pacer:
 
 
 class AckTracker:
-    """The latest sim time [s] a lock-step partner reported; thread-safe.
+    """The latest sim time [ns] a lock-step partner reported; thread-safe.
 
     The subscription callback calls :meth:`update`; the replay calls :meth:`wait_for`.  The latest
     report counts, not the largest, so :meth:`reset` (at a loop restart) forgets stale acks.
+    Times are integer nanoseconds: at wall-clock stamps (1.7e18 ns) a float in seconds cannot tell
+    one 0.5 ms step from the next to within a nanosecond.
     """
-
-    TOLERANCE_S = 1e-9
 
     def __init__(self):
         self._cond = threading.Condition()
-        self.latest_s: float | None = None
+        self.latest_ns: int | None = None
         self.reports = 0
 
-    def update(self, sim_time_s: float) -> None:
+    def update(self, sim_time_ns: int) -> None:
         with self._cond:
-            self.latest_s = float(sim_time_s)
+            self.latest_ns = int(sim_time_ns)
             self.reports += 1
             self._cond.notify_all()
 
     def reset(self) -> None:
         with self._cond:
-            self.latest_s = None
+            self.latest_ns = None
 
-    def acked(self, t_s: float) -> bool:
-        """Whether the latest report is at or past ``t_s`` (within 1 ns)."""
-        return self.latest_s is not None and self.latest_s >= t_s - self.TOLERANCE_S
+    def acked(self, t_ns: int) -> bool:
+        """Whether the latest report is at or past ``t_ns``."""
+        return self.latest_ns is not None and self.latest_ns >= t_ns
 
-    def wait_for(self, t_s: float, timeout_s: float, *, poke: Callable[[], None] | None = None,
+    def wait_for(self, t_ns: int, timeout_s: float, *, poke: Callable[[], None] | None = None,
                  poke_period_s: float = 0.5, alive: Callable[[], bool] = lambda: True) -> bool:
-        """Wait until the partner reports ``t_s`` or later; False on timeout (or when ``alive()`` turns False).
+        """Wait until the partner reports ``t_ns`` or later; False on timeout (or when ``alive()`` turns False).
 
         ``poke`` is called every ``poke_period_s`` while waiting (the replay re-sends /clock).
         """
         end = time.monotonic() + timeout_s
         next_poke = time.monotonic() + poke_period_s
         with self._cond:
-            while not self.acked(t_s):
+            while not self.acked(t_ns):
                 now = time.monotonic()
                 if now >= end or not alive():
                     return False

@@ -1,37 +1,34 @@
-"""Read ROS 2 MCAP bags (rosbag2 ``ros2`` profile, CDR messages) without a ROS install.
+"""Read rosbag2 bags without a ROS install: directories, split bags, bare ``.mcap`` and ``.db3`` files.
 
-Every failure a user can meet (missing file, not an MCAP file, corrupt or truncated file, wrong
-profile or encoding, unknown topic, unexpected type) raises :class:`BagError` with a one-line
-message.  A file whose writer was killed (no summary or footer) is refused unless it is opened
-with ``recover=True``; it is then read front to back without the index, up to the first record
-that cannot be read, and :attr:`BagReader.recovery_note` says what was recovered.
+Sound bags are read with ``rosbags`` (both rosbag2 storages, its indexes, CDR through its
+typestore).  A file whose writer was killed (an MCAP without footer or summary, a bag directory
+without ``metadata.yaml``) is read only with ``recover=True``: the official ``mcap`` stream reader
+then reads it front to back, up to the first record that cannot be read, and
+:attr:`BagReader.recovery_note` says what was recovered.  Every failure a user can meet raises
+:class:`BagError` with one line that tells a truncated bag (the file ends early) from a corrupt one
+(bad bytes) and names the option that reads what is left (``hint``).
 
-Times are integer nanoseconds (``log_time_ns``) as stored in the bag; :func:`read_float64_series`
-also gives seconds relative to the bag's first message.
+Times are integer nanoseconds (``log_time_ns``) as stored in the bag.
 """
 import contextlib
-import io
 import os
+import re
 import struct
 from collections.abc import Iterable, Iterator
-from typing import IO, NamedTuple, Union
+from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
-from mcap.data_stream import ReadDataStream
-from mcap.opcode import Opcode
-from mcap.reader import SeekingReader
-from mcap.records import Channel, Chunk, Footer, Header, Message, Schema, Statistics
-from mcap.stream_reader import breakup_chunk
-from mcap_ros2.decoder import DecoderFactory
 
-from .schemas import FLOAT64, normalize_type_name
+from .types import FLOAT64, bag_typestore, check_payload, normalize_type_name
 
-__all__ = ["MCAP_MAGIC", "BagError", "BagMessage", "BagReader", "RawMessage", "read_float64_series"]
+__all__ = ["MCAP_MAGIC", "BagError", "BagMessage", "BagReader", "RawMessage", "read_float64_series",
+           "storage_files"]
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
-_FOOTER_SIZE = 1 + 8 + 20                      # opcode, length, summary_start, summary_offset_start, crc
-_KNOWN_OPCODES = {int(op) for op in Opcode}
-Source = Union[str, "os.PathLike[str]", IO[bytes]]
+SQLITE_MAGIC = b"SQLite format 3\x00"
+_FOOTER_SIZE = 1 + 8 + 20
+DEFAULT_HINT = "open it with recover=True to read them"
 
 
 class BagError(Exception):
@@ -54,201 +51,218 @@ class RawMessage(NamedTuple):
     data: bytes
 
 
-def _opcode_name(opcode: int) -> str:
-    return Opcode(opcode).name.lower() if opcode in _KNOWN_OPCODES else f"private (0x{opcode:02x})"
+class _Float64(NamedTuple):
+    data: float
+
+
+class _Topic(NamedTuple):
+    type_name: str
+    msgdef: str
+    count: int
 
 
 @contextlib.contextmanager
 def _damage(message: str) -> Iterator[None]:
-    """Turn a failure inside mcap / mcap_ros2 into ``BagError(f"{message} ({detail})")``.
-
-    On bad bytes those libraries raise many types (McapError, struct.error, CRC ValueError, zstd
-    and lz4 errors, KeyError, UnicodeDecodeError), so all of them mean "this data is damaged".
-    """
+    """Turn any failure inside rosbags / mcap on bad bytes into ``BagError(f"{message} ({detail})")``."""
     try:
         yield
     except BagError:
         raise
-    except Exception as exc:  # noqa: BLE001 - see the docstring
-        raise BagError(f"{message} ({exc})") from None
+    except Exception as exc:  # noqa: BLE001 - those libraries raise many types on damaged data
+        raise BagError(f"{message} ({' '.join(str(exc).split()) or type(exc).__name__})") from None
+
+
+def _natural(path: Path):
+    return [int(s) if s.isdigit() else s for s in re.split(r"(\d+)", path.name)]
+
+
+def storage_files(path: Path) -> tuple[list[Path], bool]:
+    """The storage files of a bag in replay order, and whether it has ``metadata.yaml``.
+
+    A directory lists the files its ``metadata.yaml`` names (split bags: in order), or without it
+    every ``.mcap``/``.db3`` inside, in natural order (``x_2`` before ``x_10``).
+    """
+    if not path.is_dir():
+        return [path], False
+    meta = path / "metadata.yaml"
+    if meta.is_file():
+        import yaml
+        with _damage(f"{path}: unreadable metadata.yaml"):
+            info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
+            files = [path / f for f in info["relative_file_paths"]]
+        return files, True
+    files = sorted((p for p in path.iterdir() if p.suffix in (".mcap", ".db3")), key=_natural)
+    if not files:
+        raise BagError(f"{path} is a directory without metadata.yaml or .mcap/.db3 files: not a rosbag2 bag")
+    return files, False
+
+
+def _sound_mcap(path: Path) -> bool:
+    """Whether an MCAP file ends with a footer and the closing magic (its writer closed it)."""
+    size = path.stat().st_size
+    if size < 2 * len(MCAP_MAGIC) + _FOOTER_SIZE:
+        return False
+    with open(path, "rb") as f:
+        f.seek(-(_FOOTER_SIZE + 8), os.SEEK_END)
+        tail = f.read()
+    return tail[-8:] == MCAP_MAGIC and tail[0] == 0x02
+
+
+def _scan_mcap(path: Path) -> tuple[dict, list, str | None, bool]:
+    """Read an MCAP front to back with the official stream reader, stopping at the first bad record.
+
+    Returns (topics {topic: _Topic}, messages [(topic, log_time, data)] in log-time order,
+    problem or None, corrupt).
+    """
+    from mcap.exceptions import EndOfFile
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
+
+    size = path.stat().st_size
+    schemas, channels, rows, counts = {}, {}, [], {}
+    problem, corrupt = None, False
+    with open(path, "rb") as f:
+        # a record longer than 4 GiB is garbage (corrupt); one that runs past the end was cut (truncated)
+        reader = StreamReader(f, validate_crcs=True, record_size_limit=1 << 32)
+        try:
+            for record in reader.records:
+                if isinstance(record, Schema):
+                    schemas[record.id] = record
+                elif isinstance(record, Channel):
+                    channels[record.id] = record
+                elif isinstance(record, Message) and record.channel_id in channels:
+                    topic = channels[record.channel_id].topic
+                    rows.append((topic, record.log_time, record.data))
+                    counts[topic] = counts.get(topic, 0) + 1
+        except (EndOfFile, struct.error):
+            problem = f"the file ends at byte {size} inside a record or before its footer"
+        except Exception as exc:  # noqa: BLE001 - CRC, record length, decompression, parse errors
+            problem, corrupt = f"{' '.join(str(exc).split()) or type(exc).__name__} near byte {f.tell()}", True
+    topics = {}
+    for ch in channels.values():
+        schema = schemas.get(ch.schema_id)
+        name = schema.name if schema is not None else ""
+        topics[ch.topic] = _Topic(name, schema.data.decode() if schema is not None else "", counts.get(ch.topic, 0))
+    rows.sort(key=lambda r: r[1])          # stable: file order within one log time
+    return topics, rows, problem, corrupt
 
 
 class BagReader:
-    """Read a ROS 2 MCAP bag: topics, time span and messages in log-time order.
+    """Read a rosbag2 bag: topics, time span and messages in log-time order.
 
     Parameters
     ----------
-    source : str, os.PathLike or binary file object
-        Path of an ``.mcap`` file, or a seekable binary stream (e.g. ``io.BytesIO``); a stream
-        is not closed by :meth:`close`.
+    source : str or os.PathLike
+        A bag directory (``metadata.yaml`` and its ``.mcap`` or ``.db3`` files, split bags in
+        order), or one ``.mcap`` or ``.db3`` file.
     recover : bool
-        Read a damaged bag front to back without its index, up to the first unreadable record,
-        instead of refusing it.  Messages are then held in memory if they are out of order.
+        Read a truncated or damaged MCAP front to back, up to the first unreadable record,
+        instead of refusing it.
+    hint : str
+        How the user of the tool that was run reads a damaged bag anyway; it ends the message
+        for a truncated or corrupt bag (e.g. ``"replay it with -p recover:=true"``).
 
     Attributes
     ----------
     name : str
-        The path (or ``"<stream>"``), used in messages.
+        The path, used in messages.
     truncated : bool
-        True when the bag has no footer (its writer did not close it) or was cut at damage.
+        True when something was cut off (the bag was read with ``recover``).
     recovery_note : str or None
         One line saying what ``recover=True`` read and why it stopped; None for a sound bag.
-
-    Raises
-    ------
-    BagError
-        For a missing, empty, non-MCAP, non-ROS 2, corrupt or (without ``recover``) truncated bag.
     """
 
-    def __init__(self, source: Source, *, recover: bool = False):
-        if isinstance(source, (str, os.PathLike)):
-            self.name = os.fspath(source)
-            if not os.path.exists(self.name):
-                raise BagError(f"bag file not found: {self.name}")
-            if os.path.isdir(self.name):
-                raise BagError(f"{self.name} is a directory; pass the .mcap file inside it")
-            self._stream: IO[bytes] = open(self.name, "rb")  # noqa: SIM115 - closed by close()
-            self._owns_stream = True
-        else:
-            self.name, self._stream, self._owns_stream = "<stream>", source, False
-            if not source.seekable():
-                raise BagError("the bag stream is not seekable; read it into io.BytesIO first")
+    def __init__(self, source, *, recover: bool = False, hint: str = DEFAULT_HINT):
+        path = Path(os.fspath(source))
+        self.name = str(path)
+        self.truncated, self.recovery_note = False, None
+        self._readers, self._rows = [], None
+        if not path.exists():
+            raise BagError(f"bag not found: {self.name}")
+        files, has_meta = storage_files(path)
+        for f in files:
+            if not f.is_file():
+                raise BagError(f"{self.name}: {f.name}, named in metadata.yaml, is missing")
+            if f.stat().st_size == 0:
+                raise BagError(f"{f} is empty (0 bytes), not a bag")
+            with open(f, "rb") as fh:
+                head = fh.read(16)
+            if not (head.startswith(MCAP_MAGIC) or head == SQLITE_MAGIC):
+                raise BagError(f"{f} is not a rosbag2 bag (neither MCAP nor sqlite3)")
+            if head.startswith(MCAP_MAGIC) and f.suffix != ".mcap":
+                raise BagError(f"{f} is an MCAP file: name it *.mcap")
+            if head == SQLITE_MAGIC and f.suffix != ".db3":
+                raise BagError(f"{f} is an sqlite3 file: name it *.db3")
+        damaged = [f for f in files if f.suffix == ".mcap" and not _sound_mcap(f)]
         try:
-            self._open(recover)
+            if damaged:
+                self._open_stream(files, damaged, recover, hint)
+            else:
+                self._open_rosbags(path if has_meta else None, files, recover, hint)
         except BaseException:
             self.close()
             raise
 
     # ----------------------------------------------------------------- opening
-    def _open(self, recover: bool) -> None:
-        self._size = self._stream.seek(0, io.SEEK_END)
-        if self._size == 0:
-            raise BagError(f"{self.name} is empty (0 bytes), not an MCAP bag")
-        self._stream.seek(0)
-        if self._stream.read(8) != MCAP_MAGIC:
-            raise BagError(f"{self.name} is not an MCAP file (bad magic bytes)")
-        head = self._stream.read(9)
-        if len(head) < 9 or head[0] != Opcode.HEADER:
-            raise BagError(f"{self.name} is truncated or corrupt: no MCAP header record after the magic")
-        length = struct.unpack("<Q", head[1:])[0]
-        if 17 + length > self._size:
-            raise BagError(f"{self.name} is truncated: the file ends inside the MCAP header record")
-        with _damage(f"{self.name} is corrupt: unreadable MCAP header record"):
-            header = Header.read(ReadDataStream(io.BytesIO(self._stream.read(length))))
-        if header.profile != "ros2":
-            raise BagError(f"{self.name} has MCAP profile {header.profile!r}, expected 'ros2' (a ROS 2 bag)")
-        self.truncated, self.recovery_note, self._summary = False, None, None
-        if not recover and self._has_footer():
-            self._summary = self._read_summary()
-        if self._summary is not None:
-            stats: Statistics = self._summary.statistics
-            self._schemas, self._channels = self._summary.schemas, self._summary.channels
-            self._counts = dict(stats.channel_message_counts)
-            self._start_ns = stats.message_start_time if stats.message_count else None
-            self._end_ns = stats.message_end_time if stats.message_count else None
-            return
-        problem, corrupt = self._scan()
-        if problem is None:
-            return
-        n = sum(self._counts.values())
-        span = f" ({(self._end_ns - self._start_ns) * 1e-9:.3f} s from the first)" if n else ""
-        what = "is corrupt" if corrupt else "is truncated (no footer: its writer did not close it)"
-        if not recover:
-            raise BagError(f"{self.name} {what}: {problem}; {n} messages before it are readable{span}"
-                           " - open it with recover=True to read them")
-        self.truncated = True
-        self.recovery_note = f"{self.name} {what}: {problem}; recovered {n} messages{span}"
-
-    def _has_footer(self) -> bool:
-        if self._size < 8 + _FOOTER_SIZE + 8:
-            return False
-        self._stream.seek(-(_FOOTER_SIZE + 8), io.SEEK_END)
-        tail = self._stream.read(_FOOTER_SIZE + 8)
-        return tail[-8:] == MCAP_MAGIC and tail[0] == Opcode.FOOTER
-
-    def _read_summary(self):
-        """Return the summary (None if the file has none or it lacks statistics); BagError if unreadable."""
-        self._stream.seek(0)
-        with _damage(f"{self.name} is corrupt: unreadable summary section"):
-            self._indexed = SeekingReader(self._stream, validate_crcs=True)
-            summary = self._indexed.get_summary()
-        if summary is None or summary.statistics is None:
-            return None
-        return summary
-
-    def _records(self, state: dict) -> Iterator[object]:
-        """Yield the records of the file in order, parsing chunks; stop (never raise) at the first bad one.
-
-        ``state`` receives ``problem`` (None when the footer was reached) and ``corrupt``.
-        """
-        state.update(problem=None, corrupt=False)
-        offset = 8
-        self._stream.seek(offset)
-        while True:
-            head = self._stream.read(9)
-            if len(head) < 9:
-                state["problem"] = ("the file ends without a footer" if not head
-                                    else f"the file ends inside a record header at byte {offset}")
-                return
-            opcode, length = struct.unpack("<BQ", head)
-            if (opcode not in _KNOWN_OPCODES and opcode < 0x80) or length > self._size:   # 0x80+: private records
-                state.update(problem=f"invalid record (opcode 0x{opcode:02x}, length {length}) at byte {offset}",
-                             corrupt=True)
-                return
-            if offset + 9 + length > self._size:
-                state["problem"] = (f"the file ends inside a record at byte {offset} "
-                                    f"({self._size - offset - 9} of {length} bytes present)")
-                return
-            body = self._stream.read(length)
+    def _open_rosbags(self, directory, files, recover, hint):
+        from rosbags.rosbag2 import Reader
+        self._topics: dict[str, _Topic] = {}
+        self._start_ns = self._end_ns = None
+        for target in ([directory] if directory is not None else files):
             try:
-                with _damage(f"unreadable {_opcode_name(opcode)} record at byte {offset}"):
-                    records = self._parse(opcode, body)
+                with _damage(f"{target} is corrupt"):
+                    reader = Reader(target)
+                    reader.open()
             except BagError as exc:
-                state.update(problem=str(exc), corrupt=True)
-                return
-            yield from records
-            if opcode == Opcode.FOOTER:
-                return
-            offset += 9 + length
+                if recover and all(f.suffix == ".mcap" for f in files):
+                    self._open_stream(files, files, recover, hint)
+                    return
+                raise BagError(f"{exc} - {hint}") from None
+            self._readers.append(reader)
+            for conn in reader.connections:
+                old = self._topics.get(conn.topic)
+                msgdef = conn.msgdef.data if conn.msgdef is not None else ""
+                self._topics[conn.topic] = _Topic(conn.msgtype, msgdef or (old.msgdef if old else ""),
+                                                  conn.msgcount + (old.count if old else 0))
+            if reader.message_count:
+                start, end = reader.start_time, reader.end_time - 1
+                self._start_ns = start if self._start_ns is None else min(self._start_ns, start)
+                self._end_ns = end if self._end_ns is None else max(self._end_ns, end)
+        self._hint = hint
 
-    @staticmethod
-    def _parse(opcode: int, body: bytes) -> list[object]:
-        stream = ReadDataStream(io.BytesIO(body))
-        if opcode == Opcode.CHUNK:
-            return breakup_chunk(Chunk.read(stream), validate_crc=True)
-        if opcode == Opcode.MESSAGE:
-            return [Message.read(stream, len(body))]
-        reader = {Opcode.SCHEMA: Schema.read, Opcode.CHANNEL: Channel.read, Opcode.FOOTER: Footer.read}.get(opcode)
-        return [reader(stream)] if reader else []   # indexes, statistics, attachments, metadata: skipped
-
-    def _scan(self) -> tuple[str | None, bool]:
-        """Collect schemas, channels, counts and time span in one pass; return (problem, corrupt)."""
-        self._schemas, self._channels, self._counts = {}, {}, {}
-        self._start_ns = self._end_ns = last = None
-        self._in_order = True   # log times never decrease in file order: stream without sorting
-        state: dict = {}
-        for record in self._records(state):
-            if isinstance(record, Schema):
-                self._schemas[record.id] = record
-            elif isinstance(record, Channel):
-                self._channels[record.id] = record
-            elif isinstance(record, Message) and record.channel_id in self._channels:
-                self._counts[record.channel_id] = self._counts.get(record.channel_id, 0) + 1
-                t = record.log_time
-                self._start_ns = t if self._start_ns is None else min(self._start_ns, t)
-                self._end_ns = t if self._end_ns is None else max(self._end_ns, t)
-                self._in_order = self._in_order and (last is None or t >= last)
-                last = t
-        return state["problem"], state["corrupt"]
+    def _open_stream(self, files, damaged, recover, hint):
+        self._topics, rows = {}, []
+        notes = []
+        for f in files:
+            topics, file_rows, problem, corrupt = _scan_mcap(f)
+            for topic, t in topics.items():
+                old = self._topics.get(topic)
+                self._topics[topic] = t._replace(count=t.count + (old.count if old else 0))
+            rows += file_rows
+            if problem is None:
+                continue
+            what = "is corrupt" if corrupt else "is truncated (its writer did not close it)"
+            span = (f" ({(file_rows[-1][1] - file_rows[0][1]) * 1e-9:.3f} s from the first)" if file_rows else "")
+            if not recover:
+                raise BagError(f"{f} {what}: {problem}; {len(file_rows)} messages before it are readable{span}"
+                               f" - {hint}")
+            notes.append(f"{f} {what}: {problem}; recovered {len(file_rows)} messages{span}")
+        self._rows = rows
+        self._start_ns = min((r[1] for r in rows), default=None)
+        self._end_ns = max((r[1] for r in rows), default=None)
+        self.truncated = True
+        self.recovery_note = "; ".join(notes) or None
+        self._hint = hint
+        del damaged
 
     # ------------------------------------------------------------------ queries
     def topics(self) -> dict[str, str]:
-        """Return ``{topic: schema name}``, e.g. ``{"/wind_speed": "std_msgs/msg/Float64"}``."""
-        return {ch.topic: self._schema_name(ch) for ch in self._channels.values()}
+        """Return ``{topic: type name}``, e.g. ``{"/wind_speed": "std_msgs/msg/Float64"}``."""
+        return {topic: t.type_name for topic, t in self._topics.items()}
 
     def message_counts(self) -> dict[str, int]:
-        """Return ``{topic: number of messages}`` (recovered ones only, for a truncated bag)."""
-        return {ch.topic: self._counts.get(cid, 0) for cid, ch in self._channels.items()}
+        """Return ``{topic: number of messages}`` (recovered ones only, for a damaged bag)."""
+        return {topic: t.count for topic, t in self._topics.items()}
 
     @property
     def message_count(self) -> int:
@@ -265,115 +279,100 @@ class BagReader:
         """Log time of the last message [ns], None for a bag without messages."""
         return self._end_ns
 
-    def _schema_name(self, channel: Channel) -> str:
-        schema = self._schemas.get(channel.schema_id)
-        return schema.name if schema is not None else ""
-
-    def expect_type(self, topic: str, schema_name: str) -> None:
-        """Raise BagError unless ``topic`` is in the bag with type ``schema_name`` (``pkg/msg/Type``)."""
+    def expect_type(self, topic: str, type_name: str) -> None:
+        """Raise BagError unless ``topic`` is in the bag with type ``type_name`` (``pkg/msg/Type``)."""
         self._select([topic])
-        found, wanted = self.topics()[topic], normalize_type_name(schema_name)
-        try:
-            same = normalize_type_name(found) == wanted
-        except ValueError:
-            same = False
-        if not same:
+        found, wanted = self._topics[topic].type_name, normalize_type_name(type_name)
+        if found != wanted:
             raise BagError(f"topic {topic!r} in {self.name} has type {found or '(no schema)'}, expected {wanted}")
 
-    def _select(self, topics: str | Iterable[str] | None) -> dict[int, Channel]:
-        """Channels of the requested topics; BagError for unknown topics or non-ROS 2 encodings."""
+    def _select(self, topics: str | Iterable[str] | None) -> list[str]:
         if isinstance(topics, str):
             topics = [topics]
-        available = self.topics()
-        if topics is not None:
-            topics = list(topics)
-            for topic in topics:
-                if topic not in available:
-                    listed = ", ".join(sorted(available)) or "(none)"
-                    raise BagError(f"topic {topic!r} is not in {self.name}; available topics: {listed}")
-        chosen = {cid: ch for cid, ch in self._channels.items() if topics is None or ch.topic in topics}
-        for ch in chosen.values():
-            schema = self._schemas.get(ch.schema_id)
-            encoding = schema.encoding if schema is not None else "(no schema)"
-            if ch.message_encoding != "cdr" or encoding != "ros2msg":
-                raise BagError(f"topic {ch.topic!r} in {self.name} uses message encoding {ch.message_encoding!r}"
-                               f" and schema encoding {encoding!r}; only ROS 2 'cdr' + 'ros2msg' is supported")
-        return chosen
+        if topics is None:
+            return list(self._topics)
+        topics = list(topics)
+        for topic in topics:
+            if topic not in self._topics:
+                listed = ", ".join(sorted(self._topics)) or "(none)"
+                raise BagError(f"topic {topic!r} is not in {self.name}; available topics: {listed}")
+        return topics
 
     def raw_messages(self, topics: str | Iterable[str] | None = None) -> Iterator[RawMessage]:
-        """Yield :class:`RawMessage` (topic, log_time_ns, CDR bytes) in log-time order.
+        """Yield :class:`RawMessage` (topic, log_time_ns, CDR bytes) in log-time order."""
+        return self._raw(set(self._select(topics)))      # validate now, iterate lazily
 
-        Parameters
-        ----------
-        topics : str or iterable of str, optional
-            Topics to read; all when None.
-        """
-        return self._raw(self._select(topics))   # validate now, iterate lazily
-
-    def _raw(self, chosen: dict[int, Channel]) -> Iterator[RawMessage]:
-        if self._summary is not None:
-            with _damage(f"{self.name} is corrupt"):
-                for _, channel, message in self._indexed.iter_messages(topics=[ch.topic for ch in chosen.values()]):
-                    yield RawMessage(channel.topic, message.log_time, message.data)
+    def _raw(self, chosen: set) -> Iterator[RawMessage]:
+        if self._rows is not None:
+            for topic, t, data in self._rows:
+                if topic in chosen:
+                    yield RawMessage(topic, t, data)
             return
-        selected = (r for r in self._records({}) if isinstance(r, Message) and r.channel_id in chosen)
-        if not self._in_order:
-            selected = iter(sorted(selected, key=lambda m: m.log_time))
-        for message in selected:
-            yield RawMessage(chosen[message.channel_id].topic, message.log_time, message.data)
+        got = dict.fromkeys(chosen, 0)
+        try:
+            for reader in self._readers:
+                conns = [c for c in reader.connections if c.topic in chosen]
+                if conns:
+                    for conn, t, data in reader.messages(connections=conns):
+                        got[conn.topic] += 1
+                        yield RawMessage(conn.topic, t, bytes(data))
+        except Exception as exc:  # noqa: BLE001 - rosbags raises many types on damaged data
+            detail = " ".join(str(exc).split()) or type(exc).__name__
+            raise BagError(f"{self.name} is corrupt: {detail} (after {sum(got.values())} readable messages)"
+                           f" - {self._hint}") from None
+        short = {t: n for t, n in got.items() if n != self._topics[t].count}
+        if short:      # a damaged index makes readers skip messages without a word
+            topic = next(iter(short))
+            raise BagError(f"{self.name} is corrupt: its index promises {self._topics[topic].count} messages on "
+                           f"{topic!r}, {short[topic]} could be read - {self._hint}")
+
+    def typestore(self):
+        """A ``rosbags`` typestore that knows every type of this bag."""
+        if not hasattr(self, "_store"):
+            self._store = bag_typestore((t.type_name, t.msgdef) for t in self._topics.values())
+        return self._store
+
+    def check(self, message: RawMessage) -> object:
+        """Decode one raw message against its topic's type; BagError naming topic and time if it does not fit."""
+        type_name, data = self._topics[message.topic].type_name, message.data
+        if type_name == FLOAT64 and len(data) == 12 and data[0] == 0 and data[1] in (0, 1):
+            return _Float64(struct.unpack("<d" if data[1] & 1 else ">d", data[4:])[0])   # the fast path
+        try:
+            return check_payload(self.typestore(), type_name, data)
+        except ValueError as exc:
+            raise BagError(f"{self.name}: the message on {message.topic!r} at log time {message.log_time_ns} ns "
+                           f"does not match its schema: {exc}") from None
 
     def messages(self, topics: str | Iterable[str] | None = None) -> Iterator[BagMessage]:
-        """Yield :class:`BagMessage` (topic, log_time_ns, decoded message) in log-time order.
-
-        Parameters
-        ----------
-        topics : str or iterable of str, optional
-            Topics to read; all when None.
-        """
-        chosen = self._select(topics)
-        return self._decoded(chosen, self._raw(chosen))
-
-    def _decoded(self, chosen: dict[int, Channel], raw: Iterator[RawMessage]) -> Iterator[BagMessage]:
-        factory = DecoderFactory()
-        decoders = {}
-        schema_of = {ch.topic: self._schemas.get(ch.schema_id) for ch in chosen.values()}
-        for topic, log_time_ns, data in raw:
-            with _damage(f"cannot decode a message on {topic!r} in {self.name} at log time {log_time_ns} ns"):
-                decoder = decoders.get(topic)
-                if decoder is None:
-                    decoder = decoders[topic] = factory.decoder_for("cdr", schema_of[topic])
-                message = decoder(data)
-            yield BagMessage(topic, log_time_ns, message)
+        """Yield :class:`BagMessage` (topic, log_time_ns, decoded message) in log-time order."""
+        raw = self.raw_messages(topics)
+        return (BagMessage(m.topic, m.log_time_ns, self.check(m)) for m in raw)
 
     def float64_series(self, topic: str) -> tuple[np.ndarray, np.ndarray]:
-        """Read a ``std_msgs/msg/Float64`` topic as arrays.
+        """Read a ``std_msgs/msg/Float64`` topic: (log_time_ns int64 (n,), values float64 (n,)).
 
-        Returns
-        -------
-        log_time_ns : ndarray of int64, shape (n,)
-            Absolute log times [ns].
-        values : ndarray of float64, shape (n,)
-            The ``data`` field of each message.
+        Every payload is checked: a message that is not a CDR float64 raises BagError.
         """
         self.expect_type(topic, FLOAT64)
         times, values = [], []
-        for _, t, data in self.raw_messages(topic):
-            times.append(t)
+        for message in self.raw_messages(topic):
+            data = message.data
+            times.append(message.log_time_ns)
             # Fast path, 10x quicker than the generic decoder: a 4-byte CDR encapsulation header
-            # (byte 1: 0x00/0x01 = CDR big/little endian, 0x06/0x07 = plain CDR2) then the float64.
-            if len(data) == 12 and data[0] == 0 and data[1] in (0, 1, 6, 7):
+            # (byte 1: 0x00/0x01 = CDR big/little endian) then the float64, nothing else.
+            if len(data) == 12 and data[0] == 0 and data[1] in (0, 1):
                 values.append(struct.unpack("<d" if data[1] & 1 else ">d", data[4:])[0])
             else:
-                values.append(None)
-        if None in values:   # anything unusual: let the generic decoder read (or reject) the topic
-            values = [m.data for _, _, m in self.messages(topic)]
+                values.append(self.check(message).data)
         return np.array(times, dtype=np.int64), np.array(values, dtype=np.float64)
 
     # ---------------------------------------------------------------- lifetime
     def close(self) -> None:
-        """Close the file (a stream passed in stays open)."""
-        if self._owns_stream and not self._stream.closed:
-            self._stream.close()
+        """Close the storage files."""
+        for reader in self._readers:
+            with contextlib.suppress(Exception):
+                reader.close()
+        self._readers = []
 
     def __enter__(self):
         return self
@@ -382,27 +381,19 @@ class BagReader:
         self.close()
 
 
-def read_float64_series(path: Source, topic: str, *, recover: bool = False) -> tuple[np.ndarray, np.ndarray]:
+def read_float64_series(path, topic: str, *, recover: bool = False,
+                        hint: str = DEFAULT_HINT) -> tuple[np.ndarray, np.ndarray]:
     """Read a ``std_msgs/msg/Float64`` topic of a bag as (time, value) arrays.
-
-    Parameters
-    ----------
-    path : str, os.PathLike or binary stream
-        The bag.
-    topic : str
-        E.g. ``"/wind_speed"``.
-    recover : bool
-        See :class:`BagReader`.
 
     Returns
     -------
     t_s : ndarray of float64, shape (n,)
-        Log time [s] relative to the bag's first message (of any topic), so topics of one bag
-        share a time axis.  For absolute times use :meth:`BagReader.float64_series`.
+        Log time [s] relative to the bag's first message (of any topic), computed from integer
+        nanoseconds, so a bag stamped with wall-clock time gives the same axis as one from 0.
     values : ndarray of float64, shape (n,)
         The ``data`` of each message, in the topic's units.
     """
-    with BagReader(path, recover=recover) as bag:
+    with BagReader(path, recover=recover, hint=hint) as bag:
         log_time_ns, values = bag.float64_series(topic)
         start = bag.start_ns if bag.start_ns is not None else 0
-    return (log_time_ns - start) / 1e9, values   # division: 15e9 ns -> exactly 15.0
+    return (log_time_ns - start) / 1e9, values   # int64 difference first: exact at 1.7e18 ns

@@ -9,7 +9,11 @@ from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
 __all__ = ["stamp", "WrenchOut", "modal_states_msg", "status_msg", "float64", "diagnostic_array", "STATUS_FIELDS",
            "MODAL_LAYOUT"]
 
-STATUS_FIELDS = ("sim_time_s", "ticks", "late_ticks", "inputs_received")
+STATUS_FIELDS = ("sim_time_s", "ticks", "late_ticks", "inputs_received", "sim_time_sec", "sim_time_nanosec",
+                 "matched_inputs")
+"""twin/status: sim time [s] for people, and exactly as ROS time (sec, nanosec) for the lock-step; the
+number of input topics with a matched publisher.  Before its first /clock the twin reports sim
+time -1 s every 0.1 s (wall time), so a replay can see that the twin has matched its publishers."""
 MODAL_LAYOUT = "q_qdot"
 
 

@@ -1,4 +1,8 @@
-"""``replay_node``: replay an MCAP bag (rosbag2 layout) onto ROS 2 topics, in real time or in lock-step.
+"""``replay_node``: replay a rosbag2 bag (MCAP or sqlite3) onto ROS 2 topics, in real time or in lock-step.
+
+The bag is a rosbag2 directory (``metadata.yaml`` and its ``.mcap`` or ``.db3`` files; split bags
+in order), or one ``.mcap`` or ``.db3`` file; every selected message is checked against its
+schema before anything is published.
 
 The bag's CDR bytes are published as they are, under the bag's topic names (ROS remapping
 applies: ``-r /wind_speed:=/other``), each publisher created with the message class named by the
@@ -9,10 +13,13 @@ Timing:
 
 * ``rate > 0``: the message logged at t is published at wall time start + (t - t_0) / rate.
 * ``rate == 0``, lock-step: for each log time t, publish its data messages, then /clock(t), then
-  wait until the twin reports on ``lockstep_status_topic`` (std_msgs/Float64MultiArray,
-  ``data[0]`` = its integrated sim time [s], ``layout.dim[0].label`` = ``"sim_time_s,..."``) a
-  sim time >= t - 1 ns.  While waiting, /clock(t) is re-sent every 0.5 s (the twin's TimeSource
-  subscribes best-effort); after ``lockstep_timeout_s`` a warning is logged (once) and the replay
+  wait until the twin reports on ``lockstep_status_topic`` (std_msgs/Float64MultiArray; the
+  label of dim 0 names the fields: ``sim_time_sec`` + ``sim_time_nanosec`` give the sim time
+  exactly, else ``data[0]`` is taken as seconds) a sim time >= t, compared in integer ns.  Before
+  the first message it waits (``wait_for_twin_s``, with a progress line every 5 s) for the twin's
+  status publisher, which twin_node creates only when it is ready.  While waiting for an
+  acknowledgement, /clock(t) is re-sent every 0.5 s (the twin's TimeSource subscribes
+  best-effort); after ``lockstep_timeout_s`` a warning is logged (once) and the replay
   moves on.  A 100 s bag then runs as fast as the twin integrates, and deterministically.
 
 Data topics are reliable with keep-last 100: at high rates (measured: 100x on the 100 Hz
@@ -55,7 +62,7 @@ STATUS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=R
                         durability=DurabilityPolicy.VOLATILE)
 """Best effort: matches the twin's status publisher whichever reliability it offers."""
 
-DISCOVERY_GRACE_S = 1.0     # topics nobody subscribes to yet: wait this long for discovery
+DISCOVERY_GRACE_S = 3.0     # topics nobody subscribes to yet: wait this long for discovery (slow when loaded)
 CLOCK_RESEND_S = 0.5        # lock-step: re-send /clock(t) this often while waiting for the ack
 _BIG = 1e9
 
@@ -66,7 +73,8 @@ def _range(lo, hi):
 
 # name, default (None: string array), description, (lo, hi) for doubles
 PARAMS = (
-    ("bag", "", "MCAP bag to replay (rosbag2 layout); default: the packaged msg_examples/paper_wind.mcap", None),
+    ("bag", "", "rosbag2 bag to replay: a bag directory, an .mcap or a .db3 file; default: the packaged "
+     "msg_examples/paper_wind.mcap", None),
     ("rate", 1.0, "speed-up: 1 = recorded timing, 10 = ten times faster; 0 = lock-step with the twin", (0.0, 1e6)),
     ("topics", None, "topics to replay (string array); empty: every topic of the bag except /clock", None),
     ("loop", False, "start again at the end of the bag (the clock jumps back)", None),
@@ -81,8 +89,11 @@ PARAMS = (
     ("lockstep_timeout_s", 10.0, "lock-step: give up waiting for one acknowledgement after this long [s]",
      (1e-3, _BIG)),
     ("wait_for_subscribers_s", 10.0, "before starting, wait up to this long until every replayed topic with a "
-     "subscriber is matched (lock-step: and the status publisher is seen) [s]; 0: start at once", (0.0, 3600.0)),
+     "subscriber is matched [s]; 0: start at once", (0.0, 3600.0)),
+    ("wait_for_twin_s", 600.0, "lock-step: wait up to this long for the twin to be ready (its status publisher; "
+     "a cold twin_node builds its model and compiles its kernels first) [s]", (0.0, 86400.0)),
 )
+READY_REPORT_S = 5.0        # lock-step: log the wait for the twin this often
 
 
 class ReplayError(ValueError):
@@ -114,7 +125,8 @@ class ReplayNode(Node):
                               f"true; drop it from topics, or set publish_clock false to replay the bag's own")
         try:
             self.plan = open_plan(s["bag"], s["topics"], start_offset_s=s["start_offset_s"],
-                                  duration_s=s["duration_s"], recover=s["recover"])
+                                  duration_s=s["duration_s"], recover=s["recover"],
+                                  hint="replay what is readable with -p recover:=true")
         except BagError as exc:
             raise ReplayError(str(exc)) from None
         self._publishers_by_topic = {}
@@ -132,6 +144,8 @@ class ReplayNode(Node):
         self.acks = AckTracker()
         self._status_sub = None
         self._label_checked = False
+        self._exact = self._matched_index = None
+        self.twin_matched = None
         if s["rate"] == 0.0:
             from std_msgs.msg import Float64MultiArray
             self._status_sub = self.create_subscription(Float64MultiArray, s["lockstep_status_topic"],
@@ -166,15 +180,76 @@ class ReplayNode(Node):
         if not self._label_checked:
             self._label_checked = True
             label = msg.layout.dim[0].label if msg.layout.dim else ""
-            if label and label.split(",")[0].strip() != "sim_time_s":
+            fields = [f.strip() for f in label.split(",")]
+            self._exact = ((fields.index("sim_time_sec"), fields.index("sim_time_nanosec"))
+                           if "sim_time_sec" in fields and "sim_time_nanosec" in fields else None)
+            self._matched_index = fields.index("matched_inputs") if "matched_inputs" in fields else None
+            if label and fields[0] != "sim_time_s":
                 self.get_logger().warning(f"{self._status_sub.topic_name}: layout label {label!r} does not start "
                                           "with 'sim_time_s'; taking data[0] as the sim time anyway")
-        self.acks.update(msg.data[0])
+        if self._matched_index is not None and len(msg.data) > self._matched_index:
+            self.twin_matched = int(msg.data[self._matched_index])
+        if self._exact is not None and len(msg.data) > max(self._exact):
+            self.acks.update(int(msg.data[self._exact[0]]) * 1_000_000_000 + int(msg.data[self._exact[1]]))
+        else:
+            self.acks.update(round(msg.data[0] * 1e9))
+
+    @staticmethod
+    def _shown(t_ns):
+        return "none" if t_ns is None else f"{t_ns * 1e-9:.9f} s"
 
     def _publish_clock(self, t_ns):
         self._clock_pub.publish(self._clock_cls(clock=_ros_time(t_ns)))
 
     # ------------------------------------------------------------------ discovery
+    def wait_for_twin(self):
+        """Lock-step: wait until the twin's status publisher is matched; returns the seconds waited, or None.
+
+        twin_node creates that publisher once its model is built and its kernels are compiled, so
+        this is the wait for the twin to be ready; a line every ``READY_REPORT_S`` says so.
+        """
+        topic, wait_s = self._status_sub.topic_name, self.settings["wait_for_twin_s"]
+        start = time.monotonic()
+        next_report = start + READY_REPORT_S
+        while not (self.count_publishers(topic) > 0 and self._status_sub.get_publisher_count() > 0):
+            now = time.monotonic()
+            if now - start >= wait_s or not self.context.ok():
+                return None
+            if now >= next_report:
+                next_report += READY_REPORT_S
+                self.get_logger().info(f"waiting for the twin to be ready: no publisher on {topic} yet (twin_node "
+                                       f"creates it once its model is built and its kernels are compiled) - "
+                                       f"{now - start:.0f} s of at most {wait_s:g} s")
+            time.sleep(0.02)
+        waited = time.monotonic() - start
+        self.get_logger().info(f"the twin is ready (a publisher on {topic}) after {waited:.1f} s")
+        return waited
+
+    def wait_for_twin_inputs(self, timeout_s=10.0):
+        """Lock-step: wait until the twin reports a matched publisher on every replayed topic it subscribes to.
+
+        Discovery is not symmetric: this process can see the twin's subscription before the twin
+        has matched this process's publisher, and a reliable, volatile reader drops what comes
+        before.  twin_node reports ``matched_inputs`` on its status before its first /clock.
+        Returns True when matched (or the twin does not report it), False on timeout.
+        """
+        twin = [(i.node_namespace, i.node_name)
+                for i in self.get_publishers_info_by_topic(self._status_sub.topic_name)]
+        wanted = sum(1 for pub in self._publishers_by_topic.values()
+                     if any((i.node_namespace, i.node_name) in twin
+                            for i in self.get_subscriptions_info_by_topic(pub.topic_name)))
+        start = time.monotonic()
+        while self.twin_matched is None or self.twin_matched < wanted:
+            elapsed = time.monotonic() - start
+            if not self.context.ok() or (self._label_checked and self._matched_index is None):
+                return True           # a partner that does not report it
+            if not self._label_checked and elapsed >= DISCOVERY_GRACE_S:
+                return True           # a partner that reports only on /clock (not twin_node)
+            if elapsed >= timeout_s:
+                return False
+            time.sleep(0.01)
+        return True
+
     def wait_for_peers(self):
         """Wait (``wait_for_subscribers_s`` at most) until every subscriber seen is matched.
 
@@ -195,9 +270,6 @@ class ReplayNode(Node):
                     missing.append(f"{pub.topic_name} ({pub.get_subscription_count()} of {seen} subscribers matched)")
                 elif seen == 0:
                     unseen.append(pub.topic_name)
-            if self._status_sub is not None and not (self.count_publishers(self._status_sub.topic_name) > 0
-                                                     and self._status_sub.get_publisher_count() > 0):
-                missing.append(f"a publisher on {self._status_sub.topic_name}")
             elapsed = time.monotonic() - start
             if not missing and (not unseen or elapsed >= min(wait_s, DISCOVERY_GRACE_S)):
                 return []
@@ -257,14 +329,15 @@ class ReplayNode(Node):
                         if self.context.ok():
                             raise
                         raise ExternalShutdownException() from None   # SIGINT/SIGTERM shut the context down
-                    if lockstep and not self.acks.wait_for(t_ns * 1e-9, s["lockstep_timeout_s"],
+                    if lockstep and not self.acks.wait_for(t_ns, s["lockstep_timeout_s"],
                                                            poke=lambda t=t_ns: self._publish_clock(t),
                                                            poke_period_s=CLOCK_RESEND_S, alive=self.context.ok):
                         if not self.context.ok():
                             raise ExternalShutdownException()
                         if stats["timeouts"] == 0:
                             log.warning(f"lock-step: no acknowledgement of t = {t_ns * 1e-9:.6f} s on {status} "
-                                        f"within {s['lockstep_timeout_s']:g} s (last reported: {self.acks.latest_s});"
+                                        f"within {s['lockstep_timeout_s']:g} s (last reported: "
+                                        f"{self._shown(self.acks.latest_ns)});"
                                         " continuing (warned once)")
                         stats["timeouts"] += 1
                 stats["passes"] += 1
@@ -330,15 +403,17 @@ def main(argv=None):
         executor.add_node(node)
         thread = threading.Thread(target=_spin, args=(executor,), name="replay_node-spin", daemon=True)
         thread.start()
+        if node._status_sub is not None and node.wait_for_twin() is None:
+            print(f"replay_node: error: lock-step (rate 0): the twin was not ready within "
+                  f"{node.settings['wait_for_twin_s']:g} s (no publisher on {node._status_sub.topic_name}); start "
+                  "twin_node with use_sim_time true first, or replay with rate > 0", file=sys.stderr)
+            return 2
         missing = node.wait_for_peers()
         if missing:
-            status = node._status_sub.topic_name if node._status_sub is not None else None
-            if status is not None and f"a publisher on {status}" in missing:
-                print(f"replay_node: error: lock-step (rate 0): no publisher on {status} after "
-                      f"{node.settings['wait_for_subscribers_s']:g} s; start the twin first, or replay with "
-                      "rate > 0", file=sys.stderr)
-                return 2
             node.get_logger().warning(f"starting without {', '.join(missing)}")
+        if node._status_sub is not None and not node.wait_for_twin_inputs():
+            node.get_logger().warning("the twin did not report every replayed topic matched within 10 s; its "
+                                      "first messages may be lost")
         node.run()
         return 0
     except KeyboardInterrupt:

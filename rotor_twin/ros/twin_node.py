@@ -3,8 +3,16 @@
 Each tick integrates every step due up to "now" and publishes.  With wall time a fixed-rate
 timer ticks and "now" is a steady clock started with the node (a wall-clock adjustment never
 stalls or rewinds the twin); stamps are ROS time.  With ``use_sim_time`` every /clock message
-is a tick: the twin integrates up to its stamp, publishes the outputs when a publish period has
-passed, and acknowledges the stamp on ``twin/status`` (replay_node's lock-step waits for that).
+is a tick: the twin integrates up to its stamp, stopping at every output instant on the way
+(``publish_rate_hz`` of sim time, on its step grid, stamped with that sim time), so the outputs
+do not depend on how often /clock comes; then it acknowledges the stamp on ``twin/status``
+(replay_node's lock-step waits for that).  Time is integer nanoseconds throughout.  On sim time an
+input takes effect at the next /clock (a bag's data at t come before /clock(t)) and is recorded
+with that stamp.
+
+The twin announces it is ready (a log line, then the ``twin/status`` publisher appears) only
+after the model is built and its kernels are compiled; SIGINT and SIGTERM stop it between
+callbacks with status 0, the recording closed.
 
 Publishes (SI units):
 
@@ -20,7 +28,9 @@ Subscribes ``shaft_speed`` (follow mode) [rad/s], ``wind_speed`` [m/s] and, in p
 an external controller, ``generator_torque_cmd`` [N m] and ``pitch_cmd`` [rad].  Parameters:
 ``config/twin_node.yaml`` (see :mod:`rotor_twin.twin.settings`).
 """
+import signal
 import sys
+import threading
 import time
 
 import numpy as np
@@ -29,13 +39,15 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.serialization import serialize_message
+from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64, Float64MultiArray
 
 from ..config import ConfigError, load_model
+from ..replay import BagError
 from ..resources import config_path
 from ..twin.assemble import assemble_twin
 from ..twin.settings import PARAMS, validate
@@ -61,10 +73,15 @@ class TwinNode(Node):
         self.twin = assemble_twin(spec, s, log=self.get_logger().info, sim_time=self.sim_time)
         self.core, self.health, self.names = self.twin.core, self.twin.health, self.twin.bearing_names
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.t0_ns = 0 if self.sim_time else self.get_clock().now().nanoseconds
+        self.stamp0_ns = 0 if self.sim_time else self.get_clock().now().nanoseconds   # ROS time of core time 0
         self.steady0_ns = self.steady.now().nanoseconds
         self.ticks = self.late = self.inputs = 0
         self.period = 1.0 / s.publish_rate_hz
+        dt_ns = self.core.dt_ns             # output instants lie on the step grid
+        self.period_ns = max(dt_ns, int(round(1e9 / s.publish_rate_hz / dt_ns)) * dt_ns)
+        self.anchored = not self.sim_time   # sim time: the first /clock starts the twin's time
+        self.pending = []                   # sim time: inputs received since the last /clock
+        self.acked_ns = 0
         self.last_wall = None
         self.speed = None
         self.wind = 0.0
@@ -72,31 +89,51 @@ class TwinNode(Node):
         self.cmd_t = {"torque": -np.inf, "pitch": -np.inf}
         self._make_publishers(s)
         self.sub_topics = {}
-        if s.mode == "follow":
-            sub = self.create_subscription(Float64, s.shaft_speed_topic, self._on_speed, INPUT_QOS)
-            self.sub_topics["speed"] = sub.topic_name
-        sub = self.create_subscription(Float64, s.wind_speed_topic, self._on_wind, INPUT_QOS)
-        self.sub_topics["wind"] = sub.topic_name
+        inputs = [("speed", s.shaft_speed_topic, True)] if s.mode == "follow" else []
+        inputs.append(("wind", s.wind_speed_topic, True))
         if s.mode == "plant" and s.controller != "builtin":
-            self.create_subscription(Float64, s.generator_torque_cmd_topic, lambda m: self._on_cmd("torque", m),
-                                     INPUT_QOS)
-            self.create_subscription(Float64, s.pitch_cmd_topic, lambda m: self._on_cmd("pitch", m), INPUT_QOS)
+            inputs += [("torque", s.generator_torque_cmd_topic, False), ("pitch", s.pitch_cmd_topic, False)]
+        self.input_subs = []
+        for key, topic, recorded in inputs:
+            name = self.resolve_topic_name(topic)
+            self.sub_topics[key] = name
+            self.input_subs.append(self.create_subscription(
+                Float64, topic, lambda m, k=key, t=(name if recorded else None): self._on_input(k, t, m), INPUT_QOS))
         self.recorder = None
         if s.record_file:
             from .recorder import Recorder
             self.recorder = Recorder(s.record_file, s.record_flush_period_s, serialize_message)
-        self.next_publish_s = 0.0
+        self.next_publish_ns = 0
+        self._compile_kernels()
+        self.pub_status = self.create_publisher(Float64MultiArray, s.status_topic, STATUS_QOS)   # = ready
+        self.idle_timer = None
         if self.sim_time:
             self.create_subscription(ClockMsg, "/clock", self._on_clock, CLOCK_QOS)
+            self.idle_timer = self.create_timer(0.1, self._idle_status, clock=self.steady)
         else:
             self.timer = self.create_timer(self.period, self._tick)
         self.diag_timer = self.create_timer(1.0 / s.diagnostics_rate_hz, self._publish_diagnostics)
         self.add_on_set_parameters_callback(self._on_parameters)
         self.first_output_logged = False
         self.get_logger().info(
-            f"{s.mode} mode, {self.twin.model.method} model with {self.twin.model.dof_count} DOF, dt "
-            f"{s.dt_s * 1e3:g} ms, {s.publish_rate_hz:g} Hz, {'sim' if self.sim_time else 'wall'} time; "
-            f"ready in {time.perf_counter() - t_start:.2f} s ({self.twin.cache_note})")
+            f"ready in {time.perf_counter() - t_start:.2f} s: {s.mode} mode, {self.twin.model.method} model with "
+            f"{self.twin.model.dof_count} DOF, dt {s.dt_s * 1e3:g} ms, {s.publish_rate_hz:g} Hz, "
+            f"{'sim' if self.sim_time else 'wall'} time ({self.twin.cache_note}); publishing "
+            f"{self.pub_status.topic_name}")
+
+    def _compile_kernels(self):
+        """Run the tick path once (compiling, or loading from numba's cache, every kernel), then rewind."""
+        t0 = time.perf_counter()
+        self.get_logger().info("compiling the tick kernels (from cold about 10-30 s; then cached)")
+        core = self.core
+        omega = core.omega_rad_s
+        if self.settings.mode == "follow":
+            core.advance(3 * core.dt_ns, omega_rad_s=omega)
+        else:
+            core.advance(3 * core.dt_ns, wind_m_s=10.0, gen_torque_cmd_n_m=None, pitch_cmd_rad=None)
+            core.advance(6 * core.dt_ns, wind_m_s=10.0, gen_torque_cmd_n_m=1e6, pitch_cmd_rad=0.0)
+        core.anchor(0, omega)
+        self.get_logger().info(f"kernels ready in {time.perf_counter() - t0:.2f} s")
 
     def _make_publishers(self, s):
         self.pub_force = [self.create_publisher(WrenchStamped, f"{s.bearing_forces_topic}/{n}", OUTPUT_QOS)
@@ -104,7 +141,6 @@ class TwinNode(Node):
         self.pub_peak = [self.create_publisher(WrenchStamped, f"{s.bearing_peaks_topic}/{n}", OUTPUT_QOS)
                          for n in self.names]
         self.pub_modal = self.create_publisher(Float64MultiArray, s.modal_states_topic, OUTPUT_QOS)
-        self.pub_status = self.create_publisher(Float64MultiArray, s.status_topic, STATUS_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", DIAGNOSTICS_QOS)
         self.force_out, self.peak_out = WrenchOut(self.names), WrenchOut(self.names)
         self.modal_msg = self.status_m = None
@@ -115,39 +151,49 @@ class TwinNode(Node):
                 ("torque", "driveline/generator_torque"), ("power", "driveline/power"))}
 
     # -- inputs ----------------------------------------------------------------------------
-    def _now_s(self):
-        """The twin's time base [s]: sim time, or steady time since start."""
+    def _now_ns(self):
+        """The twin's time base [ns]: sim time, or steady time since start."""
         if self.sim_time:
-            return self.get_clock().now().nanoseconds * 1e-9
-        return (self.steady.now().nanoseconds - self.steady0_ns) * 1e-9
+            return self.get_clock().now().nanoseconds
+        return self.steady.now().nanoseconds - self.steady0_ns
 
-    def _record(self, topic, msg, t_ns=None):
+    def _record(self, topic, msg, t_ns, qos=OUTPUT_QOS):
         if self.recorder is not None:
-            self.recorder.write(topic, msg, self.get_clock().now().nanoseconds if t_ns is None else t_ns)
+            self.recorder.write(topic, msg, t_ns, qos)
 
-    def _on_speed(self, msg):
+    def _on_input(self, key, topic, msg):
+        """Sim time: held until the next /clock, which it belongs to; wall time: used now."""
         self.inputs += 1
-        v = self.health.offer("speed", self._now_s(), msg.data)
-        if v is not None:
+        if self.sim_time:
+            self.pending.append((key, topic, msg))
+        else:
+            t_ns = self._now_ns()
+            self._apply_input(key, msg, t_ns)
+            self._record(topic, msg, self.stamp0_ns + t_ns, INPUT_QOS)
+
+    def _apply_input(self, key, msg, t_ns):
+        if key not in self.health.inputs:
+            return
+        t_s = self.core.seconds(t_ns)
+        v = self.health.offer(key, t_s, msg.data)
+        if v is None:
+            return
+        if key == "speed":
             self.speed = v
-        self._record(self.sub_topics["speed"], msg)
+        elif key == "wind":
+            self.wind = v
+        else:
+            self.cmd[key], self.cmd_t[key] = v, t_s
 
-    def _on_wind(self, msg):
-        self.inputs += 1
-        if "wind" in self.health.inputs:
-            v = self.health.offer("wind", self._now_s(), msg.data)
-            if v is not None:
-                self.wind = v
-        self._record(self.sub_topics["wind"], msg)
-
-    def _on_cmd(self, key, msg):
-        self.inputs += 1
-        now = self._now_s()
-        v = self.health.offer(key, now, msg.data)
-        if v is not None:
-            self.cmd[key], self.cmd_t[key] = v, now
+    def _apply_pending(self, t_ns):
+        pending, self.pending = self.pending, []
+        for key, topic, msg in pending:
+            self._apply_input(key, msg, t_ns)
+            if topic is not None:
+                self._record(topic, msg, t_ns, INPUT_QOS)
 
     def _commands(self, now_s):
+        now_s = self.core.seconds(now_s)
         s = self.settings
         out = []
         for key in ("torque", "pitch"):
@@ -161,46 +207,89 @@ class TwinNode(Node):
     # -- the tick ------------------------------------------------------------------------------
     def _on_clock(self, msg):
         """Sim time: every /clock message is a tick up to its stamp."""
-        self._tick(msg.clock.sec + msg.clock.nanosec * 1e-9)
+        t_ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
+        self._record("/clock", msg, t_ns, CLOCK_QOS)
+        self._tick(t_ns)
 
-    def _tick(self, target=None):
+    def _tick(self, target_ns=None):
         wall0 = time.perf_counter()
-        target = self._now_s() if target is None else target
-        action = self.health.clock_action(target, self.core.t_s)
+        target_ns = self._now_ns() if target_ns is None else int(target_ns)
+        core = self.core
+        if not self.anchored:                 # the first /clock: the twin's time starts here
+            self.destroy_timer(self.idle_timer)
+            wind = [m.data for k, _, m in self.pending if k == "wind"]
+            core.anchor(target_ns, core.omega_rad_s, wind[0] if wind and 0.0 <= wind[0] < 100.0 else 0.0)
+            self.anchored, self.next_publish_ns = True, target_ns
+        action = self.health.clock_action(core.seconds(target_ns), core.t_s)
         if action == "skip":
-            self._acknowledge()
+            self._apply_pending(core.t_ns)
+            self._acknowledge(self.acked_ns)
             return
         if action == "restart":
-            self.core.reset(target, self.core.omega_rad_s)
+            core.reset(target_ns, core.omega_rad_s)
             self.health.reset_signals()
-            self.next_publish_s = target
+            self.next_publish_ns = target_ns
         late = (not self.sim_time and self.last_wall is not None and wall0 - self.last_wall > 1.5 * self.period)
         self.last_wall = wall0
-        if self.settings.mode == "follow":
-            out = self.core.advance(target, omega_rad_s=self.speed if self.speed is not None else 0.0)
+        steps = 0
+        if self.sim_time:
+            behind = target_ns - self.next_publish_ns
+            if behind > core.max_steps * core.dt_ns:          # a jump: publish on from near the target
+                self.next_publish_ns = target_ns - behind % self.period_ns
+            while self.next_publish_ns <= target_ns:
+                out = self._advance(self.next_publish_ns)
+                if out is None:
+                    break
+                steps += out[0].steps
+                self._publish(*out, out[0].t_ns)
+                self.next_publish_ns += self.period_ns
+            if core.steps_due(target_ns) > 0 and (out := self._advance(target_ns)) is not None:
+                steps += out[0].steps
+            self._apply_pending(target_ns)
         else:
-            torque, pitch = self._commands(target)
-            out = self.core.advance(target, wind_m_s=self.wind, gen_torque_cmd_n_m=torque, pitch_cmd_rad=pitch)
-        if not (np.all(np.isfinite(out.forces_n)) and np.all(np.isfinite(out.q)) and np.all(np.isfinite(out.qdot))):
-            self.health.report_fault(target, "non-finite model state: the twin restarted from rest, nothing published")
-            self.core.reset(target, 0.0)
-            self._acknowledge()
-            return
-        peaks = self.health.after_tick(out)
-        if out.t_s >= self.next_publish_s - 1e-9 or not self.sim_time:
-            self.next_publish_s = out.t_s + self.period
-            self.ticks += 1
-            self.late += int(late)
-            self._publish(out, peaks, self.t0_ns + int(round(out.t_s * 1e9)))
-            self.health.loop_tick(time.monotonic(), out.t_s, time.perf_counter() - wall0, out.steps, late)
-        self._acknowledge()
+            out = self._advance(target_ns)
+            if out is not None:
+                steps = out[0].steps
+                self._publish(*out, self.stamp0_ns + out[0].t_ns)
+        self.late += int(late)
+        self.health.loop_tick(time.monotonic(), core.t_s, time.perf_counter() - wall0, steps, late)
+        self._acknowledge(target_ns if self.sim_time else self.stamp0_ns + core.t_ns)
 
-    def _acknowledge(self):
-        t_ns = self.t0_ns + int(round(self.core.t_s * 1e9))
-        self.status_m = status_msg((t_ns * 1e-9, self.ticks, self.late, self.inputs), self.status_m)
+    def _advance(self, t_ns):
+        """Integrate to ``t_ns``; (outputs, peaks), or None after a non-finite state (the twin restarts)."""
+        core = self.core
+        if self.settings.mode == "follow":
+            out = core.advance(t_ns, omega_rad_s=self.speed if self.speed is not None else 0.0)
+        else:
+            torque, pitch = self._commands(t_ns)
+            out = core.advance(t_ns, wind_m_s=self.wind, gen_torque_cmd_n_m=torque, pitch_cmd_rad=pitch)
+        if not (np.all(np.isfinite(out.forces_n)) and np.all(np.isfinite(out.q)) and np.all(np.isfinite(out.qdot))):
+            self.health.report_fault(out.t_s, "non-finite model state: the twin restarted from rest, nothing published")
+            core.reset(t_ns, 0.0)
+            return None
+        return out, self.health.after_tick(out)
+
+    def _idle_status(self):
+        """Before the first /clock: status with sim time -1 s, so a replay sees which inputs are matched."""
+        if not self.anchored:
+            self.status_m = status_msg((-1.0, 0, 0, self.inputs, -1, 0, self._matched_inputs()), self.status_m)
+            self.pub_status.publish(self.status_m)
+
+    def _matched_inputs(self):
+        return sum(1 for sub in self.input_subs if sub.get_publisher_count() > 0)
+
+    def _acknowledge(self, t_ns):
+        """twin/status: the sim time processed [s] (and exactly, as sec + nanosec), ticks, late ticks, inputs."""
+        self.acked_ns = t_ns
+        sec, nsec = divmod(int(t_ns), 1_000_000_000)
+        self.status_m = status_msg((t_ns * 1e-9, self.ticks, self.late, self.inputs, sec, nsec,
+                                    self._matched_inputs()), self.status_m)
         self.pub_status.publish(self.status_m)
+        if self.sim_time:
+            self._record(self.pub_status.topic_name, self.status_m, t_ns, STATUS_QOS)
 
     def _publish(self, out, peaks, t_ns):
+        self.ticks += 1
         for pub, m in zip(self.pub_force, self.force_out.fill(t_ns, out.forces_n)):
             pub.publish(m)
             self._record(pub.topic_name, m, t_ns)
@@ -218,13 +307,13 @@ class TwinNode(Node):
                 self._record(self.plant_pubs[key].topic_name, m, t_ns)
         if not self.first_output_logged:
             self.first_output_logged = True
-            self.get_logger().info(f"first output published (sim time {out.t_s:.3f} s)")
+            self.get_logger().info(f"first output published (sim time {t_ns * 1e-9:.9f} s)")
 
     def _publish_diagnostics(self):
         t_ns = self.get_clock().now().nanoseconds
-        arr = diagnostic_array(t_ns, self.health.statuses(self._now_s()))
+        arr = diagnostic_array(t_ns, self.health.statuses(self.core.t_s))
         self.pub_diag.publish(arr)
-        self._record("/diagnostics", arr, t_ns)
+        self._record("/diagnostics", arr, t_ns, DIAGNOSTICS_QOS)
 
     # -- parameters ----------------------------------------------------------------------------
     def _on_parameters(self, params):
@@ -254,14 +343,24 @@ class TwinNode(Node):
 
 
 def main(args=None):
-    """Entry point of ``twin_node`` (``ros2 run rotor_twin twin_node``)."""
-    rclpy.init(args=args)
-    node = None
+    """Entry point of ``twin_node`` (``ros2 run rotor_twin twin_node``); returns the exit status.
+
+    SIGINT and SIGTERM set a flag that the spin loop checks between callbacks, so no callback is
+    cut off and nothing is published on a context that is being shut down.
+    """
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = threading.Event()
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda *_: stop.set())
+    node = executor = None
     code = 0
     try:
         node = TwinNode()
-        rclpy.spin(node)
-    except ConfigError as exc:
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while not stop.is_set():
+            executor.spin_once(timeout_sec=0.1)
+    except (ConfigError, BagError, ValueError) as exc:
         print(f"twin_node: error: {exc}", file=sys.stderr)
         code = 2
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -269,9 +368,10 @@ def main(args=None):
     finally:
         if node is not None:
             node.close()
+            if executor is not None:
+                executor.shutdown(timeout_sec=1.0)
             node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+        rclpy.try_shutdown()
     return code
 
 

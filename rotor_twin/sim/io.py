@@ -1,4 +1,4 @@
-"""Wind sources for transient runs (YAML scenario, CSV, MCAP) and result files (CSV, NPZ, MCAP)."""
+"""Wind sources for transient runs (YAML scenario, CSV, rosbag2 bag) and result files (CSV, NPZ, MCAP)."""
 from pathlib import Path
 
 import numpy as np
@@ -18,8 +18,8 @@ def load_wind_source(path, filter_time_constant_s=None, topic="/wind_speed"):
     ----------
     path : str or Path
         ``.yaml``/``.yml``: a scenario (its own filter and ``t_end_s``); ``.csv``: columns
-        ``time_s, wind_m_s``; ``.mcap``: a ``std_msgs/msg/Float64`` wind topic (times from the bag
-        start).
+        ``time_s, wind_m_s``; a rosbag2 bag (a bag directory, ``.mcap`` or ``.db3``): a
+        ``std_msgs/msg/Float64`` wind topic, every payload checked (times from the bag start).
     filter_time_constant_s : float, optional
         Rotor-effective wind filter for CSV/MCAP sources (default 5 s, as in the paper) or an
         override for a YAML scenario.
@@ -39,10 +39,11 @@ def load_wind_source(path, filter_time_constant_s=None, topic="/wind_speed"):
     if suffix == ".csv":
         wind = WindSeries.from_csv(p, tau)
         return wind, float(wind.times_s[-1])
-    if suffix == ".mcap":
+    if suffix in (".mcap", ".db3") or p.is_dir():
         from ..replay import BagError, read_float64_series
         try:
-            t, v = read_float64_series(p, topic)
+            t, v = read_float64_series(p, topic, hint="simulate needs a complete bag: repair it with "
+                                       "`mcap recover`, or replay what is readable with replay_node -p recover:=true")
         except BagError as exc:
             raise ConfigError(str(exc)) from None
         if t.size == 0:
@@ -53,7 +54,10 @@ def load_wind_source(path, filter_time_constant_s=None, topic="/wind_speed"):
             raise ConfigError(f"{p}: topic {topic} has {int(bad.sum())} wind samples that are NaN, inf or negative")
         wind = WindSeries(t[keep], v[keep], tau)
         return wind, float(wind.times_s[-1])
-    raise ConfigError(f"--scenario: {p} must be a .yaml scenario, a .csv (time_s, wind_m_s) or an .mcap bag")
+    if not p.exists():
+        raise ConfigError(f"--scenario: {p} not found")
+    raise ConfigError(f"--scenario: {p} must be a .yaml scenario, a .csv (time_s, wind_m_s) or a rosbag2 bag "
+                      "(a bag directory, .mcap or .db3)")
 
 
 def save_result(result, path):
@@ -75,7 +79,7 @@ def save_result(result, path):
                             dof_labels=np.array(result.dof_labels))
     elif suffix == ".mcap":
         from ..replay import BagWriter
-        from ..replay.schemas import FLOAT64, WRENCH_STAMPED
+        from ..replay.types import FLOAT64, WRENCH_STAMPED
         names = [result.bearing_labels[2 * b].split(".")[0] for b in range(len(result.bearing_z_m))]
         with BagWriter(p) as bag:
             for k, t in enumerate(result.t_s):

@@ -1,9 +1,13 @@
 """The live twin without ROS: integrate every step due up to a target time, on a fixed step.
 
-``advance(t_target_s, ...)`` is the pure step the node calls on each tick with the node's clock
-(wall time or /clock): it integrates ``floor((t_target - t) / dt)`` steps, so a late tick never
-loses simulated time, and returns the outputs at the new time plus the largest |force| seen
-during the tick.  In ``follow`` mode the shaft speed is an input (held over the tick); in
+``advance(t_target_ns, ...)`` is the pure step the node calls on each tick with the node's clock
+(wall time or /clock): it integrates ``(t_target - t) // dt`` steps, so a late tick never loses
+simulated time, and returns the outputs at the new time plus the largest |force| seen during the
+tick.  Time is integer nanoseconds (ROS time): the state lies at ``t0_ns + k dt_ns`` exactly, so a
+bag stamped with wall-clock time (1.7e18 ns) steps exactly as one starting at 0.  Float seconds
+appear only relative to the twin's epoch (``TickOutput.t_s``), for the monitors and for people.
+
+In ``follow`` mode the shaft speed is an input (held over the tick); in
 ``plant`` mode the driveline (aerodynamics, built-in or external controllers) is integrated on
 the same steps and produces the speed.  Tables and buffers are built once at start-up; nothing is
 re-reduced or re-discretised per tick.
@@ -29,8 +33,10 @@ class TickOutput:
 
     Attributes
     ----------
+    t_ns : int
+        Simulated time reached [ns, ROS time], on the step grid.
     t_s : float
-        Simulated time reached.
+        The same, in seconds since the core's epoch (its first time), for monitors and text.
     steps : int
         Steps integrated in this tick.
     omega_rad_s, theta_rad : float
@@ -45,6 +51,7 @@ class TickOutput:
         Plant mode: pitch_rad, gen_torque_n_m, power_w, wind_filtered_m_s.
     """
 
+    t_ns: int
     t_s: float
     steps: int
     omega_rad_s: float
@@ -64,7 +71,7 @@ class TwinCore:
     model : ReducedModel
         The shaft model (built once, e.g. from a cache).
     dt_s : float
-        Integration step [s].
+        Integration step [s]; a whole number of nanoseconds.
     max_speed_rad_s : float
         Highest speed the tables cover (faster inputs are rejected upstream).
     driveline : DrivelineSpec or ModelSpec, optional
@@ -79,7 +86,10 @@ class TwinCore:
     def __init__(self, model: ReducedModel, dt_s, max_speed_rad_s, driveline=None, mode="follow",
                  wind_filter_time_constant_s=5.0, max_catch_up_s=10.0, initial_speed_rad_s=0.0):
         self.model = model
-        self.dt_s = float(dt_s)
+        self.dt_ns = int(round(float(dt_s) * 1e9))
+        if self.dt_ns < 1 or abs(self.dt_ns * 1e-9 - float(dt_s)) > 1e-15:
+            raise ValueError(f"dt_s: {dt_s!r} s is not a whole number of nanoseconds >= 1 ns")
+        self.dt_s = self.dt_ns * 1e-9
         self.mode = mode
         self.disc = discretize(model, self.dt_s, max_speed_rad_s, 0.0)
         warm_up(self.disc)
@@ -101,12 +111,18 @@ class TwinCore:
             run_driveline(self.params.initial_state(0.0, 0.0, 0.0, 0.0), np.zeros(2), self.dt_s, self.params.p,
                           self.params.tables, self._none, self._none)            # compile
         self.resets = 0
-        self.reset(0.0, initial_speed_rad_s)
+        self.epoch_ns = 0
+        self.reset(0, initial_speed_rad_s)
 
     # -- state -----------------------------------------------------------------------------
-    def reset(self, t_s, omega_rad_s=0.0, wind_m_s=0.0):
-        """Rest state at time ``t_s`` (and, in plant mode, a steady driveline at that speed)."""
-        self.t0_s = float(t_s)          # time of step 0; the state is at t0 + k dt (no drift)
+    def anchor(self, t_ns, omega_rad_s=0.0, wind_m_s=0.0):
+        """Start the twin's time at ``t_ns`` [ns]: its epoch (``t_s`` = 0) and a rest state there."""
+        self.epoch_ns = int(t_ns)
+        self.reset(t_ns, omega_rad_s, wind_m_s)
+
+    def reset(self, t_ns, omega_rad_s=0.0, wind_m_s=0.0):
+        """Rest state at time ``t_ns`` [ns] (and, in plant mode, a steady driveline at that speed)."""
+        self.t0_ns = int(t_ns)          # time of step 0; the state is at t0 + k dt exactly
         self.k = 0
         self.x = np.zeros(2 * self.n)
         self.phase = 0.0
@@ -125,27 +141,36 @@ class TwinCore:
         return ya if t == 0.0 else (1.0 - t) * ya + t * (d.W[i + 1, n2:, :n2] @ self.x)
 
     @property
-    def t_s(self):
-        """Time of the current state [s]."""
-        return self.t0_s + self.k * self.dt_s
+    def t_ns(self):
+        """Time of the current state [ns]."""
+        return self.t0_ns + self.k * self.dt_ns
 
-    def steps_due(self, t_target_s):
-        """Whole steps between the current time and ``t_target_s`` (to within 1e-6 of a step)."""
-        return int(np.floor((t_target_s - self.t0_s) / self.dt_s + 1e-6)) - self.k
+    @property
+    def t_s(self):
+        """Time of the current state [s] since the epoch (see :meth:`anchor`)."""
+        return (self.t_ns - self.epoch_ns) * 1e-9
+
+    def seconds(self, t_ns):
+        """A ROS time [ns] as seconds since the epoch (what the monitors are given)."""
+        return (int(t_ns) - self.epoch_ns) * 1e-9
+
+    def steps_due(self, t_target_ns):
+        """Whole steps between the current time and ``t_target_ns`` [ns]."""
+        return (int(t_target_ns) - self.t0_ns) // self.dt_ns - self.k
 
     # -- the tick ----------------------------------------------------------------------------
-    def advance(self, t_target_s, omega_rad_s=None, wind_m_s=0.0, gen_torque_cmd_n_m=None,
+    def advance(self, t_target_ns, omega_rad_s=None, wind_m_s=0.0, gen_torque_cmd_n_m=None,
                 pitch_cmd_rad=None) -> TickOutput:
-        """Integrate every step due up to ``t_target_s`` [s] and return the outputs there.
+        """Integrate every step due up to ``t_target_ns`` [ns] and return the outputs there.
 
         ``omega_rad_s`` (follow mode) is held over the tick; ``wind_m_s`` and the commands (plant
         mode; None: built-in controller) likewise.  A target more than ``max_catch_up_s`` ahead
         restarts the clock at the target (``self.resets`` counts it).
         """
-        n = self.steps_due(t_target_s)
+        n = self.steps_due(t_target_ns)
         if n > self.max_steps:
             self.resets += 1
-            self.t0_s = float(t_target_s) - self.dt_s * (self.max_steps + self.k)
+            self.t0_ns += (n - self.max_steps) * self.dt_ns      # skip ahead on the same grid
             n = self.max_steps
             if self.mode == "plant":
                 self.xd[X_TIME] = self.t_s
@@ -170,7 +195,8 @@ class TwinCore:
             self.k += n
         forces = self.outputs()
         np.maximum(peak, np.abs(forces), out=peak)
-        return TickOutput(t_s=self.t_s, steps=n, omega_rad_s=self.omega_rad_s, theta_rad=self.theta_rad,
+        return TickOutput(t_ns=self.t_ns, t_s=self.t_s, steps=n, omega_rad_s=self.omega_rad_s,
+                          theta_rad=self.theta_rad,
                           forces_n=forces, peak_abs_n=peak, q=self.x[:self.n].copy(), qdot=self.x[self.n:].copy(),
                           plant=self.plant_out)
 

@@ -75,7 +75,8 @@ PARAMS = (
     ParamDef("predict.horizon_s", "double", 30.0, "look-ahead of the forecast [s]", 0.1, 3600.0, read_only=False),
     ParamDef("predict.trend_window_s", "double", 2.0, "speed-trend fit window [s]", 0.05, 600.0, read_only=False),
     ParamDef("diagnostics_rate_hz", "double", 2.0, "/diagnostics publish rate [Hz]", 0.1, 100.0),
-    ParamDef("record_file", "string", "", "record the outputs to this MCAP file (empty: no recording)"),
+    ParamDef("record_file", "string", "",
+             "record inputs and outputs to this rosbag2 bag directory (MCAP; *.mcap: one file; empty: none)"),
     ParamDef("record_flush_period_s", "double", 0.5, "recording: flush to disk at least this often [s]", 0.01, 60.0),
     ParamDef("cache_dir", "string", "", "cache of built models keyed by model-file content (empty: ~/.cache/"
              "rotor_twin/models; 'off': no cache)"),
