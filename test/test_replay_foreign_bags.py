@@ -22,9 +22,9 @@ import time
 import numpy as np
 import pytest
 from mcap_ros2.writer import Writer as McapRos2Writer
+from ros_util import Peer, fresh_domain_id, ros_env, wait_until
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
-from ros_util import fresh_domain_id, ros_env
 from twin_util import start_entry, stop
 
 from rotor_twin.resources import config_path
@@ -36,16 +36,19 @@ DT_S = 1e-3
 STORE = get_typestore(Stores.ROS2_HUMBLE)
 
 
-def kaimal_wind(duration_s=DURATION_S, rate_hz=100, mean_m_s=11.0, seed=7):
+def kaimal_wind(duration_s=DURATION_S, rate_hz=100, mean_m_s=11.0, seed=7, f_max_hz=2.0):
     """Longitudinal turbulence from the IEC 61400-1 Kaimal spectrum (NTM, class B: I_ref = 0.14).
 
-    S(f) = 4 sigma^2 (L / V) / (1 + 6 f L / V)^(5/3), L = 8.1 * 42 m; random phases, fixed seed.
-    Returns (t_s (n,), wind_m_s (n,)) at ``rate_hz`` from 0 to ``duration_s``, both ends.
+    S(f) = 4 sigma^2 (L / V) / (1 + 6 f L / V)^(5/3), L = 8.1 * 42 m; random phases, fixed seed;
+    components up to ``f_max_hz`` (an anemometer's bandwidth), so a 20 Hz and a 100 Hz bag hold
+    the same wind (no aliasing).  Returns (t_s (n,), wind_m_s (n,)) at ``rate_hz`` from 0 to
+    ``duration_s``, both ends.
     """
     n = duration_s * rate_hz + 1
     sigma = 0.14 * (0.75 * mean_m_s + 5.6)
     length = 8.1 * 42.0
     f = np.fft.rfftfreq(n, 1.0 / rate_hz)[1:]
+    f = f[f <= f_max_hz]
     s = 4 * sigma ** 2 * (length / mean_m_s) / (1 + 6 * f * length / mean_m_s) ** (5 / 3)
     amp = np.sqrt(2 * s * (f[1] - f[0]))
     phase = np.random.default_rng(seed).uniform(0, 2 * np.pi, f.size)
@@ -112,25 +115,36 @@ def runs(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("foreign")
     bags = _bags(tmp)
     procs = {}
-    for name, (bag, rate) in RUNS.items():
+    for name in RUNS:
         domain = fresh_domain_id()
         rec = tmp / f"rec_{name}"
         twin = start_entry("twin_node", domain, {"use_sim_time": True, "mode": "plant", "dof": 20, "dt_s": DT_S,
                                                  "publish_rate_hz": float(PUBLISH_HZ), "record_file": str(rec)},
                            log_path=tmp / f"twin_{name}.log")
-        replay = start_entry("replay_node", domain, {"bag": str(bags[bag]), "rate": rate, "topics": ["/wind_speed"]},
-                             log_path=tmp / f"replay_{name}.log")
-        procs[name] = (twin, replay, rec)
+        procs[name] = {"twin": twin, "domain": domain, "rec": rec}
     sims = {key: _simulate(bags[key]) for key in ("mcap_wall_20hz", "sqlite_wall_20hz")}
+    for name, (bag, rate) in sorted(RUNS.items(), key=lambda kv: kv[1][1]):   # lock-step first
+        p = procs[name]
+        if rate > 0:      # a real-time replay does not wait for anyone: start it once the twin is ready
+            log, twin = tmp / f"twin_{name}.log", p["twin"]
+            wait_until(lambda log=log, twin=twin: "ready in" in log.read_text() or twin.poll() is not None, 300,
+                       "twin ready")
+            p["watch"] = _StatusWatch(p["domain"])
+        p["replay"] = start_entry("replay_node", p["domain"], {"bag": str(bags[bag]), "rate": rate,
+                                                              "topics": ["/wind_speed"]},
+                                  log_path=tmp / f"replay_{name}.log")
     out = {"bags": bags}
     deadline = time.monotonic() + 400
-    for name, (twin, replay, rec) in procs.items():
+    for name, p in procs.items():
+        twin, replay = p["twin"], p["replay"]
         try:
             replay.wait(max(deadline - time.monotonic(), 1))
+            if RUNS[name][1] > 0:     # the twin may lag a real-time replay: let it take the last /clock
+                p["watch"].wait_for(WALL_NS + DURATION_S * 1_000_000_000, 60.0)
         finally:
             stop(replay)
             twin_rc = stop(twin, 30)
-        out[name] = {"replay_rc": replay.returncode, "twin_rc": twin_rc, "rec": rec,
+        out[name] = {"replay_rc": replay.returncode, "twin_rc": twin_rc, "rec": p["rec"],
                      "replay_log": (tmp / f"replay_{name}.log").read_text(),
                      "twin_log": (tmp / f"twin_{name}.log").read_text()}
     for key, proc in sims.items():
@@ -138,6 +152,27 @@ def runs(tmp_path_factory):
         assert proc.returncode == 0, stderr
         out["simulate_" + key] = json.loads(stdout)
     return out
+
+
+class _StatusWatch:
+    """A Peer on a twin's domain that keeps the latest exact sim time of twin/status [ns]."""
+
+    def __init__(self, domain):
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from std_msgs.msg import Float64MultiArray
+        self.peer, self.latest_ns = Peer(domain), None
+        self.peer.node.create_subscription(Float64MultiArray, "/twin/status", self._on_status,
+                                           QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+
+    def _on_status(self, m):
+        self.latest_ns = int(m.data[4]) * 1_000_000_000 + int(m.data[5])
+
+    def wait_for(self, t_ns, timeout_s):
+        try:
+            wait_until(lambda: self.latest_ns is not None and self.latest_ns >= t_ns, timeout_s,
+                       "the twin at the end of the bag")
+        finally:
+            self.peer.close()
 
 
 def _read(rec):
@@ -168,8 +203,8 @@ def recordings(runs):
 def test_every_run_finishes_in_lock_step_without_timeouts(runs, recordings):
     for name, (_, rate) in RUNS.items():
         log = runs[name]["replay_log"]
-        assert ("0 ack timeouts" in log) if rate == 0.0 else ("rate 4x" in log), (name, log[-1500:])
-        assert "the twin is ready" in log
+        assert ("0 ack timeouts" in log and "the twin is ready" in log) if rate == 0.0 else ("rate 4x" in log), \
+            (name, log[-1500:])
 
 
 def test_wall_clock_stamps_replay_exactly_as_stamps_from_zero(recordings):
@@ -248,4 +283,4 @@ def test_rosbags_reads_every_message_the_mcap_summary_counts(runs):
         for conn in bag.connections:
             assert conn.ext.offered_qos_profiles, conn.topic                  # QoS recorded per topic
     read = sum(read.values())
-    assert read == stats.message_count > 20 * DURATION_S * PUBLISH_HZ
+    assert read == stats.message_count > 12 * (DURATION_S * PUBLISH_HZ + 1)

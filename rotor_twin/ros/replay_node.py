@@ -146,10 +146,9 @@ class ReplayNode(Node):
         self._label_checked = False
         self._exact = self._matched_index = None
         self.twin_matched = None
-        if s["rate"] == 0.0:
-            from std_msgs.msg import Float64MultiArray
-            self._status_sub = self.create_subscription(Float64MultiArray, s["lockstep_status_topic"],
-                                                        self._on_status, STATUS_QOS)
+        from std_msgs.msg import Float64MultiArray  # lock-step: the acks; any rate: which inputs the twin matched
+        self._status_sub = self.create_subscription(Float64MultiArray, s["lockstep_status_topic"],
+                                                    self._on_status, STATUS_QOS)
 
     # ------------------------------------------------------------------ parameters
     def _declare_parameters(self):
@@ -403,7 +402,8 @@ def main(argv=None):
         executor.add_node(node)
         thread = threading.Thread(target=_spin, args=(executor,), name="replay_node-spin", daemon=True)
         thread.start()
-        if node._status_sub is not None and node.wait_for_twin() is None:
+        lockstep = node.settings["rate"] == 0.0
+        if lockstep and node.wait_for_twin() is None:
             print(f"replay_node: error: lock-step (rate 0): the twin was not ready within "
                   f"{node.settings['wait_for_twin_s']:g} s (no publisher on {node._status_sub.topic_name}); start "
                   "twin_node with use_sim_time true first, or replay with rate > 0", file=sys.stderr)
@@ -411,7 +411,8 @@ def main(argv=None):
         missing = node.wait_for_peers()
         if missing:
             node.get_logger().warning(f"starting without {', '.join(missing)}")
-        if node._status_sub is not None and not node.wait_for_twin_inputs():
+        twin_seen = lockstep or node.count_publishers(node._status_sub.topic_name) > 0
+        if twin_seen and not node.wait_for_twin_inputs():
             node.get_logger().warning("the twin did not report every replayed topic matched within 10 s; its "
                                       "first messages may be lost")
         node.run()

@@ -80,7 +80,8 @@ class TwinNode(Node):
         dt_ns = self.core.dt_ns             # output instants lie on the step grid
         self.period_ns = max(dt_ns, int(round(1e9 / s.publish_rate_hz / dt_ns)) * dt_ns)
         self.anchored = not self.sim_time   # sim time: the first /clock starts the twin's time
-        self.pending = []                   # sim time: inputs received since the last /clock
+        self.pending = []                   # sim time: inputs not yet taken by a /clock
+        self.clock_source_ns = 1 << 62      # source timestamp of the /clock being processed
         self.acked_ns = 0
         self.last_wall = None
         self.speed = None
@@ -98,7 +99,8 @@ class TwinNode(Node):
             name = self.resolve_topic_name(topic)
             self.sub_topics[key] = name
             self.input_subs.append(self.create_subscription(
-                Float64, topic, lambda m, k=key, t=(name if recorded else None): self._on_input(k, t, m), INPUT_QOS))
+                Float64, topic, lambda m, i, k=key, t=(name if recorded else None): self._on_input(k, t, m, i),
+                INPUT_QOS))
         self.recorder = None
         if s.record_file:
             from .recorder import Recorder
@@ -161,36 +163,50 @@ class TwinNode(Node):
         if self.recorder is not None:
             self.recorder.write(topic, msg, t_ns, qos)
 
-    def _on_input(self, key, topic, msg):
-        """Sim time: held until the next /clock, which it belongs to; wall time: used now."""
+    def _on_input(self, key, topic, msg, info=None):
+        """Sim time: held until the /clock it belongs to (the first one published after it); wall time: used now."""
         self.inputs += 1
         if self.sim_time:
-            self.pending.append((key, topic, msg))
+            self.pending.append((key, topic, msg, _source_ns(info)))
         else:
             t_ns = self._now_ns()
             self._apply_input(key, msg, t_ns)
             self._record(topic, msg, self.stamp0_ns + t_ns, INPUT_QOS)
 
     def _apply_input(self, key, msg, t_ns):
-        if key not in self.health.inputs:
-            return
-        t_s = self.core.seconds(t_ns)
-        v = self.health.offer(key, t_s, msg.data)
-        if v is None:
+        self._use(key, self._check_input(key, msg, t_ns), t_ns)
+
+    def _check_input(self, key, msg, t_ns):
+        """The value to use (input health: range checks, hold-last-good), or None when rejected."""
+        return self.health.offer(key, self.core.seconds(t_ns), msg.data) if key in self.health.inputs else None
+
+    def _use(self, key, value, t_ns):
+        if value is None:
             return
         if key == "speed":
-            self.speed = v
+            self.speed = value
         elif key == "wind":
-            self.wind = v
+            self.wind = value
         else:
-            self.cmd[key], self.cmd_t[key] = v, t_s
+            self.cmd[key], self.cmd_t[key] = value, self.core.seconds(t_ns)
 
-    def _apply_pending(self, t_ns):
-        pending, self.pending = self.pending, []
-        for key, topic, msg in pending:
-            self._apply_input(key, msg, t_ns)
+    def _take_pending(self, t_ns):
+        """Check and record the inputs that came with /clock(t_ns); returns {key: last accepted value}.
+
+        An input belongs to the first /clock published after it (source timestamps of the
+        publishers, one machine's clock), so a twin that lags behind a replay at a real-time
+        factor still gives each input its own stamp.
+        """
+        due = [p for p in self.pending if p[3] <= self.clock_source_ns]
+        self.pending = [p for p in self.pending if p[3] > self.clock_source_ns]
+        accepted = {}
+        for key, topic, msg, _ in due:
+            value = self._check_input(key, msg, t_ns)
+            if value is not None:
+                accepted[key] = value
             if topic is not None:
                 self._record(topic, msg, t_ns, INPUT_QOS)
+        return accepted
 
     def _commands(self, now_s):
         now_s = self.core.seconds(now_s)
@@ -205,11 +221,31 @@ class TwinNode(Node):
         return out
 
     # -- the tick ------------------------------------------------------------------------------
-    def _on_clock(self, msg):
+    def _on_clock(self, msg, info):
         """Sim time: every /clock message is a tick up to its stamp."""
         t_ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
+        self._drain_inputs()
+        self.clock_source_ns = _source_ns(info, default=1 << 62)
+        if self.anchored and t_ns == self.acked_ns:
+            self._acknowledge(t_ns, record=False)   # a re-sent stamp: the inputs since belong to the next one
+            return
         self._record("/clock", msg, t_ns, CLOCK_QOS)
         self._tick(t_ns)
+
+    def _drain_inputs(self):
+        """Take the input messages already received before this /clock is processed.
+
+        A replay publishes a time's data, then its /clock; both can be waiting when the executor
+        wakes, and it may hand over the /clock first.  Taking what the input readers hold makes
+        every input belong to its own /clock, so a lock-step run is the same on every try.
+        """
+        for sub in self.input_subs:
+            try:
+                with sub.handle:
+                    while (taken := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
+                        sub.callback(*taken)
+            except Exception:  # noqa: BLE001 - rclpy internals moved: the executor delivers them instead
+                return
 
     def _tick(self, target_ns=None):
         wall0 = time.perf_counter()
@@ -217,12 +253,13 @@ class TwinNode(Node):
         core = self.core
         if not self.anchored:                 # the first /clock: the twin's time starts here
             self.destroy_timer(self.idle_timer)
-            wind = [m.data for k, _, m in self.pending if k == "wind"]
+            wind = [m.data for k, _, m, src in self.pending if k == "wind" and src <= self.clock_source_ns]
             core.anchor(target_ns, core.omega_rad_s, wind[0] if wind and 0.0 <= wind[0] < 100.0 else 0.0)
-            self.anchored, self.next_publish_ns = True, target_ns
+            self.anchored, self.next_publish_ns, self.acked_ns = True, target_ns, target_ns
         action = self.health.clock_action(core.seconds(target_ns), core.t_s)
         if action == "skip":
-            self._apply_pending(core.t_ns)
+            for key, value in self._take_pending(core.t_ns).items():
+                self._use(key, value, core.t_ns)
             self._acknowledge(self.acked_ns)
             return
         if action == "restart":
@@ -236,16 +273,19 @@ class TwinNode(Node):
             behind = target_ns - self.next_publish_ns
             if behind > core.max_steps * core.dt_ns:          # a jump: publish on from near the target
                 self.next_publish_ns = target_ns - behind % self.period_ns
+            new = self._take_pending(target_ns)
+            ramp = self._wind_ramp(self.acked_ns, target_ns, new.get("wind"))
             while self.next_publish_ns <= target_ns:
-                out = self._advance(self.next_publish_ns)
+                out = self._advance(self.next_publish_ns, ramp)
                 if out is None:
                     break
                 steps += out[0].steps
                 self._publish(*out, out[0].t_ns)
                 self.next_publish_ns += self.period_ns
-            if core.steps_due(target_ns) > 0 and (out := self._advance(target_ns)) is not None:
+            if core.steps_due(target_ns) > 0 and (out := self._advance(target_ns, ramp)) is not None:
                 steps += out[0].steps
-            self._apply_pending(target_ns)
+            for key, value in new.items():       # from now on (the wind: reached by the ramp)
+                self._use(key, value, target_ns)
         else:
             out = self._advance(target_ns)
             if out is not None:
@@ -255,14 +295,32 @@ class TwinNode(Node):
         self.health.loop_tick(time.monotonic(), core.t_s, time.perf_counter() - wall0, steps, late)
         self._acknowledge(target_ns if self.sim_time else self.stamp0_ns + core.t_ns)
 
-    def _advance(self, t_ns):
-        """Integrate to ``t_ns``; (outputs, peaks), or None after a non-finite state (the twin restarts)."""
+    def _wind_ramp(self, t0_ns, t1_ns, new_wind):
+        """Sim time: the wind over (t0, t1] as ``wind(t_ns)``, linear from the held value to the new sample.
+
+        On sim time the sample stamped t1 is known before the twin integrates to t1 (a bag's data
+        at t come before /clock(t)), so the twin interpolates between samples as ``simulate``
+        does, and a 20 Hz bag gives what a 100 Hz one of the same wind gives.  Without a new
+        sample the wind is held.
+        """
+        w0 = self.wind
+        if new_wind is None or t1_ns <= t0_ns:
+            return lambda t_ns: w0
+        slope = (new_wind - w0) / (t1_ns - t0_ns)
+        return lambda t_ns: w0 + slope * (t_ns - t0_ns)
+
+    def _advance(self, t_ns, wind=None):
+        """Integrate to ``t_ns``; (outputs, peaks), or None after a non-finite state (the twin restarts).
+
+        ``wind(t_ns)`` (plant mode, sim time) gives the wind at each step's start; default: held.
+        """
         core = self.core
         if self.settings.mode == "follow":
             out = core.advance(t_ns, omega_rad_s=self.speed if self.speed is not None else 0.0)
         else:
             torque, pitch = self._commands(t_ns)
-            out = core.advance(t_ns, wind_m_s=self.wind, gen_torque_cmd_n_m=torque, pitch_cmd_rad=pitch)
+            w = self.wind if wind is None else (wind(core.t_ns), wind(max(core.t_ns, t_ns)))
+            out = core.advance(t_ns, wind_m_s=w, gen_torque_cmd_n_m=torque, pitch_cmd_rad=pitch)
         if not (np.all(np.isfinite(out.forces_n)) and np.all(np.isfinite(out.q)) and np.all(np.isfinite(out.qdot))):
             self.health.report_fault(out.t_s, "non-finite model state: the twin restarted from rest, nothing published")
             core.reset(t_ns, 0.0)
@@ -278,14 +336,14 @@ class TwinNode(Node):
     def _matched_inputs(self):
         return sum(1 for sub in self.input_subs if sub.get_publisher_count() > 0)
 
-    def _acknowledge(self, t_ns):
+    def _acknowledge(self, t_ns, record=True):
         """twin/status: the sim time processed [s] (and exactly, as sec + nanosec), ticks, late ticks, inputs."""
         self.acked_ns = t_ns
         sec, nsec = divmod(int(t_ns), 1_000_000_000)
         self.status_m = status_msg((t_ns * 1e-9, self.ticks, self.late, self.inputs, sec, nsec,
                                     self._matched_inputs()), self.status_m)
         self.pub_status.publish(self.status_m)
-        if self.sim_time:
+        if self.sim_time and record:
             self._record(self.pub_status.topic_name, self.status_m, t_ns, STATUS_QOS)
 
     def _publish(self, out, peaks, t_ns):
@@ -340,6 +398,14 @@ class TwinNode(Node):
         if self.recorder is not None:
             self.recorder.close()
             self.recorder = None
+
+
+def _source_ns(info, default=0):
+    """The publisher's source timestamp [ns] of a received message (``default`` without one)."""
+    try:
+        return int(info["source_timestamp"])
+    except (TypeError, KeyError):
+        return default
 
 
 def main(args=None):

@@ -163,9 +163,11 @@ class TwinCore:
                 pitch_cmd_rad=None) -> TickOutput:
         """Integrate every step due up to ``t_target_ns`` [ns] and return the outputs there.
 
-        ``omega_rad_s`` (follow mode) is held over the tick; ``wind_m_s`` and the commands (plant
-        mode; None: built-in controller) likewise.  A target more than ``max_catch_up_s`` ahead
-        restarts the clock at the target (``self.resets`` counts it).
+        ``omega_rad_s`` (follow mode) is held over the tick; the commands (plant mode; None:
+        built-in controller) likewise.  ``wind_m_s`` is held, or given as ``(w_start, w_end)``
+        [m/s] it ramps linearly over the tick: step k (of n) sees w_start + (w_end - w_start) k / n,
+        the wind at the step's start, as ``simulate`` interpolates a wind record.  A target more
+        than ``max_catch_up_s`` ahead skips ahead on the step grid (``self.resets`` counts it).
         """
         n = self.steps_due(t_target_ns)
         if n > self.max_steps:
@@ -202,7 +204,12 @@ class TwinCore:
 
     def _run_plant(self, n, wind, torque, pitch, phase_out):
         c = self._cmd
-        c["wind"][:n] = wind
+        if isinstance(wind, tuple):
+            w0, w1 = wind
+            np.multiply(np.arange(n), (w1 - w0) / n, out=c["wind"][:n])
+            c["wind"][:n] += w0
+        else:
+            c["wind"][:n] = wind
         g = self._none
         if torque is not None:
             c["torque"][:n] = torque
