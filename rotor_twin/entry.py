@@ -6,6 +6,7 @@ products of this package 5-50x slower under contention (measured: expm of a 170x
 5 ms single-threaded, 30-470 ms threaded with the other core busy).
 """
 import os
+import signal
 import sys
 
 __all__ = ["cli", "twin_node", "replay_node", "controller_node"]
@@ -16,6 +17,13 @@ def _single_thread_blas():
         os.environ.setdefault(var, "1")
 
 
+def _quiet_exit_on_signals():
+    """SIGINT/SIGTERM while a node is still importing: exit with status 0 and no traceback (each node then
+    installs its own handlers)."""
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda *_: sys.exit(0))
+
+
 def cli():
     _single_thread_blas()
     from .cli import main
@@ -23,18 +31,21 @@ def cli():
 
 
 def twin_node():
+    _quiet_exit_on_signals()
     _single_thread_blas()
     from .ros.twin_node import main
     sys.exit(main())
 
 
 def replay_node():
+    _quiet_exit_on_signals()
     _single_thread_blas()
     from .ros.replay_node import main
     sys.exit(main())
 
 
 def controller_node():
+    _quiet_exit_on_signals()
     _single_thread_blas()
     from .ros.controller_node import main
     sys.exit(main())

@@ -106,7 +106,11 @@ class TwinNode(Node):
             from .recorder import Recorder
             self.recorder = Recorder(s.record_file, s.record_flush_period_s, serialize_message)
         self.next_publish_ns = 0
-        self._compile_kernels()
+        try:
+            self._compile_kernels()
+        except BaseException:     # interrupted while compiling: leave a complete (empty) recording
+            self.close()
+            raise
         self.pub_status = self.create_publisher(Float64MultiArray, s.status_topic, STATUS_QOS)   # = ready
         self.idle_timer = None
         if self.sim_time:
@@ -400,6 +404,10 @@ class TwinNode(Node):
             self.recorder = None
 
 
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt(signal.Signals(signum).name)
+
+
 def _source_ns(info, default=0):
     """The publisher's source timestamp [ns] of a received message (``default`` without one)."""
     try:
@@ -416,12 +424,14 @@ def main(args=None):
     """
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, lambda *_: stop.set())
+    for signum in (signal.SIGINT, signal.SIGTERM):     # while building: stop building
+        signal.signal(signum, _interrupt)
     node = executor = None
     code = 0
     try:
         node = TwinNode()
+        for signum in (signal.SIGINT, signal.SIGTERM):  # while running: stop between callbacks
+            signal.signal(signum, lambda *_: stop.set())
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         while not stop.is_set():
