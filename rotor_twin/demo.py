@@ -151,8 +151,9 @@ def _wait_until_ready(twin, replay, t0, out, timeout_s):
             raise RuntimeError(f"twin_node was not ready within {timeout_s:g} s; see {out / 'twin_node.log'}")
         if now >= next_report:
             next_report += 5.0
-            doing = _last_line(out / "twin_node.log", ["compiling", "kernels ready", "built", "ready in"])
-            print(f"demo: waiting for twin_node to be ready, {now - t0:.0f} s: {doing or 'starting'}", flush=True)
+            doing = _last_line(out / "twin_node.log", ["building", "compiling", "kernels ready", "built", "ready in"])
+            print(f"demo: waiting for twin_node to be ready, {now - t0:.0f} s: {doing or 'starting Python and rclpy'}",
+                  flush=True)
         time.sleep(0.2)
     return time.monotonic() - t0
 
