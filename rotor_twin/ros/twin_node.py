@@ -51,6 +51,7 @@ from ..replay import BagError
 from ..resources import config_path
 from ..twin.assemble import assemble_twin
 from ..twin.settings import PARAMS, validate
+from ..twin.sim_inputs import NEVER_NS, SimTimeInputs, wind_ramp
 from .convert import WrenchOut, diagnostic_array, float64, modal_states_msg, status_msg
 from .params import declare_twin_parameters, read_twin_parameters
 from .qos import CLOCK_QOS, DIAGNOSTICS_QOS, INPUT_QOS, OUTPUT_QOS, STATUS_QOS
@@ -82,8 +83,8 @@ class TwinNode(Node):
         dt_ns = self.core.dt_ns             # output instants lie on the step grid
         self.period_ns = max(dt_ns, int(round(1e9 / s.publish_rate_hz / dt_ns)) * dt_ns)
         self.anchored = not self.sim_time   # sim time: the first /clock starts the twin's time
-        self.pending = []                   # sim time: inputs not yet taken by a /clock
-        self.clock_source_ns = 1 << 62      # source timestamp of the /clock being processed
+        self.pending = SimTimeInputs()      # sim time: inputs not yet taken by a /clock
+        self.clock_source_ns = NEVER_NS     # source timestamp of the /clock being processed
         self.acked_ns = 0
         self.last_wall = None
         self.speed = None
@@ -173,7 +174,7 @@ class TwinNode(Node):
         """Sim time: held until the /clock it belongs to (the first one published after it); wall time: used now."""
         self.inputs += 1
         if self.sim_time:
-            self.pending.append((key, topic, msg, _source_ns(info)))
+            self.pending.add(key, (topic, msg), _source_ns(info))
         else:
             t_ns = self._now_ns()
             self._apply_input(key, msg, t_ns)
@@ -203,10 +204,8 @@ class TwinNode(Node):
         publishers, one machine's clock), so a twin that lags behind a replay at a real-time
         factor still gives each input its own stamp.
         """
-        due = [p for p in self.pending if p[3] <= self.clock_source_ns]
-        self.pending = [p for p in self.pending if p[3] > self.clock_source_ns]
         accepted = {}
-        for key, topic, msg, _ in due:
+        for key, (topic, msg) in self.pending.due(self.clock_source_ns):
             value = self._check_input(key, msg, t_ns)
             if value is not None:
                 accepted[key] = value
@@ -231,7 +230,7 @@ class TwinNode(Node):
         """Sim time: every /clock message is a tick up to its stamp."""
         t_ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
         self._drain_inputs()
-        self.clock_source_ns = _source_ns(info, default=1 << 62)
+        self.clock_source_ns = _source_ns(info, default=NEVER_NS)
         if self.anchored and t_ns == self.acked_ns:
             self._acknowledge(t_ns, record=False)   # a re-sent stamp: the inputs since belong to the next one
             return
@@ -259,7 +258,7 @@ class TwinNode(Node):
         core = self.core
         if not self.anchored:                 # the first /clock: the twin's time starts here
             self.destroy_timer(self.idle_timer)
-            wind = [m.data for k, _, m, src in self.pending if k == "wind" and src <= self.clock_source_ns]
+            wind = [m.data for _, m in self.pending.peek("wind", self.clock_source_ns)]
             core.anchor(target_ns, core.omega_rad_s, wind[0] if wind and 0.0 <= wind[0] < 100.0 else 0.0)
             self.anchored, self.next_publish_ns, self.acked_ns = True, target_ns, target_ns
         action = self.health.clock_action(core.seconds(target_ns), core.t_s)
@@ -280,7 +279,7 @@ class TwinNode(Node):
             if behind > core.max_steps * core.dt_ns:          # a jump: publish on from near the target
                 self.next_publish_ns = target_ns - behind % self.period_ns
             new = self._take_pending(target_ns)
-            ramp = self._wind_ramp(self.acked_ns, target_ns, new.get("wind"))
+            ramp = wind_ramp(self.wind, self.acked_ns, target_ns, new.get("wind"))
             while self.next_publish_ns <= target_ns:
                 out = self._advance(self.next_publish_ns, ramp)
                 if out is None:
@@ -300,20 +299,6 @@ class TwinNode(Node):
         self.late += int(late)
         self.health.loop_tick(time.monotonic(), core.t_s, time.perf_counter() - wall0, steps, late)
         self._acknowledge(target_ns if self.sim_time else self.stamp0_ns + core.t_ns)
-
-    def _wind_ramp(self, t0_ns, t1_ns, new_wind):
-        """Sim time: the wind over (t0, t1] as ``wind(t_ns)``, linear from the held value to the new sample.
-
-        On sim time the sample stamped t1 is known before the twin integrates to t1 (a bag's data
-        at t come before /clock(t)), so the twin interpolates between samples as ``simulate``
-        does, and a 20 Hz bag gives what a 100 Hz one of the same wind gives.  Without a new
-        sample the wind is held.
-        """
-        w0 = self.wind
-        if new_wind is None or t1_ns <= t0_ns:
-            return lambda t_ns: w0
-        slope = (new_wind - w0) / (t1_ns - t0_ns)
-        return lambda t_ns: w0 + slope * (t_ns - t0_ns)
 
     def _advance(self, t_ns, wind=None):
         """Integrate to ``t_ns``; (outputs, peaks), or None after a non-finite state (the twin restarts).

@@ -1,1 +1,10 @@
-"""The live twin without ROS: settings, the fixed-step core, model cache and health monitoring."""
+"""The live twin without ROS: settings, the fixed-step core, model cache and health monitoring.
+
+| module | what |
+|---|---|
+| ``settings`` | the parameter table and its validation |
+| ``core`` | the fixed-step integration in integer-ns time (``TwinCore.advance``) |
+| ``sim_inputs`` | on sim time: which /clock an input belongs to, the wind ramp between samples |
+| ``assemble``, ``cache`` | building the model, forecast table, core and health once, with a disk cache |
+| ``health`` | the monitors (alarm, forecast, input, clock and loop health) behind one object |
+"""
