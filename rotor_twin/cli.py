@@ -6,7 +6,11 @@ line ``rotor-twin: error: ...`` on stderr and exits with status 2.
 """
 import argparse
 import json
+import os
+import re
 import sys
+import traceback
+from pathlib import Path
 
 import numpy as np
 
@@ -16,30 +20,58 @@ from .units import RAD_S_TO_RPM, RPM_TO_RAD_S
 __all__ = ["main", "parse_speeds"]
 
 
-def parse_speeds(speeds=None, range_=None, default=None):
-    """Speeds [rad/s] from ``--speeds-rpm 1,2.5,5`` or ``--range-rpm start:stop:count``."""
-    if speeds and range_:
+def parse_speeds(speeds=None, range_=None, default=None, key="--speeds-rpm"):
+    """Speeds [rad/s] from ``--speeds-rpm 1,2.5,5`` or ``--range-rpm start:stop:count``.
+
+    ``None`` means "not given" (the default applies); an empty string is an error, not the default.
+    """
+    if speeds is not None and range_ is not None:
         raise ConfigError("give either --speeds-rpm or --range-rpm, not both")
-    if range_:
+    if range_ is not None:
         parts = range_.split(":")
         try:
+            if len(parts) != 3:
+                raise ValueError
             a, b, n = float(parts[0]), float(parts[1]), int(parts[2])
-        except (ValueError, IndexError):
-            raise ConfigError(f"--range-rpm: expected start:stop:count such as 0.5:11:60, got {range_!r}") from None
-        if not (0 <= a < b) or n < 2 or n > 100000:
-            raise ConfigError(f"--range-rpm: need 0 <= start < stop and 2 <= count <= 100000, got {range_!r}")
-        rpm = np.linspace(a, b, n)
-    elif speeds:
-        try:
-            rpm = np.array([float(s) for s in speeds.split(",") if s.strip()])
         except ValueError:
-            raise ConfigError(f"--speeds-rpm: expected comma-separated numbers such as 1,2.5,5,10, "
-                              f"got {speeds!r}") from None
-        if rpm.size == 0 or np.any(~np.isfinite(rpm)) or np.any(rpm < 0) or np.any(rpm > 1e5):
-            raise ConfigError(f"--speeds-rpm: speeds must be finite and in [0, 100000] rpm, got {speeds!r}")
+            raise ConfigError(f"--range-rpm: expected start:stop:count such as 0.5:11:60, got {range_!r}") from None
+        if not (np.isfinite(a) and np.isfinite(b) and 0 <= a < b <= MAX_SPEED_RPM) or not 2 <= n <= 100000:
+            raise ConfigError(f"--range-rpm: need finite 0 <= start < stop <= {MAX_SPEED_RPM:g} rpm and "
+                              f"2 <= count <= 100000, got {range_!r}")
+        rpm = np.linspace(a, b, n)
+    elif speeds is not None:
+        items = [s.strip() for s in str(speeds).split(",")]
+        try:
+            rpm = np.array([float(s) for s in items if s])
+        except ValueError:
+            raise ConfigError(f"{key}: expected comma-separated numbers such as 1,2.5,5,10, got {speeds!r}") from None
+        if rpm.size == 0 or "" in items:
+            raise ConfigError(f"{key}: expected comma-separated numbers such as 1,2.5,5,10, got {speeds!r} "
+                              "(an empty entry)")
+        if np.any(~np.isfinite(rpm)) or np.any(rpm < 0) or np.any(rpm > MAX_SPEED_RPM):
+            raise ConfigError(f"{key}: speeds must be finite and in [0, {MAX_SPEED_RPM:g}] rpm, got {speeds!r}")
     else:
         rpm = np.asarray(default, dtype=float)
     return rpm * RPM_TO_RAD_S
+
+
+MAX_SPEED_RPM = 1e5
+"""Largest speed accepted on the command line [rpm]."""
+
+
+def _png(args):
+    """Check ``--png`` before the work (suffix, directory, right to write); None when not given."""
+    if getattr(args, "png", None) is None:
+        return None
+    from .outputs import check_output_file
+    return check_output_file(args.png, "--png", (".png",))
+
+
+def _save_png(plot, path, *a, **kw):
+    """Draw through a temporary file beside ``path``, renamed at the end (kept, and said, on failure)."""
+    from .outputs import SafeOutput
+    with SafeOutput(path, "--png") as tmp:
+        plot(*a, tmp, **kw)
 
 
 def _emit(obj, as_json):
@@ -50,16 +82,24 @@ def _emit(obj, as_json):
 
 def cmd_campbell(args):
     from .analysis import campbell
+    from .limits import check_rotor_memory
     from .model import build_rotor
+    png = _png(args)
     spec = load_model(args.model)
-    rotor = build_rotor(spec)
     speeds = parse_speeds(args.speeds_rpm, args.range_rpm, np.linspace(0.5, 11.0, 45))
     if np.any(np.diff(speeds) <= 0):
         raise ConfigError("--speeds-rpm: speeds must be strictly increasing for a Campbell diagram")
+    _check_modes(args, spec)
+    if args.undamped:
+        check_rotor_memory(spec, "undamped_eig", "the undamped eigen-solve", "use fewer elements")
+    else:
+        check_rotor_memory(spec, "damped_eig", "the damped Campbell eigen-solve",
+                           "use fewer elements, or --undamped (a quarter of the memory)")
+    rotor = build_rotor(spec)
     res = campbell(rotor, speeds, n_modes=args.modes, damped=not args.undamped, progress=True)
-    if args.png:
+    if png:
         from .analysis.plots import plot_campbell
-        plot_campbell(res, args.png, title=f"Campbell diagram, {spec.name}")
+        _save_png(plot_campbell, png, res, title=f"Campbell diagram, {spec.name}")
     if args.json:
         _emit(res.to_json(), True)
     else:
@@ -68,36 +108,49 @@ def cmd_campbell(args):
             print(f"{w * RAD_S_TO_RPM:9.3f} " + " ".join(f"{v:8.2f}" for v in f[:10]))
         for m, s in res.crossings():
             print(f"{res.pole_multiple}x speed crosses mode {m} at {s * RAD_S_TO_RPM:.2f} rpm")
-        if args.png:
-            print(f"wrote {args.png}")
+        if png:
+            print(f"wrote {png}")
 
 
 def cmd_modes(args):
     from .analysis import mode_shapes
+    from .limits import check_rotor_memory
     from .model import build_rotor
+    png = _png(args)
     spec = load_model(args.model)
-    shapes = mode_shapes(build_rotor(spec), parse_speeds(str(args.speed_rpm))[0], args.modes)
-    if args.png:
+    speed = parse_speeds(args.speed_rpm, key="--speed-rpm")
+    if speed.size != 1:
+        raise ConfigError(f"--speed-rpm: expected one speed, got {args.speed_rpm!r}")
+    _check_modes(args, spec)
+    check_rotor_memory(spec, "undamped_eig", "the undamped eigen-solve", "use fewer elements")
+    shapes = mode_shapes(build_rotor(spec), speed[0], args.modes)
+    if png:
         from .analysis.plots import plot_mode_shapes
-        plot_mode_shapes(shapes, args.png)
+        _save_png(plot_mode_shapes, png, shapes)
     if args.json:
         _emit(shapes.to_json(), True)
     else:
         for j, (f, ax) in enumerate(zip(shapes.frequencies_hz, shapes.dominant_axis())):
             print(f"mode {j + 1}: {f:9.3f} Hz  ({ax}-dominant)")
-        if args.png:
-            print(f"wrote {args.png}")
+        if png:
+            print(f"wrote {png}")
 
 
 def cmd_harmonic(args):
     from .analysis import harmonic_response
+    from .limits import check_dof, check_rotor_memory
     from .reduction import build_reduced
+    png = _png(args)
     spec = load_model(args.model)
     speeds = parse_speeds(args.speeds_rpm, args.range_rpm, [5.0, 8.6, 10.9])
+    check_dof(spec, args.method, args.dof)
+    if args.method != "lumped" or args.dof is None:
+        check_rotor_memory(spec, "harmonic" if args.method == "lumped" else "undamped_eig",
+                           f"the {args.method} model", "use fewer elements")
     res = harmonic_response(build_reduced(spec, args.method, args.dof), speeds)
-    if args.png:
+    if png:
         from .analysis.plots import plot_harmonic
-        plot_harmonic(res, args.png, title=f"Steady-state bearing forces, {spec.name} ({args.method})")
+        _save_png(plot_harmonic, png, res, title=f"Steady-state bearing forces, {spec.name} ({args.method})")
     if args.json:
         _emit(res.to_json(), True)
     else:
@@ -112,10 +165,13 @@ def cmd_reduce(args):
     """Build a shaft model (as the twin does at start-up) and report what it holds and how long it took."""
     import time
 
+    from .limits import check_dof
     from .reduction import build_reduced
     spec = load_model(args.model)
+    check_dof(spec, args.method, args.dof)
+    _check_int(args.repeat, "--repeat", 1, 1000)
     times = []
-    for _ in range(max(args.repeat, 1)):
+    for _ in range(args.repeat):
         t0 = time.perf_counter()
         model = build_reduced(spec, args.method, args.dof)
         times.append(time.perf_counter() - t0)
@@ -162,6 +218,8 @@ def cmd_bearings(args):
 def cmd_demo(args):
     """The Quick-start demo: the paper's wind bag replayed through twin_node (see rotor_twin.demo)."""
     from .demo import run_demo
+    from .outputs import check_output_dir
+    check_output_dir(args.out, "--out")
     try:
         run_demo(args.out, bag=args.bag)
     except RuntimeError as exc:
@@ -192,7 +250,11 @@ def _core_plots(model, out_dir):
 
 
 def cmd_bench_twin(args):
+    from .cli_sim import check_number
     from .ros.bench_twin import main as bench_main
+    check_number(args.duration, "--duration", lo=0.0, lo_open=True, hi=86400.0, unit="s")
+    check_number(args.dt, "--dt", lo=1e-5, hi=1e-2, unit="s")
+    check_number(args.rate, "--rate", lo=1.0, hi=1000.0, unit="Hz")
     rest = ["--duration", str(args.duration), "--dt", str(args.dt), "--rate", str(args.rate)]
     return bench_main(rest + (["--json"] if args.json else []))
 
@@ -203,7 +265,7 @@ def _add_speed_args(p):
 
 
 def build_parser():
-    ap = argparse.ArgumentParser(prog="rotor-twin", description=__doc__.splitlines()[0])
+    ap = ArgumentParser(prog="rotor-twin", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("campbell", help="Campbell diagram (tracked modes; damped unless --undamped)")
@@ -217,7 +279,7 @@ def build_parser():
 
     p = sub.add_parser("modes", help="undamped mode shapes at a speed (paper Fig. 7)")
     p.add_argument("model")
-    p.add_argument("--speed-rpm", type=float, required=True, help="shaft speed [rpm]")
+    p.add_argument("--speed-rpm", required=True, help="shaft speed [rpm]")
     p.add_argument("--modes", type=int, default=8)
     p.add_argument("--json", action="store_true")
     p.add_argument("--png")
@@ -271,6 +333,20 @@ def _default_model():
     return str(config_path("turbine_10mw.yaml"))
 
 
+def _check_int(value, key, lo, hi):
+    if value is not None and not lo <= value <= hi:
+        raise ConfigError(f"{key}: {value} is outside the allowed range [{lo}, {hi}]")
+
+
+def _check_modes(args, spec):
+    """``--modes`` between 1 and the model's physical DOF (never silently fewer)."""
+    from .limits import physical_dof
+    n = physical_dof(spec)
+    if not 1 <= args.modes <= n:
+        raise ConfigError(f"--modes: {args.modes} is outside the allowed range [1, {n}] (the model's physical DOF, "
+                          f"4 x {spec.shaft.n_elements + 1} nodes)")
+
+
 def _validate_common(args):
     for name in ("modes", "dof"):
         v = getattr(args, name, None)
@@ -278,21 +354,69 @@ def _validate_common(args):
             raise ConfigError(f"--{name}: must be a positive integer, got {v}")
 
 
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse with its usage errors as one line, ``rotor-twin: error: --opt: what is wrong``, exit 2."""
+
+    def error(self, message):
+        message = re.sub(r"^argument ([^:]+): ", lambda m: m.group(1).split("/")[-1] + ": ", message)
+        sys.stderr.write(f"rotor-twin: error: {message} (see {self.prog} --help)\n")
+        sys.exit(2)
+
+
+def _join_values(argv, parser):
+    """``--speeds-rpm -1,2`` as ``--speeds-rpm=-1,2``: a value that starts with '-' is still a value.
+
+    argparse takes ``-1,2`` for an option and reports "expected one argument"; here an option that
+    takes a value always takes the next token, so the value's own check names what is wrong.
+    """
+    takes_value = set()
+    stack = [parser]
+    while stack:
+        p = stack.pop()
+        for act in p._actions:
+            if isinstance(act, argparse._SubParsersAction):
+                stack.extend(act.choices.values())
+            elif act.option_strings and act.nargs is None:
+                takes_value.update(o for o in act.option_strings if o.startswith("--"))
+    out, i = [], 0
+    while i < len(argv):
+        a = argv[i]
+        if a in takes_value and i + 1 < len(argv) and argv[i + 1].startswith("-") and argv[i + 1] not in takes_value:
+            out.append(f"{a}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(a)
+        i += 1
+    return out
+
+
 def main(argv=None):
     """Entry point of the ``rotor-twin`` console script."""
     ap = build_parser()
-    args = ap.parse_args(argv)
+    args = ap.parse_args(_join_values(sys.argv[1:] if argv is None else list(argv), ap))
     try:
         _validate_common(args)
         args.func(args)
     except ConfigError as exc:
         print(f"rotor-twin: error: {exc}", file=sys.stderr)
-        return 2
+        return getattr(exc, "exit_status", 2)
+    except MemoryError:
+        print("rotor-twin: error: out of memory; use a smaller model (fewer elements or DOF) or a shorter run",
+              file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("rotor-twin: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:
         return 0
+    except Exception as exc:                    # a defect: still one line, the traceback on request
+        if os.environ.get("ROTOR_TWIN_TRACEBACK"):
+            raise
+        where = traceback.extract_tb(exc.__traceback__)[-1]
+        print(f"rotor-twin: error: internal error {type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''} "
+              f"(at {Path(where.filename).name}:{where.lineno}; ROTOR_TWIN_TRACEBACK=1 shows the traceback)",
+              file=sys.stderr)
+        return 1
     return 0
 
 

@@ -4,8 +4,20 @@ import resource
 import sys
 
 from .config import ConfigError, load_model
+from .config._checks import check_number as _check_number
+from .limits import format_bytes
 
-__all__ = ["register", "parse_sets"]
+__all__ = ["register", "parse_sets", "check_number"]
+
+
+def check_number(value, key, lo=None, hi=None, lo_open=False, integer=False, unit=""):
+    """A command-line number checked like a model-file value (finite, in range): one line naming ``key``."""
+    if value is None:
+        return None
+    try:
+        return _check_number(value, key, lo=lo, hi=hi, lo_open=lo_open, integer=integer)
+    except ConfigError as exc:
+        raise ConfigError(f"{exc}{' ' + unit if unit and 'range' in str(exc) else ''}") from None
 
 
 def parse_sets(items):
@@ -21,34 +33,80 @@ def parse_sets(items):
 
 
 def _scenario(args):
+    """(wind, default end time, the name of the end time in messages) of ``--scenario``."""
     from .resources import config_path
     from .sim.io import load_wind_source
+    from .sim.stream import MAX_T_END_S, check_end_time
+    check_number(args.wind_filter_s, "--wind-filter-s", lo=0.0, hi=3600.0, unit="s")
     path = args.scenario or str(config_path("scenarios/paper_ramp.yaml"))
-    return load_wind_source(path, args.wind_filter_s)
+    wind, t_end = load_wind_source(path, args.wind_filter_s)
+    if getattr(args, "t_end", None) is not None:
+        return wind, check_number(args.t_end, "--t-end", lo=0.0, lo_open=True, hi=MAX_T_END_S, unit="s"), "--t-end"
+    key = f"--scenario {path}: its end time (the default of --t-end)"
+    return wind, check_end_time(t_end, 0.0, key), key
 
 
 def _peak_rss_mb():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
+def _check_out(args, wind_end_s, n_forces_guess=8):
+    """The --out path and its writer's suffix, checked (path, free disk) before the run; or (None, None)."""
+    if not args.out:
+        return None, None
+    from .outputs import OutputError, check_output_file, free_disk_bytes
+    from .sim.writers import OUT_SUFFIXES, bytes_per_row
+    out = check_output_file(args.out, "--out", OUT_SUFFIXES)
+    suffix = out.suffix.lower()
+    rows = wind_end_s / args.dt / args.decimate + 1
+    need, free = rows * bytes_per_row(suffix, n_forces_guess), free_disk_bytes(out)
+    if need > 0.9 * free:
+        raise OutputError(f"--out: {out} would take about {format_bytes(need)} ({rows:.3g} rows), but "
+                          f"{format_bytes(free)} is free there; use --decimate N or a shorter --t-end")
+    return out, suffix
+
+
 def cmd_simulate(args):
-    from .sim.io import save_result
-    from .sim.transient import simulate
-    spec = load_model(args.model, parse_sets(args.set))
-    wind, t_end = _scenario(args)
-    if args.t_end is not None:
-        t_end = args.t_end
-    if not (0.0 < args.dt <= 0.01):
-        raise ConfigError(f"--dt: must lie in (0, 0.01] s, got {args.dt:g}")
+    from .limits import check_dof
     from .progress import Progress
-    with Progress(100, f"simulate {args.method} {args.dof or ''} ({t_end:g} s)".replace("  ", " ")) as bar:
-        res = simulate(spec, args.method, args.dof, wind, t_end_s=t_end, dt_s=args.dt, elastic=args.elastic,
-                       progress=bar if bar.enabled else None)
-    if args.out:
-        save_result(res, args.out)
-    out = res.summary()
+    from .sim.stream import run_transient
+    spec = load_model(args.model, parse_sets(args.set))
+    check_dof(spec, args.method, args.dof)
+    check_number(args.dt, "--dt", lo=0.0, lo_open=True, hi=0.01, unit="s")
+    check_number(args.decimate, "--decimate", lo=1, hi=1e9, integer=True)
+    wind, t_end, t_end_key = _scenario(args)
+    out, suffix = _check_out(args, t_end, 2 * len(spec.bearings))
+    consumers, writer, safe = [], None, None
+    if out is not None:
+        from .outputs import SafeOutput
+        from .sim.writers import GuardedWriter, make_writer
+        safe = SafeOutput(out, "--out")
+        writer = GuardedWriter(make_writer(safe.tmp, suffix))
+        consumers.append(writer)
+    stats = None
+    try:
+        with Progress(100, f"simulate {args.method} {args.dof or ''} ({t_end:g} s)".replace("  ", " ")) as bar:
+            stats = run_transient(spec, args.method, args.dof, wind, t_end_s=t_end, dt_s=args.dt,
+                                  consumers=consumers, decimate=args.decimate if out is not None else 0,
+                                  decimate_states=10 * args.decimate if suffix == ".npz" else 0,
+                                  elastic=args.elastic, progress=bar if bar.enabled else None, t_end_key=t_end_key)
+    finally:
+        if writer is not None:
+            writer.close(stats)
+            if stats is None and writer.error is None:
+                safe.discard()
+    failure = None
+    if writer is not None:
+        failure = safe.fail(writer.error) if writer.error is not None else safe.commit()
+    _report(args, stats, out if failure is None else None)
+    if failure is not None:
+        raise failure
+
+
+def _report(args, stats, written):
+    out = stats.summary()
     out["peak_rss_mb"] = _peak_rss_mb()
-    out["table_mb"] = res.timing["table_bytes"] / 1e6
+    out["table_mb"] = stats.timing["table_bytes"] / 1e6
     if args.json:
         json.dump(out, sys.stdout, indent=1)
         sys.stdout.write("\n")
@@ -59,8 +117,8 @@ def cmd_simulate(args):
     print(f"peak speed {out['peak_speed_rpm']:.3f} rpm")
     for b in out["bearings"]:
         print(f"  {b['name']:>10} z = {b['z_m']:5.2f} m: peak fx {b['fx_peak_n']:10.1f} N, fy {b['fy_peak_n']:10.1f} N")
-    if args.out:
-        print(f"wrote {args.out}")
+    if written:
+        print(f"wrote {written}")
 
 
 def cmd_benchmark(args):
@@ -97,7 +155,9 @@ def register(sub):
     p.add_argument("--method", required=True, choices=("lumped", "static", "sde", "cb"))
     p.add_argument("--dof", type=int, default=None, help="DOF as the paper counts them")
     p.add_argument("--t-end", type=float, default=None, help="end time [s] (default: the scenario's)")
-    p.add_argument("--out", help="write the time series to FILE.csv, .npz or .mcap")
+    p.add_argument("--out", help="write the time series to FILE.csv, .npz or .mcap (streamed while it runs)")
+    p.add_argument("--decimate", type=int, default=1, metavar="N",
+                   help="write every N-th step to --out (default 1: every step)")
     p.add_argument("--no-elastic", dest="elastic", action="store_false",
                    help="do not track the elastic part K x of the bearing forces")
     p.set_defaults(func=cmd_simulate)

@@ -35,7 +35,8 @@ from .rotor import (
 )
 
 __all__ = [
-    "ConfigError", "ModelSpec", "load_model", "parse_model", "read_yaml", "yaml_load", "apply_overrides",
+    "ConfigError", "ModelSpec", "load_model", "MAX_FILE_BYTES", "MAX_DEPTH",
+    "parse_model", "read_yaml", "yaml_load", "apply_overrides",
     "Profile", "MaterialSpec", "ShaftSpec", "DiskSpec", "BearingTableSpec", "ShortBearingSpec", "BearingSpec",
     "DampingSpec", "ExcitationSpec", "ReductionSpec", "DrivelineSpec",
 ]
@@ -61,8 +62,55 @@ class ModelSpec:
     source: str = ""
 
 
+MAX_FILE_BYTES = 4 * 1024 * 1024
+"""Largest YAML file read [bytes]: model, scenario and parameter files are a few kB."""
+
+MAX_DEPTH = 64
+"""Deepest nesting of mappings and lists accepted in a YAML file."""
+
+
+class _LimitError(yaml.YAMLError):
+    """A structural limit of the rotor_twin loader (nesting depth, duplicate key)."""
+
+    def __init__(self, problem, mark):
+        super().__init__(problem)
+        self.problem, self.problem_mark = problem, mark
+
+
 class _Loader(yaml.SafeLoader):
-    """SafeLoader that also reads YAML 1.2 floats such as ``2.0e11`` and ``1e10`` as numbers."""
+    """SafeLoader that reads YAML 1.2 floats such as ``2.0e11`` and ``1e10`` as numbers, refuses
+    duplicate keys (YAML says keys are unique; PyYAML would silently keep the last) and bounds
+    the nesting depth (PyYAML's composer recurses, so a 5000-deep file would exhaust the stack)."""
+
+    _depth = 0
+
+    def compose_node(self, parent, index):
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                raise _LimitError(f"nesting deeper than {MAX_DEPTH} levels; allowed at most {MAX_DEPTH}",
+                                  self.peek_event().start_mark)
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            seen = {}
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue
+                key = self.construct_object(key_node, deep=True)
+                line = key_node.start_mark.line + 1
+                try:
+                    first = seen.get(key)
+                except TypeError:          # an unhashable key: SafeConstructor reports it
+                    continue
+                if first is not None:
+                    raise _LimitError(f"duplicate key {key!r} (first at line {first}, again at line {line}); "
+                                      "each key may appear once in a mapping", key_node.start_mark)
+                seen[key] = line
+        return super().construct_mapping(node, deep=deep)
 
 
 _FLOAT_12 = re.compile(r"""^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$""")
@@ -70,26 +118,39 @@ _Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_12, list("-+0123
 
 
 def yaml_load(text):
-    """Parse YAML text with the rotor_twin loader (safe, YAML 1.2 floats)."""
+    """Parse YAML text with the rotor_twin loader (safe, YAML 1.2 floats, unique keys, bounded depth)."""
     return yaml.load(text, Loader=_Loader)  # noqa: S506 - _Loader derives from SafeLoader
 
 
 def read_yaml(path):
-    """Read a YAML file into Python data; raise ConfigError for a missing or malformed file."""
+    """Read a YAML file into Python data; raise ConfigError for a missing, oversized or malformed file."""
     p = Path(path)
     try:
-        text = p.read_bytes()
+        if p.is_file() and p.stat().st_size > MAX_FILE_BYTES:
+            raise ConfigError(f"{path}: file is {p.stat().st_size / 2**20:.1f} MiB; allowed at most "
+                              f"{MAX_FILE_BYTES // 2**20} MiB")
+        with open(p, "rb") as f:
+            text = f.read(MAX_FILE_BYTES + 1)
     except FileNotFoundError:
         raise ConfigError(f"{path}: file not found") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{path}: is a directory, not a YAML file") from None
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read ({exc.strerror})") from None
+    if len(text) > MAX_FILE_BYTES:
+        raise ConfigError(f"{path}: file is larger than {MAX_FILE_BYTES // 2**20} MiB; allowed at most "
+                          f"{MAX_FILE_BYTES // 2**20} MiB")
     try:
         data = yaml_load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        if isinstance(exc, _LimitError):
+            raise ConfigError(f"{path}: line {mark.line + 1}, column {mark.column + 1}: {problem}") from None
         raise ConfigError(f"{path}: not valid YAML{where}: {problem}") from None
+    except RecursionError:
+        raise ConfigError(f"{path}: nesting too deep; allowed at most {MAX_DEPTH} levels") from None
     return data, text
 
 

@@ -275,8 +275,12 @@ def parse_driveline(node: Node) -> DrivelineSpec:
 
 
 def _check_speeds(node: Node, spec: DrivelineSpec):
-    """The generator lookup needs cut-in < region-2 start < region-2 end < rated speed."""
-    g = spec.generator
+    """Rated wind < cut-out wind; the generator lookup needs cut-in < region-2 start < region-2 end < rated speed."""
+    g, r = spec.generator, spec.rating
+    if not r.cut_out_wind_m_s > r.rated_wind_m_s:
+        where_r = f"{node.source}{node.path + '.' if node.path else ''}rating"
+        raise ConfigError(f"{where_r}.cut_out_wind_m_s: {r.cut_out_wind_m_s:g} m/s is not above rated_wind_m_s "
+                          f"({r.rated_wind_m_s:g} m/s); allowed range ({r.rated_wind_m_s:g}, 200] m/s")
     rated_rpm = spec.rated_speed_rad_s * 30.0 / math.pi
     where = f"{node.source}{node.path + '.' if node.path else ''}generator"
     if not spec.rating.cut_in_speed_rpm < g.region2_start_rpm:

@@ -12,8 +12,12 @@ from ._checks import ConfigError, Node
 __all__ = [
     "Profile", "MaterialSpec", "ShaftSpec", "DiskSpec", "BearingTableSpec", "ShortBearingSpec",
     "BearingSpec", "DampingSpec", "ExcitationSpec", "ReductionSpec",
-    "parse_shaft", "parse_disks", "parse_bearings", "parse_damping", "parse_excitation", "parse_reductions",
+    "MAX_ELEMENTS", "parse_shaft", "parse_disks", "parse_bearings",
+    "parse_damping", "parse_excitation", "parse_reductions",
 ]
+
+MAX_ELEMENTS = 2000
+"""Largest ``shaft.n_elements``; what fits in memory for each analysis is checked by :mod:`rotor_twin.limits`."""
 
 TABLE_KEYS = ("kxx", "kxy", "kyx", "kyy", "dxx", "dxy", "dyx", "dyy")
 
@@ -179,7 +183,7 @@ def parse_profile(node: Node, key: str, length_m: float) -> Profile:
 
 def parse_shaft(node: Node) -> ShaftSpec:
     length = node.number("length_m", lo=0.0, lo_open=True, hi=1e4)
-    n_el = node.number("n_elements", lo=1, hi=2000, integer=True)
+    n_el = node.number("n_elements", lo=1, hi=MAX_ELEMENTS, integer=True)
     outer = parse_profile(node, "outer_diameter_m", length)
     inner = parse_profile(node, "inner_diameter_m", length) if node.has("inner_diameter_m") else Profile((0.0,), (0.0,))
     zz = np.linspace(0.0, length, 201)

@@ -57,37 +57,18 @@ def load_wind_source(path, filter_time_constant_s=None, topic="/wind_speed"):
 
 
 def save_result(result, path):
-    """Write a :class:`~rotor_twin.sim.transient.TransientResult` as .csv, .npz or .mcap."""
+    """Write a :class:`~rotor_twin.sim.transient.TransientResult` as .csv, .npz or .mcap.
+
+    The result goes through the same writers as a streamed run (:mod:`rotor_twin.sim.writers`):
+    it carries the labels and peaks a writer starts and ends with, and the rows of one chunk.
+    """
+    from .writers import OUT_SUFFIXES, make_writer
     p = Path(path)
     suffix = p.suffix.lower()
-    p.parent.mkdir(parents=True, exist_ok=True)
-    labels = [lab.replace(".", "_") + "_n" for lab in result.bearing_labels]
-    if suffix == ".csv":
-        cols = [result.t_s, result.omega_rad_s, result.theta_rad, result.pitch_rad, result.gen_torque_n_m,
-                result.power_w, result.wind_m_s, *result.forces_n.T]
-        header = ["t_s", "omega_rad_s", "theta_rad", "pitch_rad", "gen_torque_n_m", "power_w", "wind_m_s", *labels]
-        np.savetxt(p, np.column_stack(cols), delimiter=",", header=",".join(header), comments="", fmt="%.9g")
-    elif suffix == ".npz":
-        np.savez_compressed(p, t_s=result.t_s, omega_rad_s=result.omega_rad_s, theta_rad=result.theta_rad,
-                            pitch_rad=result.pitch_rad, gen_torque_n_m=result.gen_torque_n_m, power_w=result.power_w,
-                            wind_m_s=result.wind_m_s, forces_n=result.forces_n, force_labels=np.array(labels),
-                            peak_max_n=result.peak_max_n, states_t_s=result.states_t_s, states=result.states,
-                            dof_labels=np.array(result.dof_labels))
-    elif suffix == ".mcap":
-        from ..replay import BagWriter
-        from ..replay.schemas import FLOAT64, WRENCH_STAMPED
-        names = [result.bearing_labels[2 * b].split(".")[0] for b in range(len(result.bearing_z_m))]
-        with BagWriter(p) as bag:
-            for k, t in enumerate(result.t_s):
-                ns = int(round(t * 1e9))
-                stamp = {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}
-                bag.write("/shaft_speed", FLOAT64, {"data": float(result.omega_rad_s[k])}, ns)
-                bag.write("/wind_speed", FLOAT64, {"data": float(result.wind_m_s[k])}, ns)
-                for b, name in enumerate(names):
-                    bag.write(f"/bearing_forces/{name}", WRENCH_STAMPED,
-                              {"header": {"stamp": stamp, "frame_id": name},
-                               "wrench": {"force": {"x": float(result.forces_n[k, 2 * b]),
-                                                    "y": float(result.forces_n[k, 2 * b + 1]), "z": 0.0},
-                                          "torque": {"x": 0.0, "y": 0.0, "z": 0.0}}}, ns)
-    else:
+    if suffix not in OUT_SUFFIXES:
         raise ConfigError(f"--out: {p} must end in .csv, .npz or .mcap")
+    p.parent.mkdir(parents=True, exist_ok=True)
+    writer = make_writer(p, suffix)
+    writer.start(result)
+    writer(result)
+    writer.close(result)

@@ -16,10 +16,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..config import ConfigError, ModelSpec
-from ..driveline import WindSeries, simulate_driveline
-from ..reduction import ReducedModel, build_reduced
-from .discrete import DiscreteShaft, discretize
+from ..config import ModelSpec
+from ..driveline import WindSeries
+from ..reduction import ReducedModel
+from .discrete import DiscreteShaft
 from .kernel import shaft_steps
 
 __all__ = ["TransientResult", "ShaftRun", "run_shaft", "simulate", "warm_up"]
@@ -188,36 +188,31 @@ def simulate(spec: ModelSpec, method: str, dof=None, wind: WindSeries = None, t_
     -------
     TransientResult
     """
-    if spec.driveline is None:
-        raise ConfigError(f"{spec.source or 'model'}: has no driveline section; a transient run needs one")
-    if wind is None:
-        raise ConfigError("a wind scenario is required")
-    t_end = float(wind.times_s[-1] if t_end_s is None else t_end_s)
-    if not (t_end > t0_s):
-        raise ConfigError(f"--t-end: must be after the start ({t0_s:g} s), got {t_end:g}")
-    tb = time.perf_counter()
-    simulate_driveline(spec, wind, dt_s, min(t0_s + 10 * dt_s, t_end), t0_s=t0_s)       # JIT warm-up
-    t_dl = time.perf_counter()
-    dl = simulate_driveline(spec, wind, dt_s, t_end, t0_s=t0_s)
-    driveline_s = time.perf_counter() - t_dl
-    model = model if model is not None else build_reduced(spec, method, dof)
-    disc = discretize(model, dt_s, float(dl.omega_rad_s.max()), float(dl.omega_rad_s.min()),
-                      grid_step_rad_s=grid_step_rad_s, elastic=elastic)
-    warm_up(disc)
-    build_s = time.perf_counter() - tb - driveline_s
-    run = run_shaft(disc, dl.omega_rad_s, dl.theta_rad, decimate=decimate, decimate_states=decimate_states,
-                    progress=progress)
-    nb2 = model.n_outputs
-    sel = slice(None, None, max(decimate, 1))
-    qsel = slice(None, None, decimate_states) if decimate_states else slice(0, 0)
-    timing = {"build_s": build_s, "driveline_s": driveline_s, "shaft_s": run.wall_s,
-              "wall_s": driveline_s + run.wall_s, "sim_s": t_end - t0_s, "table_bytes": disc.nbytes,
-              "grid_step_rad_s": disc.grid_step_rad_s}
+    from .stream import run_transient
+    keep = _Collect()
+    stats = run_transient(spec, method, dof, wind, t_end_s=t_end_s, dt_s=dt_s, consumers=[keep], decimate=decimate,
+                          decimate_states=decimate_states, model=model, grid_step_rad_s=grid_step_rad_s, t0_s=t0_s,
+                          elastic=elastic, progress=progress)
+    cols = keep.arrays(len(stats.bearing_labels), 2 * len(stats.dof_labels) if model is None else 2 * model.n)
     return TransientResult(
-        method=model.method, dof=model.dof_count, dt_s=float(dt_s), t_s=dl.t_s[sel], omega_rad_s=dl.omega_rad_s[sel],
-        theta_rad=dl.theta_rad[sel], pitch_rad=dl.pitch_rad[sel], gen_torque_n_m=dl.gen_torque_n_m[sel],
-        power_w=dl.power_w[sel], wind_m_s=dl.wind_m_s[sel], forces_n=run.forces_n[:, :nb2],
-        peak_max_n=run.peak_max_n[:nb2], peak_min_n=run.peak_min_n[:nb2],
-        elastic_peak_max_n=run.peak_max_n[nb2:] if elastic else np.full(nb2, np.nan),
-        states_t_s=dl.t_s[qsel], states=run.states, bearing_labels=model.bearing_labels,
-        bearing_z_m=model.bearing_z_m, dof_labels=model.dof_labels, timing=timing)
+        method=stats.method, dof=stats.dof, dt_s=stats.dt_s, **cols, peak_max_n=stats.peak_max_n,
+        peak_min_n=stats.peak_min_n, elastic_peak_max_n=stats.elastic_peak_max_n, bearing_labels=stats.bearing_labels,
+        bearing_z_m=stats.bearing_z_m, dof_labels=stats.dof_labels, timing=stats.timing)
+
+
+class _Collect:
+    """A chunk consumer that keeps every row (what :func:`simulate` returns in memory)."""
+
+    FIELDS = ("t_s", "omega_rad_s", "theta_rad", "pitch_rad", "gen_torque_n_m", "power_w", "wind_m_s", "forces_n",
+              "states_t_s", "states")
+
+    def __init__(self):
+        self.parts = {k: [] for k in self.FIELDS}
+
+    def __call__(self, chunk):
+        for k in self.FIELDS:
+            self.parts[k].append(np.array(getattr(chunk, k)))     # a compact copy, not a view of the chunk
+
+    def arrays(self, m, n_state):
+        empty = {"forces_n": np.zeros((0, m)), "states": np.zeros((0, n_state))}
+        return {k: np.concatenate(v) if v else empty.get(k, np.zeros(0)) for k, v in self.parts.items()}
