@@ -319,6 +319,9 @@ def build_parser():
                                                             "steady-state bearing forces")
     p.set_defaults(func=cmd_demo)
 
+    sub.add_parser("bench-memory", help="peak memory of long simulate runs, with and without --out "
+                   "(rotor-twin bench-memory --help)", add_help=False)
+
     p = sub.add_parser("bench-twin", help="real-time benchmark of twin_node in wall-clock mode (ROS)")
     p.add_argument("--duration", type=float, default=60.0, help="measured window [s]")
     p.add_argument("--dt", type=float, default=5e-4, help="integration step [s]")
@@ -392,8 +395,12 @@ def _join_values(argv, parser):
 
 def main(argv=None):
     """Entry point of the ``rotor-twin`` console script."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["bench-memory"]:
+        from .sim.bench_memory import main as bench_memory
+        return bench_memory(argv[1:])
     ap = build_parser()
-    args = ap.parse_args(_join_values(sys.argv[1:] if argv is None else list(argv), ap))
+    args = ap.parse_args(_join_values(argv, ap))
     try:
         _validate_common(args)
         args.func(args)

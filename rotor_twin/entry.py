@@ -22,22 +22,49 @@ def cli():
     sys.exit(main())
 
 
+_BAD_INPUT = ("RCLError", "ParameterException", "InvalidParameterException", "InvalidParameterValueException",
+              "InvalidParameterTypeException", "ParameterNotDeclaredException", "ParameterAlreadyDeclaredException",
+              "ParameterImmutableException", "ParameterUninitializedException")
+
+
+def _one_line(name, main):
+    """Run a node's main; an exception that escapes it becomes one line on stderr, not a traceback.
+
+    Bad start-up input that rclpy itself rejects (an unparsable ``--ros-args`` rule, a parameter
+    exception) exits with status 2; anything else with 1.  ``ROTOR_TWIN_TRACEBACK=1`` re-raises.
+    """
+    try:
+        return main()
+    except (KeyboardInterrupt, SystemExit):
+        raise
+    except Exception as exc:
+        if os.environ.get("ROTOR_TWIN_TRACEBACK"):
+            raise
+        text = " ".join(str(exc).split())
+        text = text.replace("failed to initialize rcl: ", "cannot parse the ROS arguments: ").split(". Error:")[0]
+        kind = type(exc).__name__
+        bad_input = kind in _BAD_INPUT
+        print(f"{name}: error: {text}" + ("" if bad_input else f" ({kind}; ROTOR_TWIN_TRACEBACK=1 shows where)"),
+              file=sys.stderr)
+        return 2 if bad_input else 1
+
+
 def twin_node():
     _single_thread_blas()
     from .ros.twin_node import main
-    sys.exit(main())
+    sys.exit(_one_line("twin_node", main))
 
 
 def replay_node():
     _single_thread_blas()
     from .ros.replay_node import main
-    sys.exit(main())
+    sys.exit(_one_line("replay_node", main))
 
 
 def controller_node():
     _single_thread_blas()
     from .ros.controller_node import main
-    sys.exit(main())
+    sys.exit(_one_line("controller_node", main))
 
 
 _COMMANDS = {"rotor-twin": cli, "twin_node": twin_node, "replay_node": replay_node, "controller_node": controller_node}

@@ -45,7 +45,7 @@ def check_output_dir(path, key):
         raise OutputError(f"{key}: {path} exists and is not a directory")
     a = _existing_ancestor(p)
     if not a.is_dir():
-        raise OutputError(f"{key}: {path}: {a} is a file, not a directory")
+        raise OutputError(f"{key}: {path}: {a} is not a directory")
     _check_writable_dir(a, key, path)
     try:
         p.mkdir(parents=True, exist_ok=True)
@@ -55,7 +55,7 @@ def check_output_dir(path, key):
     return p
 
 
-def check_output_file(path, key, suffixes=None):
+def check_output_file(path, key, suffixes=None, create_parents=True):
     """Check an output file before the work: suffix, directory, right to write. Returns a Path.
 
     Parameters
@@ -65,6 +65,8 @@ def check_output_file(path, key, suffixes=None):
         The option or parameter that named it (``--out``), for the message.
     suffixes : tuple of str, optional
         Allowed suffixes, lower case with the dot (``(".csv", ".npz")``).
+    create_parents : bool
+        Create a missing directory (the CLI does); otherwise a missing directory is an error.
     """
     p = Path(path)
     if not str(path):
@@ -76,7 +78,9 @@ def check_output_file(path, key, suffixes=None):
         raise OutputError(f"{key}: {path} is a directory; give a file name")
     a = _existing_ancestor(p.parent)
     if not a.is_dir():
-        raise OutputError(f"{key}: {path}: {a} is a file, not a directory")
+        raise OutputError(f"{key}: {path}: {a} is not a directory")
+    if not create_parents and a != p.parent:
+        raise OutputError(f"{key}: {path}: the directory {p.parent} does not exist")
     _check_writable_dir(a, key, path)
     try:
         p.parent.mkdir(parents=True, exist_ok=True)

@@ -31,13 +31,13 @@ def test_defaults_are_valid_and_si():
 
 
 @pytest.mark.parametrize("name,value,message", [
-    ("dt_s", -1.0, "parameter dt_s: -1 is outside the allowed range [1e-05, 0.01]"),
-    ("publish_rate_hz", 5000.0, "parameter publish_rate_hz: 5000 is outside the allowed range [1, 1000]"),
-    ("mode", "drive", "parameter mode: 'drive' is not one of follow, plant"),
-    ("method", "fem", "parameter method: 'fem' is not one of lumped, static, sde, cb"),
-    ("alarm.warn_force_n", [1.0, -2.0], "parameter alarm.warn_force_n[1]: -2 is outside"),
-    ("predict.enabled", "yes", "parameter predict.enabled: expected true or false"),
-    ("nonsense", 1, "parameter nonsense: unknown"),
+    ("dt_s", -1.0, "dt_s: -1 is outside the allowed range [1e-05, 0.01]"),
+    ("publish_rate_hz", 5000.0, "publish_rate_hz: 5000 is outside the allowed range [1, 1000]"),
+    ("mode", "drive", "mode: 'drive' is not one of follow, plant"),
+    ("method", "fem", "method: 'fem' is not one of lumped, static, sde, cb"),
+    ("alarm.warn_force_n", [1.0, -2.0], "alarm.warn_force_n[1]: -2 is outside"),
+    ("predict.enabled", "yes", "predict.enabled: expected true or false"),
+    ("nonsense", 1, "nonsense: not a parameter of twin_node"),
 ])
 def test_bad_values_name_the_parameter_and_range(name, value, message):
     with pytest.raises(ConfigError) as exc:

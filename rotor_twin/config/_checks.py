@@ -112,13 +112,13 @@ def check_number(value, where, source="", *, lo=None, hi=None, lo_open=False, hi
         raise ConfigError(f"{source}{where}: expected a number, got {value!r}")
     if integer and (not float(value).is_integer()):
         raise ConfigError(f"{source}{where}: expected an integer, got {value!r}")
+    left = "(" if lo_open else "["
+    right = ")" if hi_open else "]"
+    rng = f"{left}{_fmt(lo) if lo is not None else '-inf'}, {_fmt(hi) if hi is not None else 'inf'}{right}"
     if not math.isfinite(value):
-        raise ConfigError(f"{source}{where}: must be finite, got {value!r}")
+        raise ConfigError(f"{source}{where}: must be finite, got {value!r}; allowed range {rng}")
     bad = ((lo is not None and (value < lo or (lo_open and value == lo)))
            or (hi is not None and (value > hi or (hi_open and value == hi))))
     if bad:
-        left = "(" if lo_open else "["
-        right = ")" if hi_open else "]"
-        rng = f"{left}{_fmt(lo) if lo is not None else '-inf'}, {_fmt(hi) if hi is not None else 'inf'}{right}"
         raise ConfigError(f"{source}{where}: {_fmt(value)} is outside the allowed range {rng}")
     return int(value) if integer else float(value)

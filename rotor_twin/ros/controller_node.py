@@ -8,29 +8,31 @@ time since the previous one (node clock: wall or /clock) and publishes ``generat
 import sys
 
 import rclpy
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.node import Node
 from std_msgs.msg import Float64
 
 from ..config import ConfigError, load_model
 from ..driveline.controller import BuiltinController
 from ..resources import config_path
+from ..twin.settings import ParamDef
+from .params import declare_checked
 from .qos import INPUT_QOS, OUTPUT_QOS
 
-__all__ = ["ControllerNode", "main"]
+__all__ = ["ControllerNode", "main", "PARAMS"]
+
+PARAMS = (
+    ParamDef("model_file", "string", "", "model file with the driveline section (empty: the packaged 10 MW model)"),
+    ParamDef("wind_filter_time_constant_s", "double", 5.0, "rotor-effective wind filter the controllers see [s]",
+             0.0, 600.0),
+    ParamDef("max_step_s", "double", 0.1, "longest controller step; longer gaps are split [s]", 1e-4, 10.0),
+)
+"""controller_node's parameters, validated like twin_node's (:func:`rotor_twin.twin.settings.check_overrides`)."""
 
 
 class ControllerNode(Node):
     def __init__(self):
         super().__init__("controller_node")
-        self.declare_parameter("model_file", "", ParameterDescriptor(
-            description="model file with the driveline section (empty: the packaged 10 MW model)"))
-        self.declare_parameter("wind_filter_time_constant_s", 5.0, ParameterDescriptor(
-            description="rotor-effective wind filter the controllers see [s]",
-            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=600.0)]))
-        self.declare_parameter("max_step_s", 0.1, ParameterDescriptor(
-            description="longest controller step; longer gaps are split [s]",
-            floating_point_range=[FloatingPointRange(from_value=1e-4, to_value=10.0)]))
+        declare_checked(self, PARAMS)
         path = self.get_parameter("model_file").value or str(config_path("turbine_10mw.yaml"))
         spec = load_model(path)
         if spec.driveline is None:

@@ -1,9 +1,9 @@
 """Declare the twin's parameters from the one table in :mod:`rotor_twin.twin.settings`."""
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 
-from ..twin.settings import PARAMS, TwinSettings, validate
+from ..twin.settings import PARAMS, TwinSettings, check_overrides, check_paths, validate
 
-__all__ = ["declare_twin_parameters", "read_twin_parameters", "descriptor"]
+__all__ = ["declare_twin_parameters", "read_twin_parameters", "descriptor", "node_overrides", "declare_checked"]
 
 _TYPES = {"double": ParameterType.PARAMETER_DOUBLE, "int": ParameterType.PARAMETER_INTEGER,
           "bool": ParameterType.PARAMETER_BOOL, "string": ParameterType.PARAMETER_STRING,
@@ -15,6 +15,13 @@ def descriptor(p):
     d = ParameterDescriptor(name=p.name, type=_TYPES[p.kind], read_only=False)
     extra = f" (one of: {', '.join(p.choices)})" if p.choices else ""
     d.description = p.description + extra + ("" if not p.read_only else "; takes effect at start-up")
+    if not p.read_only:
+        # A live parameter's range is checked by our validation, not by rclpy's descriptor check
+        # (which runs first and has its own wording), so a change is refused with the same message
+        # as a bad start-up value.  The range is still stated.
+        if p.lo is not None:
+            d.description += f"; allowed range [{p.lo:g}, {p.hi:g}]"
+        return d
     if p.kind == "double" and p.lo is not None:
         d.floating_point_range = [FloatingPointRange(from_value=float(p.lo), to_value=float(p.hi), step=0.0)]
     elif p.kind == "int" and p.lo is not None:
@@ -22,11 +29,30 @@ def descriptor(p):
     return d
 
 
-def declare_twin_parameters(node):
-    """Declare every twin parameter on ``node`` with its descriptor and default."""
-    for p in PARAMS:
+def node_overrides(node):
+    """{name: value} of the start-up overrides for ``node`` (``-p name:=value`` and parameter files).
+
+    rclpy keeps them in ``Node._parameter_overrides`` and has no public accessor; they are read
+    before anything is declared, so a bad one is reported by our validation in one line rather than
+    by ``declare_parameter``'s exception (which would also ignore an unknown name silently).
+    """
+    return {name: _value(param) for name, param in dict(getattr(node, "_parameter_overrides", {}) or {}).items()}
+
+
+def declare_checked(node, params):
+    """Validate the overrides against ``params`` (ParamDefs), then declare each with its descriptor.
+
+    Raises ConfigError (``<name>: <what is wrong and what is allowed>``) before declaring anything.
+    """
+    check_overrides(node_overrides(node), params, node.get_name())
+    for p in params:
         default = list(p.default) if p.kind == "double_array" else p.default
         node.declare_parameter(p.name, default, descriptor(p))
+
+
+def declare_twin_parameters(node):
+    """Declare every twin parameter on ``node`` with its descriptor and default (overrides checked first)."""
+    declare_checked(node, PARAMS)
 
 
 def _value(param):
@@ -40,6 +66,8 @@ def read_twin_parameters(node) -> TwinSettings:
     for p in PARAMS:   # ROS hands integers to a double parameter given as "5" on the command line
         if p.kind == "double" and isinstance(values[p.name], int) and not isinstance(values[p.name], bool):
             values[p.name] = float(values[p.name])
-    return validate(values)
+    settings = validate(values)
+    check_paths(settings)
+    return settings
 
 

@@ -11,7 +11,8 @@ from dataclasses import dataclass
 from ..config import ConfigError
 from ..config._checks import check_number
 
-__all__ = ["ParamDef", "PARAMS", "TwinSettings", "validate", "defaults", "load_params_yaml"]
+__all__ = ["ParamDef", "PARAMS", "TwinSettings", "validate", "defaults", "load_params_yaml", "check_overrides",
+           "check_type", "check_paths", "unknown_message", "ROS_BUILTIN"]
 
 
 @dataclass(frozen=True)
@@ -127,8 +128,56 @@ class TwinSettings:
         return max(int(round(1.0 / (self.publish_rate_hz * self.dt_s))), 1)
 
 
+def _unit(p: ParamDef):
+    """The unit in a description's trailing brackets ('integration step [s]' -> ' s'), or ''."""
+    d = p.description
+    return f" {d[d.rindex('[') + 1:-1]}" if d.endswith("]") and "[" in d else ""
+
+
+_KIND_TEXT = {"double": "a floating-point number", "int": "an integer", "bool": "true or false",
+              "string": "a string", "double_array": "a list of floating-point numbers"}
+
+
+def _type_name(value):
+    if isinstance(value, bool):
+        return f"the boolean {str(value).lower()}"
+    if isinstance(value, int):
+        return f"the integer {value}"
+    if isinstance(value, float):
+        return f"the number {value:g}"
+    if isinstance(value, str):
+        return f"the string {value!r}"
+    if isinstance(value, (list, tuple)):
+        return f"the list {list(value)!r}"
+    return repr(value)
+
+
+def check_type(p: ParamDef, value):
+    """Raise ConfigError when ``value`` has the wrong ROS type for ``p`` (an integer is not a double).
+
+    ROS 2 parameters are typed: ``dt_s:=1`` is an integer and would not be accepted for a double
+    parameter, so the message says how to write it.
+    """
+    kind = p.kind
+    ok = {"double": lambda v: isinstance(v, float),
+          "int": lambda v: isinstance(v, int) and not isinstance(v, bool),
+          "bool": lambda v: isinstance(v, bool),
+          "string": lambda v: isinstance(v, str),
+          "double_array": lambda v: isinstance(v, (list, tuple)) and all(isinstance(x, float) for x in v)}[kind]
+    if ok(value):
+        return
+    hint = ""
+    if kind == "double" and isinstance(value, int) and not isinstance(value, bool):
+        hint = f" (write {value}.0, not {value})"
+    elif kind == "double_array" and isinstance(value, (list, tuple)):
+        hint = " (write every number with a decimal point, e.g. [30000.0])"
+    rng = f"; allowed range [{p.lo:g}, {p.hi:g}]{_unit(p)}" if p.lo is not None and kind != "double_array" else ""
+    choices = f"; one of {', '.join(p.choices)}" if p.choices else ""
+    raise ConfigError(f"{p.name}: expected {_KIND_TEXT[kind]}{hint}, got {_type_name(value)}{rng}{choices}")
+
+
 def _check(p: ParamDef, value):
-    where = f"parameter {p.name}"
+    where = p.name
     if p.kind == "string":
         if not isinstance(value, str):
             raise ConfigError(f"{where}: expected a string, got {value!r}")
@@ -139,12 +188,15 @@ def _check(p: ParamDef, value):
         if not isinstance(value, bool):
             raise ConfigError(f"{where}: expected true or false, got {value!r}")
         return value
-    if p.kind == "double_array":
-        seq = [value] if isinstance(value, (int, float)) and not isinstance(value, bool) else list(value or ())
-        if not seq:
-            raise ConfigError(f"{where}: expected at least one number")
-        return tuple(check_number(v, f"{where}[{i}]", lo=p.lo, hi=p.hi) for i, v in enumerate(seq))
-    return check_number(value, where, lo=p.lo, hi=p.hi, integer=p.kind == "int")
+    try:
+        if p.kind == "double_array":
+            seq = [value] if isinstance(value, (int, float)) and not isinstance(value, bool) else list(value or ())
+            if not seq:
+                raise ConfigError(f"{where}: expected at least one number")
+            return tuple(check_number(v, f"{where}[{i}]", lo=p.lo, hi=p.hi) for i, v in enumerate(seq))
+        return check_number(value, where, lo=p.lo, hi=p.hi, integer=p.kind == "int")
+    except ConfigError as exc:
+        raise ConfigError(f"{exc}{_unit(p)}") from None
 
 
 def defaults():
@@ -160,17 +212,68 @@ def validate(values=None, base: TwinSettings = None) -> TwinSettings:
     merged = {p.name: getattr(base, p.attr) for p in PARAMS} if base is not None else defaults()
     for k, v in (values or {}).items():
         if k not in _BY_NAME:
-            raise ConfigError(f"parameter {k}: unknown; known parameters: {', '.join(sorted(_BY_NAME))}")
+            raise ConfigError(unknown_message(k, _BY_NAME))
         merged[k] = v
     checked = {p.attr: _check(p, merged[p.name]) for p in PARAMS}
     s = TwinSettings(**checked)
     for w, e in zip(s.alarm_warn_force_n, s.alarm_error_force_n):
         if e < w:
-            raise ConfigError(f"parameter alarm.error_force_n: {e:g} N is below alarm.warn_force_n {w:g} N")
+            raise ConfigError(f"alarm.error_force_n: {e:g} N is below alarm.warn_force_n {w:g} N; allowed "
+                              "at least alarm.warn_force_n")
     if s.dt_s * s.publish_rate_hz > 1.0 + 1e-9:
-        raise ConfigError(f"parameter dt_s: {s.dt_s:g} s is longer than one tick at publish_rate_hz "
+        raise ConfigError(f"dt_s: {s.dt_s:g} s is longer than one tick at publish_rate_hz "
                           f"{s.publish_rate_hz:g} Hz; allowed dt_s <= {1.0 / s.publish_rate_hz:g} s")
     return s
+
+
+ROS_BUILTIN = ("use_sim_time", "start_type_description_service")
+"""Parameters every rclpy node declares itself (also allowed: ``qos_overrides.*``)."""
+
+
+def unknown_message(name, known, node_name="twin_node"):
+    """'<name>: not a parameter of <node>; did you mean <nearest>?' (one line)."""
+    import difflib
+    names = sorted(known)
+    near = difflib.get_close_matches(name, names, n=1, cutoff=0.5)
+    hint = f"; did you mean {near[0]}?" if near else ""
+    return (f"{name}: not a parameter of {node_name}{hint} (known: {', '.join(names)})")
+
+
+def check_overrides(values, params=PARAMS, node_name="twin_node"):
+    """Check start-up parameter overrides (names, ROS types, values) before they are declared.
+
+    Parameters
+    ----------
+    values : dict
+        {name: value} as ROS parsed them (``dt_s:=1`` is an int, ``dt_s:=nan`` a float).
+    params : sequence of ParamDef
+        The node's parameter table.
+
+    Raises
+    ------
+    ConfigError
+        One line ``<name>: <what is wrong and what is allowed>``: an unknown name (with the
+        nearest known name), a wrong type, or a value out of range.
+    """
+    table = {p.name: p for p in params}
+    for name, value in values.items():
+        if name in ROS_BUILTIN or name.startswith("qos_overrides."):
+            continue
+        p = table.get(name)
+        if p is None:
+            raise ConfigError(unknown_message(name, table, node_name))
+        check_type(p, value)
+        _check(p, list(value) if p.kind == "double_array" else value)
+
+
+def check_paths(s: TwinSettings):
+    """Check the output paths of validated settings before anything is built: the record file
+    (its directory must exist; not a directory; writable) and an explicit cache directory."""
+    from ..outputs import check_output_dir, check_output_file
+    if s.record_file:
+        check_output_file(s.record_file, "record_file", create_parents=False)
+    if s.cache_dir and s.cache_dir not in ("off", "none"):
+        check_output_dir(s.cache_dir, "cache_dir")
 
 
 def _flatten(d, prefix=""):

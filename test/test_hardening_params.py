@@ -1,0 +1,112 @@
+"""Issue 8: a bad start-up parameter of twin_node / controller_node is one line and exit 2.
+
+Each case starts the real node process (``python -m rotor_twin.entry twin_node --ros-args -p ...``),
+which exits at once on a bad parameter, before it builds a model; exit status and the whole stderr
+are checked.  At run time the same validation answers set-parameters requests.
+"""
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+
+import pytest
+from ros_util import Peer, fresh_domain_id, ros_env, wait_until
+from twin_util import start_entry, stop
+
+from rotor_twin.config import ConfigError
+from rotor_twin.twin.settings import PARAMS, check_overrides, validate
+
+
+def start_and_fail(node, domain_id, args):
+    cmd = [sys.executable, "-m", "rotor_twin.entry", node, "--ros-args", *args]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=120, env=ros_env(domain_id))
+
+
+def check_one_line(r, node, key):
+    lines = r.stderr.splitlines()
+    if r.returncode != 2:
+        return f"exit {r.returncode}; stderr: {r.stderr[-600:]}"
+    if len(lines) != 1 or "Traceback" in r.stderr:
+        return f"{len(lines)} lines: {r.stderr[-600:]}"
+    if not lines[0].startswith(f"{node}: error: {key}: "):
+        return f"not '{node}: error: {key}: ...': {lines[0]}"
+    return ""
+
+
+TWIN_CASES = [
+    # (-p argument, the parameter named, a part of the message)
+    ("dt_s:=0.0", "dt_s", "outside the allowed range [1e-05, 0.01] s"),
+    ("dt_s:=-0.001", "dt_s", "outside the allowed range"),
+    ("dt_s:=1.0", "dt_s", "outside the allowed range"),
+    ("dt_s:=nan", "dt_s", "must be finite"),
+    ("dt_s:=1", "dt_s", "write 1.0, not 1"),
+    ("publish_rate_hz:=0.0", "publish_rate_hz", "[1, 1000] Hz"),
+    ("publish_rate_hz:=1e6", "publish_rate_hz", "[1, 1000] Hz"),
+    ("publish_rate_hz:=nan", "publish_rate_hz", "must be finite"),
+    ("dof:=-1", "dof", "outside the allowed range [0, 2000]"),
+    ("dof:=abc", "dof", "expected an integer, got the string 'abc'"),
+    ("max_speed_rpm:=nan", "max_speed_rpm", "must be finite"),
+    ("envelope_window_s:=inf", "envelope_window_s", "must be finite"),
+    ("record_file:=/nonexistent_dir_rotor_twin/rec.mcap", "record_file", "does not exist"),
+    ("record_file:=/tmp", "record_file", "is a directory"),
+    ("record_file:=/proc/rotor_twin_rec.mcap", "record_file", "cannot write in /proc"),
+    ("unknwon_param:=5", "unknwon_param", "not a parameter of twin_node"),
+    ("publsh_rate_hz:=50.0", "publsh_rate_hz", "did you mean publish_rate_hz?"),
+    ("cache_dir:=/dev/full/x", "cache_dir", "/dev/full is not a directory"),
+    ("mode:=drive", "mode", "'drive' is not one of follow, plant"),
+]
+
+
+def test_bad_twin_node_parameters_are_one_line_and_exit_2():
+    domain = fresh_domain_id()           # the nodes exit before any discovery; one domain serves all
+    with ThreadPoolExecutor(4) as pool:
+        results = list(pool.map(lambda c: start_and_fail("twin_node", domain, ["-p", c[0]]), TWIN_CASES))
+    problems = []
+    for (arg, key, part), r in zip(TWIN_CASES, results):
+        p = check_one_line(r, "twin_node", key) or ("" if part in r.stderr else f"no {part!r}: {r.stderr}")
+        if p:
+            problems.append(f"{arg}: {p}")
+    assert not problems, "\n".join(problems)
+
+
+def test_bad_controller_node_parameters_are_one_line_and_exit_2():
+    domain = fresh_domain_id()
+    cases = [("max_step_s:=0.0", "max_step_s"), ("wind_filter_time_constant_s:=5", "wind_filter_time_constant_s"),
+             ("max_stp_s:=0.1", "max_stp_s")]
+    with ThreadPoolExecutor(3) as pool:
+        results = list(pool.map(lambda c: start_and_fail("controller_node", domain, ["-p", c[0]]), cases))
+    problems = [f"{a}: {p}" for (a, k), r in zip(cases, results) if (p := check_one_line(r, "controller_node", k))]
+    assert not problems, "\n".join(problems)
+
+
+def test_overrides_are_checked_like_the_yaml_file():
+    check_overrides({"dt_s": 1e-3, "alarm.warn_force_n": [1.0, 2.0, 3.0, 4.0], "use_sim_time": True,
+                     "qos_overrides./clock.subscription.depth": 5})
+    for values, message in [({"dt_s": 1}, "dt_s: expected a floating-point number (write 1.0, not 1)"),
+                            ({"alarm.warn_force_n": [1, 2]}, "alarm.warn_force_n: expected a list of floating"),
+                            ({"predict.enabled": "yes"}, "predict.enabled: expected true or false"),
+                            ({"envelope_window_s": float("inf")}, "envelope_window_s: must be finite")]:
+        with pytest.raises(ConfigError) as exc:
+            check_overrides(values)
+        assert str(exc.value).startswith(message), str(exc.value)
+    assert {p.name for p in PARAMS} >= {"dt_s", "record_file", "cache_dir"}
+
+
+def test_a_live_change_gets_the_same_message_as_a_bad_start_up_value(tmp_path):
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+    domain = fresh_domain_id()
+    twin = start_entry("twin_node", domain, {"cache_dir": str(tmp_path / "cache")}, log_path=tmp_path / "twin.log")
+    try:
+        with Peer(domain) as peer:
+            client = AsyncParameterClient(peer.node, "/twin_node")
+            assert client.wait_for_services(timeout_sec=60.0)
+            for name, value in (("alarm.hysteresis", 5.0), ("predict.horizon_s", float("nan")),
+                                ("alarm.error_force_n", [10.0])):
+                fut = client.set_parameters([Parameter(name, value=value)])
+                wait_until(fut.done, 20.0, f"set {name}")
+                res = fut.result().results[0]
+                with pytest.raises(ConfigError) as exc:
+                    validate({name: value})
+                assert not res.successful and res.reason == str(exc.value), (res.reason, str(exc.value))
+    finally:
+        assert stop(twin) == 0, (tmp_path / "twin.log").read_text()
