@@ -43,6 +43,16 @@ def _read_int(path):
     return int(text) if text.isdigit() else None
 
 
+def _vm_size_bytes():
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmSize:"):
+                return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return 0
+
+
 def available_bytes():
     """Memory this process can still allocate [bytes]: MemAvailable, bounded by cgroup and rlimits."""
     candidates = []
@@ -55,10 +65,9 @@ def available_bytes():
     limit, used = _read_int("/sys/fs/cgroup/memory.max"), _read_int("/sys/fs/cgroup/memory.current")
     if limit is not None and used is not None:
         candidates.append(max(limit - used, 0))
-    for lim in (resource.RLIMIT_AS, resource.RLIMIT_DATA):
-        soft, _ = resource.getrlimit(lim)
-        if soft != resource.RLIM_INFINITY:
-            candidates.append(soft)
+    soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+    if soft != resource.RLIM_INFINITY:                 # what is left of the address space
+        candidates.append(max(soft - _vm_size_bytes(), 0))
     if not candidates:
         try:
             candidates.append(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))

@@ -7,7 +7,6 @@ cheap CLI call that fails before any work.
 import json
 import os
 import resource
-import shutil
 import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
@@ -15,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hardening_cases import cli_cases, release
 
 ROOT = Path(__file__).resolve().parent.parent
 MODEL = str(ROOT / "config/turbine_10mw.yaml")
@@ -24,6 +24,13 @@ def rotor_twin(*args, preexec_fn=None, timeout=120):
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
     return subprocess.run([sys.executable, "-m", "rotor_twin", *map(str, args)], capture_output=True, text=True,
                           cwd=ROOT, env=env, timeout=timeout, preexec_fn=preexec_fn)
+
+
+def address_space(nbytes):
+    """A preexec_fn limiting the child's address space (so 'what fits' is the same on every machine)."""
+    def limit():
+        resource.setrlimit(resource.RLIMIT_AS, (int(nbytes), int(nbytes)))
+    return limit
 
 
 def one_line_error(r, key, status=2):
@@ -40,77 +47,18 @@ def one_line_error(r, key, status=2):
     return ""
 
 
-def model_with(tmp_path, name, old, new):
-    text = Path(MODEL).read_text()
-    assert old in text
-    p = tmp_path / name
-    p.write_text(text.replace(old, new, 1))
-    return p
-
-
 @pytest.fixture(scope="module")
 def bad_inputs(tmp_path_factory):
     d = tmp_path_factory.mktemp("bad")
-    (d / "one_row.csv").write_text("time_s,wind_m_s\n0,10\n")
-    (d / "far.csv").write_text("time_s,wind_m_s\n0,10\n1e12,10\n")
-    (d / "deep.yaml").write_text("x: " + "[" * 5000 + "]" * 5000 + "\n")
-    (d / "big.yaml").write_text("# padding\n" * 500_000)
-    (d / "a_file").write_text("not a directory\n")
-    (d / "dir.csv").mkdir()
-    locked = d / "locked.csv"
-    locked.write_text("old\n")
-    if os.geteuid() == 0 and shutil.which("chattr"):
-        subprocess.run(["chattr", "+i", str(locked)], check=True)     # root ignores file modes; not this flag
-    else:
-        locked.chmod(0o444)
-    models = {
-        "dup": model_with(d, "dup.yaml", "  length_m: 10.0\n", "  length_m: 10.0\n  length_m: 20.0\n"),
-        "n2000": model_with(d, "n2000.yaml", "n_elements: 50 ", "n_elements: 2000 "),
-        "cutout": model_with(d, "cutout.yaml", "cut_out_wind_m_s: 25.0", "cut_out_wind_m_s: 8.0"),
-    }
-    yield d, models
-    if os.geteuid() == 0 and shutil.which("chattr"):
-        subprocess.run(["chattr", "-i", str(locked)], check=False)
+    cases = cli_cases(d)
+    yield cases
+    release(d)
 
 
 def test_every_bad_argument_is_one_line_and_exit_2(bad_inputs):
-    d, m = bad_inputs
-    sim = ("simulate", MODEL, "--method", "sde", "--dof", "8")
-    cases = [
-        # (arguments, the key the line must name)
-        (("campbell", MODEL, "--range-rpm", "1:inf:5"), "--range-rpm"),
-        (("campbell", MODEL, "--speeds-rpm", ""), "--speeds-rpm"),
-        (("campbell", MODEL, "--speeds-rpm", "1,,5"), "--speeds-rpm"),
-        (("harmonic", MODEL, "--speeds-rpm", "-1,2"), "--speeds-rpm"),
-        (("modes", MODEL, "--speed-rpm", "nan"), "--speed-rpm:"),
-        (("campbell", MODEL, "--modes", "100000"), "--modes"),
-        (("campbell", MODEL, "--png", d / "plot.jpg"), "--png"),
-        (("campbell", m["n2000"]), "shaft.n_elements: 2000 elements"),
-        (("bearings", d / "deep.yaml"), "nesting deeper than 64"),
-        (("bearings", d / "big.yaml"), "allowed at most 4 MiB"),
-        (("bearings", m["dup"]), "duplicate key 'length_m' (first at line 10, again at line 11)"),
-        (("simulate", m["cutout"], "--method", "sde"), "rating.cut_out_wind_m_s"),
-        ((*sim, "--t-end", "inf"), "--t-end"),
-        ((*sim, "--t-end", "nan"), "--t-end"),
-        ((*sim, "--t-end", "1e9"), "--t-end"),
-        ((*sim, "--t-end", "abc"), "--t-end"),
-        ((*sim, "--scenario", d / "far.csv"), "far.csv: its end time"),
-        ((*sim, "--scenario", d / "one_row.csv"), "one_row.csv: its end time"),
-        ((*sim, "--wind-filter-s", "-5"), "--wind-filter-s"),
-        ((*sim, "--wind-filter-s", "nan"), "--wind-filter-s"),
-        ((*sim, "--dt", "nan"), "--dt"),
-        ((*sim, "--decimate", "0"), "--decimate"),
-        (("simulate", MODEL, "--method", "sde", "--dof", "10000"), "--dof: 10000 modes"),
-        (("simulate", MODEL, "--method", "lumped", "--dof", "10000"), "--dof: 10000 is 2500 elements"),
-        ((*sim, "--out", "run.txt"), "--out"),
-        ((*sim, "--out", "/dev/full"), "--out"),
-        ((*sim, "--out", d / "a_file" / "run.csv"), "is not a directory"),
-        ((*sim, "--out", d / "locked.csv"), "cannot be overwritten"),
-        ((*sim, "--out", d / "dir.csv"), "is a directory"),
-        (("harmonic", MODEL, "--no-such-option"), "unrecognized arguments"),
-    ]
-    with ThreadPoolExecutor(4) as pool:
-        results = list(pool.map(lambda c: rotor_twin(*c[0]), cases))
+    cases = bad_inputs
+    with ThreadPoolExecutor(4) as pool:       # 8 GB of address space: the memory limit is this machine's
+        results = list(pool.map(lambda c: rotor_twin(*c[0], preexec_fn=address_space(8e9)), cases))
     problems = [f"{' '.join(map(str, c[0][:1] + c[0][2:]))}: {p}" for c, r in zip(cases, results)
                 if (p := one_line_error(r, c[1]))]
     assert not problems, "\n".join(problems)

@@ -9,6 +9,7 @@ import sys
 from concurrent.futures import ThreadPoolExecutor
 
 import pytest
+from hardening_cases import TWIN_CASES
 from ros_util import Peer, fresh_domain_id, ros_env, wait_until
 from twin_util import start_entry, stop
 
@@ -30,30 +31,6 @@ def check_one_line(r, node, key):
     if not lines[0].startswith(f"{node}: error: {key}: "):
         return f"not '{node}: error: {key}: ...': {lines[0]}"
     return ""
-
-
-TWIN_CASES = [
-    # (-p argument, the parameter named, a part of the message)
-    ("dt_s:=0.0", "dt_s", "outside the allowed range [1e-05, 0.01] s"),
-    ("dt_s:=-0.001", "dt_s", "outside the allowed range"),
-    ("dt_s:=1.0", "dt_s", "outside the allowed range"),
-    ("dt_s:=nan", "dt_s", "must be finite"),
-    ("dt_s:=1", "dt_s", "write 1.0, not 1"),
-    ("publish_rate_hz:=0.0", "publish_rate_hz", "[1, 1000] Hz"),
-    ("publish_rate_hz:=1e6", "publish_rate_hz", "[1, 1000] Hz"),
-    ("publish_rate_hz:=nan", "publish_rate_hz", "must be finite"),
-    ("dof:=-1", "dof", "outside the allowed range [0, 2000]"),
-    ("dof:=abc", "dof", "expected an integer, got the string 'abc'"),
-    ("max_speed_rpm:=nan", "max_speed_rpm", "must be finite"),
-    ("envelope_window_s:=inf", "envelope_window_s", "must be finite"),
-    ("record_file:=/nonexistent_dir_rotor_twin/rec.mcap", "record_file", "does not exist"),
-    ("record_file:=/tmp", "record_file", "is a directory"),
-    ("record_file:=/proc/rotor_twin_rec.mcap", "record_file", "cannot write in /proc"),
-    ("unknwon_param:=5", "unknwon_param", "not a parameter of twin_node"),
-    ("publsh_rate_hz:=50.0", "publsh_rate_hz", "did you mean publish_rate_hz?"),
-    ("cache_dir:=/dev/full/x", "cache_dir", "/dev/full is not a directory"),
-    ("mode:=drive", "mode", "'drive' is not one of follow, plant"),
-]
 
 
 def test_bad_twin_node_parameters_are_one_line_and_exit_2():

@@ -55,6 +55,8 @@ def assemble_twin(spec: ModelSpec, settings: TwinSettings, log=None, sim_time=Fa
     names = tuple(model.bearing_labels[2 * b].split(".")[0] for b in range(len(model.bearing_z_m)))
     health = TwinHealth(settings, names, speeds, amp, sim_time=sim_time)
     note = f"model cache: {cache.hits} hit(s), {cache.misses} build(s)" if cache.dir else "model cache off"
+    if cache.write_error:
+        note += f"; {cache.write_error}"
     if log:
         log(f"twin built in {time.perf_counter() - t0:.2f} s; {note}")
     return Twin(spec, model, core, health, names, speeds, amp, time.perf_counter() - t0, note)

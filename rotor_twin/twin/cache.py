@@ -28,6 +28,7 @@ class ModelCache:
             self.dir = Path(directory) if directory else default_cache_dir()
         self.hits = 0
         self.misses = 0
+        self.write_error = None       # why the last store failed (reported in the start-up note), or None
 
     @staticmethod
     def key(*parts):
@@ -57,6 +58,6 @@ class ModelCache:
             with open(tmp, "wb") as f:
                 pickle.dump(obj, f, protocol=pickle.HIGHEST_PROTOCOL)
             os.replace(tmp, path)
-        except OSError:
-            pass
+        except OSError as exc:        # a full or read-only disk: the twin runs, without a stored model
+            self.write_error = f"cannot store in {self.dir} ({exc.strerror})"
         return obj
