@@ -123,8 +123,13 @@ def _report(args, stats, written):
 
 def cmd_benchmark(args):
     from .analysis.benchmark import run_benchmark
+    from .outputs import check_output_dir
     spec = load_model(args.model, parse_sets(args.set))
-    wind, t_end = _scenario(args)
+    check_number(args.dt, "--dt", lo=0.0, lo_open=True, hi=0.01, unit="s")
+    check_number(args.repeats, "--repeats", lo=1, hi=1000, integer=True)
+    check_number(args.reference_window, "--reference-window", lo=0.0, lo_open=True, hi=100.0, unit="s")
+    wind, t_end, _ = _scenario(args)
+    check_output_dir(args.out, "--out")
     report = run_benchmark(spec, wind, t_end, out_dir=args.out, quick=args.quick, repeats=args.repeats,
                            dt_s=args.dt, progress=sys.stderr.isatty(), reference_window_s=args.reference_window)
     if args.json:

@@ -196,6 +196,8 @@ def cli_cases(d):
         ((*sim, "--out", "/proc/rotor_twin_run.csv"), "cannot write in /proc"),
         (("harmonic", model, "--no-such-option"), "unrecognized arguments"),
         (("reduce", model, "--repeat", "0"), "--repeat"),
+        (("benchmark", model, "--out", d / "a_file" / "bench"), "is not a directory"),
+        (("benchmark", model, "--repeats", "0"), "--repeats"),
     ]
 
 
