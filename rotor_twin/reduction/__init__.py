@@ -1,18 +1,22 @@
 """Shaft models behind one interface (:class:`ReducedModel`): lumped mass, static eigenmodes,
-speed-dependent eigenmodes (SDE) and Craig-Bampton.  :func:`build_reduced` picks one by name."""
+speed-dependent eigenmodes (SDE), Craig-Bampton and speed-dependent complex (state-space) modes.
+:func:`build_reduced` picks one by name; :data:`METHODS` is the one list of names."""
 from ..config import ConfigError, ModelSpec
 from ..model import build_rotor
 from ..units import RPM_TO_RAD_S
-from .base import ReducedModel, SystemAtSpeed, interp_weights
+from .base import ReducedModel, StateSpace, SystemAtSpeed, interp_weights
+from .complex_modes import ComplexModesModel, cm_model
 from .craig_bampton import craig_bampton_model
 from .lumped import lumped_model
 from .speed_dependent import sde_model
 from .static_modes import static_modes_model
 
-__all__ = ["ReducedModel", "SystemAtSpeed", "interp_weights", "lumped_model", "static_modes_model", "sde_model",
+__all__ = ["ReducedModel", "SystemAtSpeed", "StateSpace", "ComplexModesModel", "cm_model", "interp_weights",
+           "lumped_model", "static_modes_model", "sde_model",
            "craig_bampton_model", "build_reduced", "METHODS"]
 
-METHODS = ("lumped", "static", "sde", "cb")
+METHODS = ("lumped", "static", "sde", "cb", "cm")
+"""Every shaft model's name, in the order tables list them (the CLI, the benchmark and twin_node use it)."""
 
 
 def build_reduced(spec: ModelSpec, method: str, dof=None) -> ReducedModel:
@@ -20,7 +24,8 @@ def build_reduced(spec: ModelSpec, method: str, dof=None) -> ReducedModel:
 
     ``lumped``: dof = 4 x elements (must be a multiple of 4; default from the model file);
     ``static`` / ``sde``: dof = number of modes (default ``reductions.sde_modes``);
-    ``cb``: dof = 4 x interface nodes + inner modes (default: + ``reductions.craig_bampton_inner_modes``).
+    ``cb``: dof = 4 x interface nodes + inner modes (default: + ``reductions.craig_bampton_inner_modes``);
+    ``cm``: dof = first-order states, a conjugate pair counting 2 (default 2 x ``reductions.sde_modes``).
     """
     red = spec.reductions
     if method == "lumped":
@@ -37,4 +42,7 @@ def build_reduced(spec: ModelSpec, method: str, dof=None) -> ReducedModel:
         from .craig_bampton import interface_nodes
         n = dof if dof is not None else 4 * len(interface_nodes(rotor)) + red.craig_bampton_inner_modes
         return craig_bampton_model(rotor, n)
+    if method == "cm":
+        return cm_model(rotor, dof or 2 * red.sde_modes, [s * RPM_TO_RAD_S for s in red.sde_reference_speeds_rpm],
+                        mac_threshold=red.mac_threshold)
     raise ConfigError(f"method: {method!r} is not one of {', '.join(METHODS)}")

@@ -1,7 +1,7 @@
 """The one interface every shaft model offers: the linear system at a speed, as a speed table.
 
-All four methods (lumped mass, static eigenmodes, speed-dependent eigenmodes, Craig-Bampton) give
-a second-order system in their own coordinates q (n of them)::
+The four second-order methods (lumped mass, static eigenmodes, speed-dependent eigenmodes,
+Craig-Bampton) give a second-order system in their own coordinates q (n of them)::
 
     M q'' + (C(Omega) + Omega G(Omega)) q' + (K(Omega) + Omega' G(Omega)) q = F(Omega) u,
     u = F_amp(Omega) [cos(p theta + xi), sin(p theta + xi)]
@@ -13,6 +13,15 @@ models the table speeds are the bearing-table speeds, where linear interpolation
 bearing coefficients are themselves linear in between); for the static-eigenmode model the table
 has one speed (the nominal one); for the SDE model it holds the reference speeds.  The integrator
 and the ROS node never ask which method they hold.
+
+Every model also offers the first-order form (:meth:`ReducedModel.state_space`), which is what the
+integrator, the harmonic solve and the reference solver use::
+
+    x' = A(Omega) x + B(Omega) u,   bearing forces = C(Omega) x + D(Omega) u,   elastic part = Ce x + De u
+
+For the second-order methods x = [q, q'], C = [Yq, Yv], Ce = [Yq, 0] and D = De = 0.  The
+complex-mode model (``cm``) exists only in this form: its states are real modal coordinates of
+speed-dependent state-space modes, and D carries the quasi-static residual of the truncated ones.
 """
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -21,7 +30,7 @@ import numpy as np
 
 from ..config import ExcitationSpec
 
-__all__ = ["ReducedModel", "SystemAtSpeed", "interp_weights", "project"]
+__all__ = ["ReducedModel", "SystemAtSpeed", "StateSpace", "interp_weights", "project"]
 
 
 @dataclass(frozen=True)
@@ -35,6 +44,28 @@ class SystemAtSpeed:
     F: np.ndarray
     Yq: np.ndarray
     Yv: np.ndarray
+
+
+@dataclass(frozen=True)
+class StateSpace:
+    """The first-order system at one speed (see module docstring).
+
+    Attributes
+    ----------
+    A : (N, N), B : (N, 2)
+        State and input matrices; u = F_amp [cos(p theta + xi), sin(p theta + xi)] [N].
+    C, D : (m, N), (m, 2)
+        Total bearing forces [N].
+    Ce, De : (m, N), (m, 2)
+        Their elastic part (bearing stiffness times displacement) [N].
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    Ce: np.ndarray
+    De: np.ndarray
 
 
 def project(rotor, omega_rad_s, R, L):
@@ -66,7 +97,7 @@ class ReducedModel:
     Attributes
     ----------
     method : str
-        'lumped', 'static', 'sde' or 'cb'.
+        One of :data:`rotor_twin.reduction.METHODS`.
     speeds_rad_s : ndarray, shape (k,)
         Table speeds [rad/s].
     M : ndarray, shape (n, n)
@@ -106,6 +137,16 @@ class ReducedModel:
     def n_outputs(self):
         return self.Yq.shape[1]
 
+    @property
+    def n_states(self):
+        """First-order states (2 n for the second-order methods)."""
+        return 2 * self.n
+
+    @property
+    def state_blocks(self):
+        """Block structure of A: None (dense) or ((start, size), ...) of a block-diagonal A."""
+        return None
+
     def at(self, omega_rad_s) -> SystemAtSpeed:
         """The system at shaft speed ``omega_rad_s`` [rad/s], by linear interpolation of the table."""
         i, t = interp_weights(self.speeds_rad_s, float(omega_rad_s))
@@ -139,3 +180,11 @@ class ReducedModel:
         B = np.zeros((2 * n, 2))
         B[n:] = Minv @ s.F
         return A, B
+
+    def state_space(self, omega_rad_s) -> StateSpace:
+        """The first-order system (A, B, C, D, Ce, De) at a speed [rad/s] (Omega' G left out)."""
+        A, B = self.first_order(omega_rad_s)
+        s = self.at(omega_rad_s)
+        z = np.zeros_like(s.Yq)
+        d = np.zeros((s.Yq.shape[0], 2))
+        return StateSpace(A, B, np.hstack([s.Yq, s.Yv]), d, np.hstack([s.Yq, z]), d.copy())

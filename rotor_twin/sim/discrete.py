@@ -10,6 +10,12 @@ constant speed over the step: no stability limit from the stiff bearing modes an
 from the 200x excitation.  Phi and Gamma are tabulated at grid speeds 0, h, 2h, ... and
 interpolated linearly in speed; the bearing-force output maps [Yq | Yv] are tabulated alongside
 so that one matrix-vector product per grid point gives both the next state and the outputs.
+The model enters only through its first-order form (:meth:`ReducedModel.state_space`), so the
+complex-mode model, whose state matrix is block diagonal, is discretised the same way; its
+one-step map stays block diagonal (``expm`` of a block-diagonal matrix), which the kernel uses.
+
+The tables are stored column-major, ``Wc[g, col, row]`` (the kernel accumulates whole columns);
+``W`` is the (grid, row, column) view of the same memory.
 Omega' G q (angular acceleration) is left out of the discrete step: it is ~1e-5 of the stiffness
 terms in this application (measured against the solve_ivp reference, which keeps it).
 """
@@ -36,11 +42,13 @@ class DiscreteShaft:
         Step length [s].
     grid_start_rad_s, grid_step_rad_s : float
         Grid speeds are ``grid_start + j * grid_step`` for j in range(n_grid) [rad/s].
-    W : ndarray, shape (n_grid, 2 n + m, 2 n + 2)
-        Rows 0..2n-1: [Phi | Gamma]; rows 2n..2n+m-1: the outputs of x_k: [Yq | Yv | 0 0] (total
-        bearing forces) and, with ``elastic``, [Yq | 0 | 0 0] (the elastic part K x alone).
+    Wc : ndarray, shape (n_grid, N + 2, N + m), C-contiguous
+        Column-major tables; ``W`` (property) is the (n_grid, N + m, N + 2) view: rows 0..N-1 are
+        [Phi | Gamma]; rows N..N+m-1 the outputs of x_k and u_k: [C | D] (total bearing forces,
+        [Yq | Yv | 0 0] for a second-order model) and, with ``elastic``, [Ce | De] (the elastic
+        part alone, [Yq | 0 | 0 0]).
     n : int
-        Coordinates q (the state has 2 n entries).
+        Half the state size N = 2 n (the coordinates q of a second-order model).
     m : int
         Output rows: 2 per bearing (fx, fy), doubled with ``elastic``.
     """
@@ -48,15 +56,31 @@ class DiscreteShaft:
     dt_s: float
     grid_start_rad_s: float
     grid_step_rad_s: float
-    W: np.ndarray
+    Wc: np.ndarray
     n: int
     m: int
     model: ReducedModel
     elastic: bool = False
+    band: tuple | None = None
+
+    @property
+    def W(self):
+        """Tables as (n_grid, rows, columns): a transposed view of ``Wc`` (no copy)."""
+        return self.Wc.transpose(0, 2, 1)
+
+    @property
+    def n_state(self):
+        return 2 * self.n
+
+    @property
+    def band_arrays(self):
+        """(lo, hi) int64 arrays, shape (N + 2,): column c of Phi/Gamma is nonzero in rows lo..hi-1 only."""
+        from .kernel import band_arrays
+        return band_arrays(self.band, self.n_state)
 
     @property
     def n_grid(self):
-        return self.W.shape[0]
+        return self.Wc.shape[0]
 
     @property
     def max_speed_rad_s(self):
@@ -64,7 +88,7 @@ class DiscreteShaft:
 
     @property
     def nbytes(self):
-        return self.W.nbytes
+        return self.Wc.nbytes
 
     def excitation(self, omega_rad_s):
         """(amplitude [N], pole multiple p, phase offset xi [rad])."""
@@ -83,7 +107,8 @@ def default_grid_step(n_state, speed_span_rad_s, budget_bytes=64e6, finest_rpm=0
 
 
 def _augmented(model: ReducedModel, omega):
-    A, B = model.first_order(omega)
+    ss = model.state_space(omega)
+    A, B = ss.A, ss.B
     n2 = A.shape[0]
     aug = np.zeros((n2 + 2, n2 + 2))
     aug[:n2, :n2] = A
@@ -102,25 +127,36 @@ def discretize(model: ReducedModel, dt_s, max_speed_rad_s, min_speed_rad_s=0.0, 
     """
     if not dt_s > 0:
         raise ValueError("dt_s must be positive")
-    n = model.n
+    n2 = model.n_states
+    if n2 % 2:
+        raise ValueError(f"{model.method}: the state size must be even, got {n2}")
     nb2 = model.n_outputs
     m = 2 * nb2 if elastic else nb2
     lo = max(float(min_speed_rad_s), 0.0)
     hi = max(float(max_speed_rad_s), lo)
-    h = grid_step_rad_s or default_grid_step(2 * n, hi - lo)
+    h = grid_step_rad_s or default_grid_step(n2, hi - lo)
     j0 = int(np.floor(lo / h + 1e-9))
     j1 = max(int(np.ceil(hi / h - 1e-9)), j0 + 1)
     speeds = h * np.arange(j0, j1 + 1)
-    W = np.zeros((len(speeds), 2 * n + m, 2 * n + 2))
+    W = np.zeros((len(speeds), n2 + m, n2 + 2))
     for s0 in range(0, len(speeds), batch):
         chunk = speeds[s0:s0 + batch]
         E = sla.expm(np.stack([_augmented(model, w) for w in chunk]) * dt_s)
-        W[s0:s0 + len(chunk), :2 * n, :] = E[:, :2 * n, :]
+        W[s0:s0 + len(chunk), :n2, :] = E[:, :n2, :]
         for k, w in enumerate(chunk):
-            s = model.at(w)
-            W[s0 + k, 2 * n:2 * n + nb2, :n] = s.Yq
-            W[s0 + k, 2 * n:2 * n + nb2, n:2 * n] = s.Yv
+            ss = model.state_space(w)
+            W[s0 + k, n2:n2 + nb2, :n2] = ss.C
+            W[s0 + k, n2:n2 + nb2, n2:] = ss.D
             if elastic:
-                W[s0 + k, 2 * n + nb2:, :n] = s.Yq
-    return DiscreteShaft(dt_s=float(dt_s), grid_start_rad_s=float(speeds[0]), grid_step_rad_s=float(h), W=W, n=n,
-                         m=m, model=model, elastic=bool(elastic))
+                W[s0 + k, n2 + nb2:, :n2] = ss.Ce
+                W[s0 + k, n2 + nb2:, n2:] = ss.De
+    band = model.state_blocks
+    if band is not None:                  # exact zeros outside the blocks (expm rounding)
+        mask = np.zeros((n2, n2), dtype=bool)
+        for a, d in band:
+            mask[a:a + d, a:a + d] = True
+        W[:, :n2, :n2] *= mask
+    Wc = np.ascontiguousarray(W.transpose(0, 2, 1))
+    return DiscreteShaft(dt_s=float(dt_s), grid_start_rad_s=float(speeds[0]), grid_step_rad_s=float(h), Wc=Wc,
+                         n=n2 // 2, m=m, model=model, elastic=bool(elastic),
+                         band=None if band is None else tuple(tuple(b) for b in band))

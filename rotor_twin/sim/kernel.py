@@ -1,14 +1,22 @@
 """The hot loop: advance the discrete shaft model over many steps (numba, falls back to Python).
 
 One step: locate the speed on the uniform grid, form z = [x_k; F(Omega) cos phi_k, F sin phi_k]
-and multiply by the table matrix interpolated linearly in speed.  The first 2n rows of the
-product are x_{k+1}; the last m rows are the bearing forces of x_k.  Nothing is allocated per step.
+and multiply by the table matrix interpolated linearly in speed.  The first N rows of the product
+are x_{k+1}; the last m rows are the bearing forces of x_k.  Nothing is allocated per step.
 
 The interpolation weight t in [0, 1] between grid speeds is quantised to 1/``levels`` and the
 blended matrix is rebuilt only when (interval, quantised weight) changes.  The speed moves slowly
 compared with the step (the rotor inertia is 1.5e8 kg m^2), so most steps cost one
 matrix-vector product instead of two; the speed resolution is grid_step / levels (0.5 rpm / 128
 = 0.004 rpm by default).  ``levels = 0`` blends exactly at every step.
+
+How the product is done, measured (``rotor-twin bench-kernel``): the tables are stored column by
+column and the product accumulates four columns at a time into the result (an axpy form).  The
+inner loop then runs over contiguous rows with no reduction, which LLVM vectorises without
+fastmath, and the result is loaded and stored once per four columns.  Per row dot products
+(the previous form) are latency bound on their reduction.  A block-diagonal state map (the
+complex-mode model) is done column by column over each column's block only, O(N) instead of
+O(N^2); the output rows stay dense.
 """
 import math
 
@@ -16,7 +24,7 @@ import numpy as np
 
 from .._jit import njit
 
-__all__ = ["shaft_steps", "locate"]
+__all__ = ["shaft_steps", "shaft_steps_c", "locate", "band_arrays", "minimal_steps"]
 
 
 @njit(fastmath=True)
@@ -31,80 +39,192 @@ def locate(omega, start, step, n_grid):
     return i, s - i
 
 
-@njit(fastmath=True)
-def shaft_steps(W, start, step, x, omega, phase, amp, y_out, q_out, decimate, decimate_q, y_max, y_min, y_absmax,
-                levels=128):
-    """Advance ``x`` in place over ``len(omega)`` steps.
+def band_arrays(blocks, n_state):
+    """Row ranges (lo, hi), shape (n_state + 2,) each, of the nonzero state rows of every column.
+
+    ``blocks`` = ((start, size), ...) of a block-diagonal state map, or None (dense).  The two
+    input columns (Gamma) are dense.
+    """
+    lo = np.zeros(n_state + 2, dtype=np.int64)
+    hi = np.full(n_state + 2, n_state, dtype=np.int64)
+    if blocks is not None:
+        for a, d in blocks:
+            lo[a:a + d] = a
+            hi[a:a + d] = a + d
+    return lo, hi
+
+
+@njit(inline="always")
+def _axpy_cols(T, z, new, r0, r1, c0, c1):
+    """new[r0:r1] += T[c0:c1, r0:r1]^T z[c0:c1], four columns at a time."""
+    c = c0
+    while c + 4 <= c1:
+        z0 = z[c]
+        z1 = z[c + 1]
+        z2 = z[c + 2]
+        z3 = z[c + 3]
+        t0 = T[c]
+        t1 = T[c + 1]
+        t2 = T[c + 2]
+        t3 = T[c + 3]
+        for r in range(r0, r1):
+            new[r] += t0[r] * z0 + t1[r] * z1 + t2[r] * z2 + t3[r] * z3
+        c += 4
+    while c < c1:
+        zc = z[c]
+        tc = T[c]
+        for r in range(r0, r1):
+            new[r] += tc[r] * zc
+        c += 1
+
+
+@njit(inline="always")
+def _product(T, z, new, n2, dense, lo, hi):
+    """new = T^T z for a column-major table T (cols, rows); banded state rows unless ``dense``."""
+    rows = new.shape[0]
+    cols = z.shape[0]
+    for r in range(rows):
+        new[r] = 0.0
+    if dense:
+        _axpy_cols(T, z, new, 0, rows, 0, cols)
+    else:
+        c = 0
+        while c < n2:                                    # diagonal blocks, unrolled for 1 x 1 and 2 x 2
+            a = lo[c]
+            d = hi[c] - a
+            if d == 1:
+                new[a] += T[a, a] * z[a]
+            elif d == 2:
+                z0 = z[a]
+                z1 = z[a + 1]
+                new[a] += T[a, a] * z0 + T[a + 1, a] * z1
+                new[a + 1] += T[a, a + 1] * z0 + T[a + 1, a + 1] * z1
+            else:
+                for j in range(a, a + d):
+                    zj = z[j]
+                    tj = T[j]
+                    for r in range(a, a + d):
+                        new[r] += tj[r] * zj
+            c = a + d
+        _axpy_cols(T, z, new, 0, n2, n2, cols)           # Gamma columns, all state rows
+        _axpy_cols(T, z, new, n2, rows, 0, cols)         # output rows, dense
+
+
+@njit(inline="always")
+def _blend(Ta, Tb, w, out, n2, dense, lo, hi):
+    """out = Ta + w (Tb - Ta) on the nonzero entries (one flat, vectorisable loop when dense)."""
+    cols = out.shape[0]
+    rows = out.shape[1]
+    if dense:
+        a = Ta.ravel()
+        b = Tb.ravel()
+        o = out.ravel()
+        for j in range(cols * rows):
+            o[j] = a[j] + w * (b[j] - a[j])
+        return
+    for c in range(cols):
+        ta = Ta[c]
+        tb = Tb[c]
+        oc = out[c]
+        for r in range(lo[c], hi[c]):
+            oc[r] = ta[r] + w * (tb[r] - ta[r])
+        for r in range(n2, rows):
+            oc[r] = ta[r] + w * (tb[r] - ta[r])
+
+
+@njit
+def shaft_steps_c(Wc, start, step, x, omega, phase, amp, y_out, q_out, decimate, decimate_q, y_max, y_min, y_absmax,
+                  levels, lo, hi):
+    """Advance ``x`` in place over ``len(omega)`` steps, with column-major tables.
 
     Parameters
     ----------
-    W : (g, 2n+m, 2n+2) float64
-        Discrete tables (see :class:`~rotor_twin.sim.discrete.DiscreteShaft`).
+    Wc : (g, N+2, N+m) float64, C-contiguous
+        Column-major discrete tables (:attr:`~rotor_twin.sim.discrete.DiscreteShaft.Wc`).
     start, step : float
         Grid of speeds [rad/s].
-    x : (2n,) float64
-        State [q, q'] at the first step; overwritten with the state after the last step.
+    x : (N,) float64
+        State at the first step; overwritten with the state after the last step.
     omega, phase, amp : (k,) float64
         Speed [rad/s], excitation phase p theta + xi [rad], and amplitude [N] at each step.
     y_out : (k_out, m) float64
         Bearing forces of every ``decimate``-th step (k_out = ceil(k / decimate)); may have 0 rows.
-    q_out : (k_q, 2n) float64
+    q_out : (k_q, N) float64
         States of every ``decimate_q``-th step (k_q = ceil(k / decimate_q)); may have 0 rows.
     y_max, y_min, y_absmax : (m,) float64
         Running maximum, minimum and maximum magnitude of each output, updated in place.
     levels : int
         Quantisation of the interpolation weight (0: exact blend at every step).
+    lo, hi : (N+2,) int64
+        Nonzero state rows of each column (:func:`band_arrays`); all 0 and N: dense.
+
+    Notes
+    -----
+    The speed lookup and the excitation of all steps are computed first, in their own loop: they
+    do not depend on the state, and out of the recurrence they no longer sit between one step's
+    product and the next (measured: 110 ns of a 520 ns SDE-20 step).
     """
     n2 = x.shape[0]
-    rows = W.shape[1]
+    cols = Wc.shape[1]
+    rows = Wc.shape[2]
     m = rows - n2
-    cols = W.shape[2]
-    g = W.shape[0]
-    z = np.empty(cols)
-    new = np.empty(rows)
-    Wt = np.empty((rows, cols))
+    g = Wc.shape[0]
+    nk = omega.shape[0]
+    dense = True
+    for c in range(n2):
+        if lo[c] != 0 or hi[c] != n2:
+            dense = False
+    seg = np.empty(nk, dtype=np.int64)
+    wgt = np.empty(nk)
+    u0 = np.empty(nk)
+    u1 = np.empty(nk)
+    for k in range(nk):
+        i, t = locate(omega[k], start, step, g)
+        seg[k] = i
+        wgt[k] = t
+        u0[k] = amp[k] * math.cos(phase[k])
+        u1[k] = amp[k] * math.sin(phase[k])
+    # two buffers [x (N) | outputs (m) | spare]: the product of one reads [x_k, u_k] and writes
+    # [x_k+1, y_k] into the other, whose first two output slots then take u_k+1 (no state copies)
+    size = max(rows, cols)
+    za = np.zeros(size)
+    zb = np.zeros(size)
+    for c in range(n2):
+        za[c] = x[c]
+    T = np.zeros((cols, rows))
     cur_i = -1
     cur_q = -1
+    cur_t = -1.0
     store_y = y_out.shape[0] > 0
     store_q = q_out.shape[0] > 0
-    for k in range(omega.shape[0]):
-        i, t = locate(omega[k], start, step, g)
-        for c in range(n2):
-            z[c] = x[c]
-        z[n2] = amp[k] * math.cos(phase[k])
-        z[n2 + 1] = amp[k] * math.sin(phase[k])
-        Wa = W[i]
-        Wb = W[i + 1]
+    for k in range(nk):
+        if k % 2 == 0:
+            z = za
+            new = zb
+        else:
+            z = zb
+            new = za
+        i = seg[k]
+        t = wgt[k]
+        z[n2] = u0[k]
+        z[n2 + 1] = u1[k]
         if levels > 0:
             tq = int(t * levels + 0.5)
             if i != cur_i or tq != cur_q:
                 cur_i = i
                 cur_q = tq
-                w = tq / levels
-                for r in range(rows):
-                    for c in range(cols):
-                        Wt[r, c] = Wa[r, c] + w * (Wb[r, c] - Wa[r, c])
-            for r in range(rows):
-                a = 0.0
-                for c in range(cols):
-                    a += Wt[r, c] * z[c]
-                new[r] = a
-        else:
-            for r in range(rows):
-                a = 0.0
-                b = 0.0
-                for c in range(cols):
-                    a += Wa[r, c] * z[c]
-                    b += Wb[r, c] * z[c]
-                new[r] = a + t * (b - a)
+                _blend(Wc[i], Wc[i + 1], tq / levels, T, n2, dense, lo, hi)
+        elif i != cur_i or t != cur_t:
+            cur_i = i
+            cur_t = t
+            _blend(Wc[i], Wc[i + 1], t, T, n2, dense, lo, hi)
+        _product(T, z[:cols], new[:rows], n2, dense, lo, hi)
         for r in range(m):
             v = new[n2 + r]
-            if v > y_max[r]:
-                y_max[r] = v
-            if v < y_min[r]:
-                y_min[r] = v
-            if abs(v) > y_absmax[r]:
-                y_absmax[r] = abs(v)
+            y_max[r] = v if v > y_max[r] else y_max[r]
+            y_min[r] = v if v < y_min[r] else y_min[r]
+            a = abs(v)
+            y_absmax[r] = a if a > y_absmax[r] else y_absmax[r]
         if store_y and k % decimate == 0:
             j = k // decimate
             for r in range(m):
@@ -112,7 +232,56 @@ def shaft_steps(W, start, step, x, omega, phase, amp, y_out, q_out, decimate, de
         if store_q and k % decimate_q == 0:
             j = k // decimate_q
             for c in range(n2):
-                q_out[j, c] = x[c]
-        for c in range(n2):
-            x[c] = new[c]
+                q_out[j, c] = z[c]
+    last = za if nk % 2 == 0 else zb
+    for c in range(n2):
+        x[c] = last[c]
     return x
+
+
+_DENSE = {}
+
+
+def shaft_steps(W, start, step, x, omega, phase, amp, y_out, q_out, decimate, decimate_q, y_max, y_min, y_absmax,
+                levels=128, band=None):
+    """Advance ``x`` in place over ``len(omega)`` steps (the signature of the row-major kernel it replaces).
+
+    ``W`` is (g, N+m, N+2) as rows x columns: :attr:`DiscreteShaft.W`, a view of the column-major
+    tables, costs no copy; any other array is transposed once per call.  ``band`` =
+    :attr:`DiscreteShaft.band` uses the block-diagonal structure (dense when None).  See
+    :func:`shaft_steps_c` for the parameters.
+    """
+    Wc = W.transpose(0, 2, 1)
+    if not Wc.flags.c_contiguous:
+        Wc = np.ascontiguousarray(Wc)
+    n2 = x.shape[0]
+    key = (n2, band)
+    if key not in _DENSE:
+        _DENSE[key] = band_arrays(band, n2)
+    lo, hi = _DENSE[key]
+    return shaft_steps_c(Wc, float(start), float(step), x, omega, phase, amp, y_out, q_out, int(decimate),
+                         int(decimate_q), y_max, y_min, y_absmax, int(levels), lo, hi)
+
+
+@njit
+def minimal_steps(T, z0, n_steps, lo, hi):
+    """The limit the kernel is measured against: the same product with a fixed table, nothing else.
+
+    ``T`` (N+2, N+m) is one column-major grid table; each step is ``new = T^T z`` (banded as the
+    kernel does it) and the state part is fed back, so the steps cannot be overlapped or skipped.
+    Returns the final z.
+    """
+    cols = T.shape[0]
+    rows = T.shape[1]
+    n2 = cols - 2
+    dense = True
+    for c in range(n2):
+        if lo[c] != 0 or hi[c] != n2:
+            dense = False
+    z = z0.copy()
+    new = np.zeros(rows)
+    for _ in range(n_steps):
+        _product(T, z, new, n2, dense, lo, hi)
+        for c in range(n2):
+            z[c] = new[c]
+    return z

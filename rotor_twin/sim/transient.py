@@ -74,7 +74,7 @@ def run_shaft(disc: DiscreteShaft, omega_rad_s, theta_rad, x0=None, decimate=1, 
     t0 = time.perf_counter()
     if progress is None:
         shaft_steps(disc.W, disc.grid_start_rad_s, disc.grid_step_rad_s, x, om, ph, amp, y, q, dy, dq, mx, mn, ab,
-                    int(levels))
+                    int(levels), disc.band)
     else:
         step = -(-k // 50)
         step = -(-step // (dy * dq)) * dy * dq          # chunk boundaries on both output grids
@@ -82,7 +82,7 @@ def run_shaft(disc: DiscreteShaft, omega_rad_s, theta_rad, x0=None, decimate=1, 
             b = min(a + step, k)
             shaft_steps(disc.W, disc.grid_start_rad_s, disc.grid_step_rad_s, x, om[a:b], ph[a:b], amp[a:b],
                         y[a // dy:] if y.shape[0] else y, q[a // dq:] if q.shape[0] else q, dy, dq, mx, mn, ab,
-                        int(levels))
+                        int(levels), disc.band)
             progress.update(int(100 * b / k))
     wall = time.perf_counter() - t0
     return ShaftRun(y, q, mx, mn, ab, x, wall)

@@ -1,0 +1,131 @@
+"""``rotor-twin bench-kernel``: the shaft kernel against the minimal loop doing the same work, in one run.
+
+For each model, along the paper scenario's speed trajectory (100 000 steps of 1 ms):
+
+- ``kernel``: :func:`rotor_twin.sim.kernel.shaft_steps_c` as the transient runs call it (speed
+  lookup, excitation, weight quantisation and table blending, the product, peak tracking);
+- ``minimal``: :func:`rotor_twin.sim.kernel.minimal_steps`, the same product with one fixed
+  table and nothing else, the state fed back so the steps stay sequential: the unavoidable work;
+- ``row_dot``: for reference, a fixed-size loop of row dot products (the form the kernel had
+  before), and ``numpy_dot``: ``W @ z`` in a numba loop (BLAS dgemv).
+
+Times are the best of ``repeats`` runs, interleaved so that a load change hits all of them; the
+ratio kernel / minimal is the figure of merit (the issue's target: at most 2).
+"""
+import os
+import time
+
+import numpy as np
+
+from .._jit import njit
+from ..driveline import simulate_driveline
+from ..reduction import build_reduced
+from ..sim.discrete import discretize
+from ..sim.kernel import band_arrays, minimal_steps, shaft_steps_c
+
+__all__ = ["bench_kernel", "DEFAULT_CASES"]
+
+DEFAULT_CASES = (("sde", 20), ("cm", 40), ("lumped", 200))
+
+
+@njit
+def _row_dot_steps(W, z0, n_steps):
+    rows, cols = W.shape
+    n2 = cols - 2
+    z = z0.copy()
+    new = np.zeros(rows)
+    for _ in range(n_steps):
+        for r in range(rows):
+            a = 0.0
+            for c in range(cols):
+                a += W[r, c] * z[c]
+            new[r] = a
+        for c in range(n2):
+            z[c] = new[c]
+    return z
+
+
+@njit
+def _numpy_dot_steps(W, z0, n_steps):
+    n2 = W.shape[1] - 2
+    z = z0.copy()
+    for _ in range(n_steps):
+        new = W @ z
+        for c in range(n2):
+            z[c] = new[c]
+    return z
+
+
+def _best(fn, repeats):
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def bench_kernel(spec, wind, t_end_s, cases=DEFAULT_CASES, dt_s=1e-3, repeats=5, elastic=True, progress=None):
+    """Measure ns per step of the kernel and of the minimal loop for each (method, dof).
+
+    Returns a dict with ``rows`` (one per case: method, dof, states, rows x columns, the ns per
+    step of each loop and ``ratio`` = kernel / minimal), ``steps`` and ``load`` (os.getloadavg).
+    """
+    dl = simulate_driveline(spec, wind, dt_s, t_end_s)
+    om = np.ascontiguousarray(dl.omega_rad_s)
+    k = om.shape[0]
+    out = []
+    for method, dof in cases:
+        model = build_reduced(spec, method, dof)
+        disc = discretize(model, dt_s, float(om.max()), float(om.min()), elastic=elastic)
+        e = model.excitation
+        ph = np.ascontiguousarray(np.mod(e.pole_multiple * dl.theta_rad + e.phase_rad, 2 * np.pi))
+        amp = np.ascontiguousarray(model.excitation_amplitude(om), dtype=float)
+        lo, hi = band_arrays(disc.band, disc.n_state)
+        Wc = disc.Wc
+        T = np.ascontiguousarray(Wc[Wc.shape[0] // 2])
+        Wrow = np.ascontiguousarray(T.T)
+        z0 = np.zeros(T.shape[0])
+        z0[-2:] = 1.0e4
+        m = disc.m
+
+        def kernel(disc=disc, Wc=Wc, ph=ph, amp=amp, m=m, lo=lo, hi=hi):
+            x = np.zeros(disc.n_state)
+            shaft_steps_c(Wc, disc.grid_start_rad_s, disc.grid_step_rad_s, x, om, ph, amp, np.zeros((0, m)),
+                          np.zeros((0, disc.n_state)), 1, 1, np.full(m, -np.inf), np.full(m, np.inf), np.zeros(m),
+                          128, lo, hi)
+
+        loops = {"kernel": kernel,
+                 "minimal": lambda T=T, z0=z0, lo=lo, hi=hi: minimal_steps(T, z0, k, lo, hi),
+                 "row_dot": lambda W=Wrow, z0=z0: _row_dot_steps(W, z0, k),
+                 "numpy_dot": lambda W=Wrow, z0=z0: _numpy_dot_steps(W, z0, k)}
+        for f in loops.values():                 # compile / load from cache
+            f()
+        best = {name: np.inf for name in loops}
+        for _ in range(repeats):
+            for name, f in loops.items():
+                best[name] = min(best[name], _best(f, 1))
+        ns = {name: 1e9 * t / k for name, t in best.items()}
+        out.append({"method": method, "dof": dof, "states": disc.n_state, "rows": T.shape[1], "columns": T.shape[0],
+                    "blocks": None if disc.band is None else [d for _, d in disc.band],
+                    **{f"{name}_ns_per_step": v for name, v in ns.items()},
+                    "ratio": ns["kernel"] / ns["minimal"]})
+        if progress:
+            progress(out[-1])
+    return {"rows": out, "steps": k, "dt_s": dt_s, "elastic": elastic, "load": list(os.getloadavg())}
+
+
+def format_table(report):
+    """Markdown table of a :func:`bench_kernel` report."""
+    lines = ["| model | states | table rows x cols | kernel ns/step | minimal ns/step | kernel / minimal | "
+             "row-dot ns/step | numpy dot ns/step |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in report["rows"]:
+        lines.append(f"| {r['method']} {r['dof']} | {r['states']} | {r['rows']} x {r['columns']} | "
+                     f"{r['kernel_ns_per_step']:.0f} | {r['minimal_ns_per_step']:.0f} | **{r['ratio']:.2f}** | "
+                     f"{r['row_dot_ns_per_step']:.0f} | {r['numpy_dot_ns_per_step']:.0f} |")
+    la = report["load"]
+    lines.append("")
+    lines.append(f"{report['steps']} steps of {report['dt_s'] * 1e3:g} ms along the scenario's speed; best of the "
+                 f"repeats; load average {la[0]:.2f} / {la[1]:.2f} / {la[2]:.2f} (1/5/15 min). For cm, 'states' "
+                 "counts first-order states (a conjugate pair is 2).")
+    return "\n".join(lines)

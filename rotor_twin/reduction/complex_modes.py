@@ -1,0 +1,175 @@
+"""Speed-dependent complex (state-space) modes, ``cm``: the paper's future work (section 4, conclusions).
+
+The SDE reduction projects on *undamped* modes, so the paper had to keep the bearing damping
+light.  Here, at each table speed, the first-order eigenproblem of the full damped, gyroscopic
+model is solved with left and right vectors (:mod:`rotor_twin.complex_modal`), the lowest
+eigenvalues (by modulus, conjugate pairs whole) are kept and tracked across speeds, and the model
+is the exact restriction of the full dynamics to their invariant subspace::
+
+    z' = Lam(Omega) z + Bz(Omega) u,    x ~ P(Omega) z,    y = C P z + D(Omega) u
+
+- Lam is block diagonal: one real 2 x 2 block per damped pair, and one small real block per
+  cluster of roots that are conjugate partners at some speed (a pair that turns overdamped and
+  back); the integrator costs O(N) per step for the state plus the output map.
+- P is orthonormal in the energy metric diag(K_sym, M) and carried smoothly across speeds, so
+  each block is expressed in coordinates whose length is the vibration energy; their one-step maps
+  are contractive and stay so when blended between grid speeds.
+- D is the quasi-static residual of the truncated modes, ``Yq K^-1 F + C P Lam^-1 Bz``: the
+  static bearing force of the full model minus that of the kept modes.  With every mode kept it
+  vanishes and the model equals the full one (eigenvalues and harmonic response).
+
+Tables are linear in speed between table speeds and held outside, as for the other methods.  The
+table speeds are the reference speeds plus 0 and 1.25 x the highest, refined where tracking is
+weak (MAC) or where the interpolated blocks miss the true eigenvalues at a midpoint.
+``--dof N`` counts first-order states (a pair counts 2), so ``cm`` 40 has the state size of
+``sde`` 20.
+"""
+import hashlib
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..complex_modal import state_modes, track_clusters
+from ..config import ConfigError
+from ..model import RotorModel
+from .base import ReducedModel, StateSpace, interp_weights
+
+__all__ = ["ComplexModesModel", "cm_model", "CM_EIG_TOL"]
+
+CM_EIG_TOL = 2e-3       # refinement: interpolated eigenvalues within 0.2 % of the true ones at midpoints
+
+
+@dataclass(frozen=True, kw_only=True)
+class ComplexModesModel(ReducedModel):
+    """A first-order model in modal coordinates (see module docstring); second-order fields are unused.
+
+    Attributes
+    ----------
+    Lam : ndarray, shape (k, N, N)
+        Block-diagonal state matrices at the table speeds [1/s].
+    Bz : ndarray, shape (k, N, 2)
+        Input maps.
+    Cz, Dz, Cez, Dez : ndarray, shapes (k, m, N), (k, m, 2)
+        Total and elastic bearing-force maps and their residual feedthrough [N].
+    blocks : tuple of (int, int)
+        (start, size) of each diagonal block.
+    """
+
+    Lam: np.ndarray
+    Bz: np.ndarray
+    Cz: np.ndarray
+    Dz: np.ndarray
+    Cez: np.ndarray
+    Dez: np.ndarray
+    blocks: tuple
+    eig_tables: object = field(default=None, compare=False, repr=False)
+
+    @property
+    def n(self):
+        """Half the state size (the state is split as [first half, second half] by consumers)."""
+        return self.Lam.shape[1] // 2
+
+    @property
+    def n_states(self):
+        return self.Lam.shape[1]
+
+    @property
+    def n_outputs(self):
+        return self.Cz.shape[1]
+
+    @property
+    def state_blocks(self):
+        return self.blocks
+
+    def at(self, omega_rad_s):
+        raise TypeError("the cm model has no second-order form; use state_space()")
+
+    def state_space(self, omega_rad_s) -> StateSpace:
+        i, t = interp_weights(self.speeds_rad_s, float(omega_rad_s))
+
+        def lerp(a):
+            if a.shape[0] == 1:
+                return a[0]
+            return a[i] if t == 0.0 else (1.0 - t) * a[i] + t * a[i + 1]
+
+        return StateSpace(lerp(self.Lam), lerp(self.Bz), lerp(self.Cz), lerp(self.Dz), lerp(self.Cez),
+                          lerp(self.Dez))
+
+    def first_order(self, omega_rad_s, omega_dot_rad_s2=0.0):
+        s = self.state_space(omega_rad_s)
+        return s.A, s.B
+
+
+def default_speeds_rad_s(reference_speeds_rad_s):
+    """Reference speeds plus 0 and 1.25 x the highest (the running range goes past the last row)."""
+    ref = np.asarray(reference_speeds_rad_s, dtype=float)
+    return np.unique(np.concatenate([[0.0], ref, [1.25 * ref.max()]]))
+
+
+_CACHE = {}
+
+
+def _solver(rotor: RotorModel):
+    """``solve(omega) -> StateModes``, cached on the matrices themselves: the eigen-solves are
+    shared by every state count of one rotor (a benchmark builds several)."""
+    def solve(w):
+        w = float(w)
+        h = hashlib.sha1(np.float64(w).tobytes())
+        for a in (rotor.M, rotor.stiffness(w), rotor.damping(w), rotor.G):
+            h.update(np.ascontiguousarray(a).tobytes())
+        key = h.hexdigest()
+        if key not in _CACHE:
+            if len(_CACHE) > 256:
+                _CACHE.clear()
+            _CACHE[key] = state_modes(rotor, w)
+        return _CACHE[key]
+    return solve
+
+
+def cm_model(rotor: RotorModel, n_states, reference_speeds_rad_s, mac_threshold=0.9, max_inserted=48,
+             eig_tol=CM_EIG_TOL, speeds_rad_s=None) -> ComplexModesModel:
+    """Build the complex-mode model with ``n_states`` first-order states (see module docstring)."""
+    n_states = int(n_states)
+    if n_states < 2 or n_states > 2 * rotor.n_dof:
+        raise ConfigError(f"--dof for cm counts first-order states: must lie in [2, {2 * rotor.n_dof}], "
+                          f"got {n_states}")
+    speeds = default_speeds_rad_s(reference_speeds_rad_s) if speeds_rad_s is None else np.asarray(speeds_rad_s)
+    solve = _solver(rotor)
+    tab = track_clusters(solve, speeds, n_states, mac_threshold=mac_threshold, max_inserted=max_inserted,
+                         eig_tol=eig_tol)
+    n = rotor.n_dof
+    Lam, Bz, Cz, Dz, Cez, Dez = [], [], [], [], [], []
+    for s, w in enumerate(tab.speeds_rad_s):
+        P, Q = tab.P[s], tab.Q[s]
+        L = tab.Lam[s]
+        F = rotor.force_map
+        b = np.zeros((2 * n, 2))
+        b[n:] = np.linalg.solve(rotor.M, F)
+        Bs = Q @ b
+        yq, yv = rotor.bearing_output_maps(float(w))
+        C = np.hstack([yq, yv]) @ P
+        Ce = np.hstack([yq, np.zeros_like(yq)]) @ P
+        static_full = yq @ np.linalg.solve(rotor.stiffness(float(w)), F)      # y of x = [K^-1 F, 0]
+        z_static = -np.linalg.solve(L, Bs)                                       # kept modes' static state
+        Lam.append(L)
+        Bz.append(Bs)
+        Cz.append(C)
+        Cez.append(Ce)
+        Dz.append(static_full - C @ z_static)
+        Dez.append(static_full - Ce @ z_static)
+    blocks, col = [], 0
+    for c in tab.clusters:
+        blocks.append((col, len(c)))
+        col += len(c)
+    N = tab.P.shape[2]
+    k = len(tab.speeds_rad_s)
+    empty = np.zeros((k, 0, 0))
+    return ComplexModesModel(
+        method="cm", speeds_rad_s=tab.speeds_rad_s, M=np.eye(N // 2), C=empty, K=empty, G=empty,
+        F=np.zeros((k, 0, 2)), Yq=np.zeros((k, len(Cz[0]), 0)), Yv=np.zeros((k, len(Cz[0]), 0)),
+        excitation=rotor.spec.excitation, bearing_labels=tuple(rotor.bearing_labels()),
+        bearing_z_m=tuple(b.z_m for b in rotor.bearings), dof_labels=tuple(f"state_{i + 1}" for i in range(N)),
+        dof_count=N, info={"eigenvalues": tab.lam, "mac_min": tab.mac_min, "clusters": tab.clusters,
+                           "cluster_sizes": [len(c) for c in tab.clusters]},
+        Lam=np.array(Lam), Bz=np.array(Bz), Cz=np.array(Cz), Dz=np.array(Dz), Cez=np.array(Cez),
+        Dez=np.array(Dez), blocks=tuple(blocks), eig_tables=tab)
