@@ -11,6 +11,7 @@ import sys
 import numpy as np
 
 from .config import ConfigError, load_model
+from .methods import METHOD_HELP, METHODS
 from .units import RAD_S_TO_RPM, RPM_TO_RAD_S
 
 __all__ = ["main", "parse_speeds"]
@@ -119,17 +120,20 @@ def cmd_reduce(args):
         t0 = time.perf_counter()
         model = build_reduced(spec, args.method, args.dof)
         times.append(time.perf_counter() - t0)
-    out = {"method": model.method, "dof": model.dof_count, "coordinates": model.n,
+    out = {"method": model.method, "dof": model.dof_count, "coordinates": model.n, "states": model.n_states,
            "build_s": float(np.median(times)), "build_s_all": times,
            "table_speeds_rpm": (model.speeds_rad_s * RAD_S_TO_RPM).tolist()}
     if model.method == "sde":
         out["inserted_speeds_rpm"] = [w * RAD_S_TO_RPM for w in model.info["inserted_rad_s"]]
         out["mac_min"] = float(np.min(model.info["mac_min"])) if len(model.info["mac_min"]) else 1.0
         out["frequencies_hz_at_table_speeds"] = np.asarray(model.info["frequencies_hz"]).tolist()
+    if model.method == "cm":
+        out["cluster_sizes"] = model.info["cluster_sizes"]
+        out["mac_min"] = float(np.min(model.info["mac_min"])) if len(model.info["mac_min"]) else 1.0
     if args.json:
         _emit(out, True)
         return
-    print(f"{out['method']} model, {out['dof']} DOF ({out['coordinates']} coordinates), built in "
+    print(f"{out['method']} model, {out['dof']} DOF ({out['states']} first-order states), built in "
           f"{out['build_s']:.3f} s (median of {len(times)})")
     print("table speeds [rpm]: " + ", ".join(f"{v:.4g}" for v in out["table_speeds_rpm"]))
     if model.method == "sde":
@@ -226,7 +230,7 @@ def build_parser():
     p = sub.add_parser("harmonic", help="steady-state bearing-force amplitudes at fixed speeds")
     p.add_argument("model")
     _add_speed_args(p)
-    p.add_argument("--method", default="lumped", choices=("lumped", "static", "sde", "cb"))
+    p.add_argument("--method", default="lumped", choices=METHODS, help=METHOD_HELP)
     p.add_argument("--dof", type=int, default=None, help="DOF as the paper counts them (default: model file)")
     p.add_argument("--json", action="store_true")
     p.add_argument("--png")
@@ -234,7 +238,7 @@ def build_parser():
 
     p = sub.add_parser("reduce", help="build a shaft model (as the twin does at start-up) and time it")
     p.add_argument("model")
-    p.add_argument("--method", default="sde", choices=("lumped", "static", "sde", "cb"))
+    p.add_argument("--method", default="sde", choices=METHODS, help=METHOD_HELP)
     p.add_argument("--dof", type=int, default=None, help="DOF as the paper counts them (default: model file)")
     p.add_argument("--repeat", type=int, default=3, help="builds to time (median; default 3)")
     p.add_argument("--json", action="store_true")
@@ -248,6 +252,8 @@ def build_parser():
 
     from .cli_sim import register
     register(sub)
+    from .cli_bench import register as register_bench
+    register_bench(sub)
 
     p = sub.add_parser("demo", help="the Quick-start demo: the paper's wind scenario through the live twin (ROS)")
     p.add_argument("model", nargs="?", default=_default_model(), help="model file for --core-plots")

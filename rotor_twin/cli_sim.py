@@ -4,6 +4,7 @@ import resource
 import sys
 
 from .config import ConfigError, load_model
+from .methods import METHOD_HELP, METHODS
 
 __all__ = ["register", "parse_sets"]
 
@@ -94,7 +95,7 @@ def register(sub):
     """Add the simulate and benchmark subcommands to the rotor-twin parser."""
     p = sub.add_parser("simulate", help="transient run of the driveline and one shaft model")
     _common(p)
-    p.add_argument("--method", required=True, choices=("lumped", "static", "sde", "cb"))
+    p.add_argument("--method", required=True, choices=METHODS, help=METHOD_HELP)
     p.add_argument("--dof", type=int, default=None, help="DOF as the paper counts them")
     p.add_argument("--t-end", type=float, default=None, help="end time [s] (default: the scenario's)")
     p.add_argument("--out", help="write the time series to FILE.csv, .npz or .mcap")

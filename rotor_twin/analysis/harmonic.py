@@ -2,8 +2,9 @@
 
 At constant speed Omega the force F_x = F cos(p Omega t + xi), F_y = F sin(p Omega t + xi) is the
 real part of ``F e^{i xi} [1, -i] e^{i w t}`` with w = p Omega, so the steady state of any
-:class:`~rotor_twin.reduction.ReducedModel` is ``q = Z^-1 F(Omega) u`` with
-``Z = K - w^2 M + i w (C + Omega G)`` and the bearing force phasors ``(Yq + i w Yv) q``.  Their
+:class:`~rotor_twin.reduction.ReducedModel`, in its first-order form x' = A x + B u, is
+``x = (i w I - A)^-1 B u`` and the bearing force phasors are ``C x + D u`` (for a second-order
+model this is ``q = (K - w^2 M + i w (C + Omega G))^-1 F u`` and ``(Yq + i w Yv) q``).  Their
 moduli are the amplitudes (peak values over a cycle) that a transient run at that speed settles to.
 """
 from dataclasses import dataclass
@@ -58,11 +59,10 @@ def harmonic_response(model: ReducedModel, speeds_rad_s) -> HarmonicResult:
     xi = model.excitation.phase_rad
     amp, ela = [], []
     for w in speeds:
-        s = model.at(w)
+        ss = model.state_space(w)
         om = p * w
-        Z = s.K - om**2 * s.M + 1j * om * (s.C + w * s.G)
         u = model.excitation_amplitude(w) * np.exp(1j * xi) * np.array([1.0, -1.0j])
-        q = np.linalg.solve(Z, s.F @ u)
-        amp.append(np.abs((s.Yq + 1j * om * s.Yv) @ q))
-        ela.append(np.abs(s.Yq @ q))
+        x = np.linalg.solve(1j * om * np.eye(ss.A.shape[0]) - ss.A, ss.B @ u)
+        amp.append(np.abs(ss.C @ x + ss.D @ u))
+        ela.append(np.abs(ss.Ce @ x + ss.De @ u))
     return HarmonicResult(speeds, np.array(amp), np.array(ela), model.bearing_labels, model.bearing_z_m)

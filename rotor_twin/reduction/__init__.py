@@ -2,6 +2,7 @@
 speed-dependent eigenmodes (SDE), Craig-Bampton and speed-dependent complex (state-space) modes.
 :func:`build_reduced` picks one by name; :data:`METHODS` is the one list of names."""
 from ..config import ConfigError, ModelSpec
+from ..methods import METHODS
 from ..model import build_rotor
 from ..units import RPM_TO_RAD_S
 from .base import ReducedModel, StateSpace, SystemAtSpeed, interp_weights
@@ -15,8 +16,6 @@ __all__ = ["ReducedModel", "SystemAtSpeed", "StateSpace", "ComplexModesModel", "
            "lumped_model", "static_modes_model", "sde_model",
            "craig_bampton_model", "build_reduced", "METHODS"]
 
-METHODS = ("lumped", "static", "sde", "cb", "cm")
-"""Every shaft model's name, in the order tables list them (the CLI, the benchmark and twin_node use it)."""
 
 
 def build_reduced(spec: ModelSpec, method: str, dof=None) -> ReducedModel:

@@ -36,7 +36,7 @@ from .base import ReducedModel, StateSpace, interp_weights
 
 __all__ = ["ComplexModesModel", "cm_model", "CM_EIG_TOL"]
 
-CM_EIG_TOL = 2e-3       # refinement: interpolated eigenvalues within 0.2 % of the true ones at midpoints
+CM_EIG_TOL = 1e-2       # refinement: interpolated eigenvalues within 1 % of the true ones at midpoints
 
 
 @dataclass(frozen=True, kw_only=True)

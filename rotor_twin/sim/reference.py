@@ -69,7 +69,7 @@ def reference_transient(model: ReducedModel, t_s, omega_rad_s, theta_rad, t_wind
     t0, t1 = (t_s[0], t_s[-1]) if t_window is None else t_window
     p = model.excitation.pole_multiple
     xi = model.excitation.phase_rad
-    n = model.n
+    n2 = model.n_states
     cache = {}
 
     def matrices(t):
@@ -93,7 +93,7 @@ def reference_transient(model: ReducedModel, t_s, omega_rad_s, theta_rad, t_wind
 
     if atol is None:
         atol = rtol * 1e-9
-    x0 = np.zeros(2 * n) if x0 is None else np.asarray(x0, dtype=float)
+    x0 = np.zeros(n2) if x0 is None else np.asarray(x0, dtype=float)
     keep = (t_s >= t0) & (t_s <= t1)
     t_eval = t_s[keep]
     t_start = time.perf_counter()
@@ -104,6 +104,8 @@ def reference_transient(model: ReducedModel, t_s, omega_rad_s, theta_rad, t_wind
         raise RuntimeError(f"solve_ivp failed: {sol.message}")
     forces = np.empty((len(sol.t), model.n_outputs))
     for k, (t, x) in enumerate(zip(sol.t, sol.y.T)):
-        s = model.at(float(np.interp(t, t_s, om)))
-        forces[k] = s.Yq @ x[:n] + s.Yv @ x[n:]
+        w = float(np.interp(t, t_s, om))
+        ss = model.state_space(w)
+        phi = p * float(np.interp(t, t_s, th)) + xi
+        forces[k] = ss.C @ x + ss.D @ (float(model.excitation_amplitude(w)) * np.array([np.cos(phi), np.sin(phi)]))
     return ReferenceResult(sol.t, forces, forces.max(axis=0), wall, sol.nfev, sol.njev)

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 from ..config import ConfigError
 from ..config._checks import check_number
+from ..methods import METHOD_HELP, METHODS
 
 __all__ = ["ParamDef", "PARAMS", "TwinSettings", "validate", "defaults", "load_params_yaml"]
 
@@ -32,8 +33,7 @@ class ParamDef:
 
 PARAMS = (
     ParamDef("model_file", "string", "", "model file (YAML); empty: the packaged 10 MW model"),
-    ParamDef("method", "string", "sde", "shaft model: lumped, static, sde or cb",
-             choices=("lumped", "static", "sde", "cb")),
+    ParamDef("method", "string", "sde", METHOD_HELP, choices=METHODS),
     ParamDef("dof", "int", 0, "DOF as the paper counts them (0: the model file's default)", 0, 2000),
     ParamDef("dt_s", "double", 5e-4, "integration step [s]", 1e-5, 1e-2),
     ParamDef("publish_rate_hz", "double", 100.0, "tick and publish rate [Hz]", 1.0, 1000.0),
