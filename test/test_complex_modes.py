@@ -125,7 +125,7 @@ def test_overdamped_pair_transition_is_integrated_without_a_jump():
         n_real = np.sum(np.abs(lam.imag) < 1e-9 * np.abs(lam), axis=1)
         assert n_real.min() < n_real.max() and n_real[0] == n_real[-1]   # pairs turn overdamped and back
 
-        def turns_real(a, d):
+        def turns_real(a, d, lam=lam):
             real = np.abs(lam[:, a:a + d].imag) < 1e-9 * np.abs(lam[:, a:a + d])
             return d >= 2 and not real[0].any() and real.all(axis=1).any()
         assert any(turns_real(a, d) for a, d in cm.blocks)   # one cluster holds a pair through both points

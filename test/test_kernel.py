@@ -3,16 +3,15 @@
 ``_kernel_before_i10.py`` is the row-major kernel as it was on main before the rewrite; the new
 kernel changes the order of the sums only, so its outputs, peaks and states agree to rounding.
 """
+import _kernel_before_i10 as old
 import numpy as np
 import pytest
 
-import _kernel_before_i10 as old
 from rotor_twin.driveline import load_wind_scenario, simulate_driveline
 from rotor_twin.model import build_rotor
 from rotor_twin.reduction import cm_model, lumped_model, sde_model
 from rotor_twin.sim.discrete import discretize
 from rotor_twin.sim.kernel import band_arrays, minimal_steps, shaft_steps
-
 
 RPM = np.pi / 30
 
