@@ -75,7 +75,7 @@ def cmd_benchmark(args):
         sys.stdout.write("\n")
     else:
         print(report["table_md"])
-        print(f"wrote {args.out}/table_a1.md, figure4.png, figure8.png, figure9.png, benchmark.json "
+        print(f"wrote {args.out}/table_a1.md, figure4.png, figure8.png, figure9.png, figure_states.png, benchmark.json "
               f"({report['benchmark_wall_s']:.1f} s in all)")
 
 
@@ -109,5 +109,5 @@ def register(sub):
     p.add_argument("--out", default="out/benchmark", help="output directory (default out/benchmark)")
     p.add_argument("--repeats", type=int, default=3, help="timed runs per configuration (median; default 3)")
     p.add_argument("--reference-window", type=float, default=None,
-                   help="seconds of solve_ivp (Radau) reference on lumped 200 DOF (default 0.5 quick, 2 full)")
+                   help="seconds of solve_ivp (Radau) reference on lumped 200 DOF (default 0.1 quick, 1 full)")
     p.set_defaults(func=cmd_benchmark)

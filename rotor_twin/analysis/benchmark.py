@@ -3,7 +3,8 @@
 Every method x DOF configuration integrates the same driveline trajectory of the scenario; the
 metric is the maximum over the run of the x and y force on bearing 2 relative to the lumped-mass
 200-DOF model.  Times are the median of ``repeats`` runs of the integration (driveline + shaft),
-excluding model build and JIT compilation, as the paper's TExec excludes compilation.  A
+or of one run when it takes more than a second, excluding model build and JIT compilation, as the
+paper's TExec excludes compilation.  A
 tight-tolerance ``solve_ivp`` (Radau, rtol 1e-6) run of the lumped-mass 200-DOF model over a
 window around the force peak gives the implicit-solver baseline and an accuracy check.
 """
@@ -16,9 +17,10 @@ from pathlib import Path
 import numpy as np
 
 from ..driveline import simulate_driveline
+from ..methods import METHODS
 from ..progress import Progress
 from ..reduction import build_reduced
-from ..sim.discrete import discretize
+from ..sim.discrete import discretize, without_elastic
 from ..sim.reference import reference_transient
 from ..sim.transient import run_shaft, warm_up
 from ..units import RAD_S_TO_RPM
@@ -26,8 +28,11 @@ from ..units import RAD_S_TO_RPM
 __all__ = ["FULL_GRID", "QUICK_GRID", "paper_table", "run_benchmark", "CONVERGED"]
 
 FULL_GRID = {"lumped": [40, 80, 120, 160, 200], "static": [8, 12, 16, 20, 24, 32, 40, 48, 56, 64],
-             "sde": [8, 12, 16, 20, 24, 32, 40, 48, 56, 64], "cb": [20, 24, 28, 32, 36, 44, 52, 60, 68]}
-QUICK_GRID = {"lumped": [40, 80, 200], "static": [8, 20, 40], "sde": [8, 12, 16, 20, 24, 32], "cb": [20, 24, 36]}
+             "sde": [8, 12, 16, 20, 24, 32, 40, 48, 56, 64], "cb": [20, 24, 28, 32, 36, 44, 52, 60, 68],
+             "cm": [16, 24, 32, 40, 48, 64, 80, 96, 128]}
+QUICK_GRID = {"lumped": [40, 80, 200], "static": [8, 20, 40], "sde": [8, 12, 16, 20, 24, 32], "cb": [20, 24, 36],
+              "cm": [16, 24, 40, 64]}
+# cm's DOF counts first-order states (a conjugate pair is 2): cm 40 has the state size of sde 20
 CONVERGED = 0.02        # the paper's "converged": within 2 % of the reference in x and y
 PAPER_NAMES = {"lumped_mass": "lumped", "static_eigenmodes": "static", "speed_dependent_eigenmodes": "sde",
                "craig_bampton": "cb"}
@@ -40,12 +45,15 @@ def paper_table():
     return {(PAPER_NAMES[r[0]], int(r[1])): tuple(float(v) for v in r[2:]) for r in rows[1:]}
 
 
-def _median_time(fn, repeats):
+def _median_time(fn, repeats, long_s=1.0):
+    """Median of ``repeats`` timed calls; one call when it alone takes longer than ``long_s``."""
     ts, out = [], None
     for _ in range(max(repeats, 1)):
         t0 = time.perf_counter()
         out = fn()
         ts.append(time.perf_counter() - t0)
+        if ts[0] > long_s:
+            break
     return float(np.median(ts)), out
 
 
@@ -61,7 +69,7 @@ def run_benchmark(spec, wind, t_end_s, out_dir="out/benchmark", quick=False, rep
     grid = grid or (QUICK_GRID if quick else FULL_GRID)
     if 200 not in grid.get("lumped", []):
         grid = {**grid, "lumped": sorted(set(grid.get("lumped", [])) | {200})}
-    configs = [(m, d) for m in ("lumped", "static", "sde", "cb") for d in grid.get(m, [])]
+    configs = [(m, d) for m in METHODS for d in grid.get(m, [])]
     simulate_driveline(spec, wind, dt_s, 10 * dt_s)                         # compile
     dl_s, dl = _median_time(lambda: simulate_driveline(spec, wind, dt_s, t_end_s), repeats)
     sim_s = float(t_end_s)
@@ -70,14 +78,18 @@ def run_benchmark(spec, wind, t_end_s, out_dir="out/benchmark", quick=False, rep
         for method, dof in configs:
             tb = time.perf_counter()
             model = build_reduced(spec, method, dof)
-            disc = discretize(model, dt_s, float(dl.omega_rad_s.max()), float(dl.omega_rad_s.min()))
+            disc_el = discretize(model, dt_s, float(dl.omega_rad_s.max()), float(dl.omega_rad_s.min()),
+                                 elastic=True)
+            disc = without_elastic(disc_el)            # the timed runs: total forces only, as before
             warm_up(disc)
             build_s = time.perf_counter() - tb
             shaft_s, run = _median_time(lambda d=disc: run_shaft(d, dl.omega_rad_s, dl.theta_rad), repeats)
-            ela = run_shaft(discretize(model, dt_s, float(dl.omega_rad_s.max()), float(dl.omega_rad_s.min()),
-                                       elastic=True), dl.omega_rad_s, dl.theta_rad, decimate=0)
+            ela = run_shaft(disc_el, dl.omega_rad_s, dl.theta_rad, decimate=0)
+            if (method, dof) == ("lumped", 200):
+                ref_disc = disc
             nb2 = model.n_outputs
-            rows.append({"method": method, "dof": dof, "n_coordinates": model.n, "build_s": build_s,
+            rows.append({"method": method, "dof": dof, "n_coordinates": model.n, "n_states": model.n_states,
+                         "build_s": build_s,
                          "shaft_s": shaft_s, "wall_s": shaft_s + dl_s, "run_sim_ratio": (shaft_s + dl_s) / sim_s,
                          "peak_n": run.peak_max_n.tolist(), "elastic_peak_n": ela.peak_max_n[nb2:].tolist(),
                          "table_mb": disc.nbytes / 1e6})
@@ -95,13 +107,13 @@ def run_benchmark(spec, wind, t_end_s, out_dir="out/benchmark", quick=False, rep
         r["err_all_bearings_pct"] = errs.tolist()
         r["worst_bearing_err_pct"] = float(errs[np.argmax(np.abs(errs))])
     best = {}
-    for m in ("lumped", "static", "sde", "cb"):
+    for m in METHODS:
         ok = [r for r in rows if r["method"] == m and r["converged"]]
         if ok:
             b = min(ok, key=lambda r: r["wall_s"])
             b["best"] = True
             best[m] = b
-    ivp = _reference(spec, dl, dt_s, k_peak, reference_window_s or (0.25 if quick else 1.0), ref)
+    ivp = _reference(ref_disc, dl, dt_s, k_peak, reference_window_s or (0.1 if quick else 1.0), ref)
     report = {
         "scenario_sim_s": sim_s, "dt_s": dt_s, "repeats": repeats, "quick": quick,
         "driveline_s": dl_s, "peak_speed_rpm": float(dl.omega_rad_s.max() * RAD_S_TO_RPM),
@@ -109,7 +121,7 @@ def run_benchmark(spec, wind, t_end_s, out_dir="out/benchmark", quick=False, rep
         "peak_force_speed_rpm": float(dl.omega_rad_s[k_peak] * RAD_S_TO_RPM),
         "reference_peak_n": {"fx": ref["peak_n"][2], "fy": ref["peak_n"][3]},
         "reference_elastic_b3_peak_n": {"fx": ref["elastic_peak_n"][4], "fy": ref["elastic_peak_n"][5]},
-        "paper_reference_peak_n": {"fx": 2858.0, "fy": 3175.0},
+        "paper_reference_peak_n": {"fx": 2858.0, "fy": 3175.0}, "model": spec.name,
         "rows": rows, "best": {m: {"dof": b["dof"], "wall_s": b["wall_s"]} for m, b in best.items()},
         "solve_ivp": ivp,
     }
@@ -130,10 +142,9 @@ def run_benchmark(spec, wind, t_end_s, out_dir="out/benchmark", quick=False, rep
     return report
 
 
-def _reference(spec, dl, dt_s, k_peak, window_s, ref_row):
-    """solve_ivp (Radau, rtol 1e-6) on lumped 200 DOF over a window ending at the force peak."""
-    model = build_reduced(spec, "lumped", 200)
-    disc = discretize(model, dt_s, float(dl.omega_rad_s.max()), float(dl.omega_rad_s.min()))
+def _reference(disc, dl, dt_s, k_peak, window_s, ref_row):
+    """solve_ivp (Radau, rtol 1e-6) on lumped 200 DOF (``disc``) over a window ending at the force peak."""
+    model = disc.model
     n_win = int(round(window_s / dt_s))
     k1 = min(k_peak + n_win // 4, len(dl.t_s) - 1)
     k0 = max(k1 - n_win, 0)

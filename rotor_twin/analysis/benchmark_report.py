@@ -4,15 +4,16 @@ import platform
 
 import numpy as np
 
+from ..methods import METHODS
 from ..units import RAD_S_TO_RPM, RAD_TO_DEG
 from .plots import new_figure, save
 
 __all__ = ["write_outputs", "machine_description"]
 
-ORDER = ("lumped", "static", "sde", "cb")
+ORDER = METHODS
 LABEL = {"lumped": "lumped mass", "static": "static eigenmodes (4.3 rpm)", "sde": "speed-dependent eigenmodes",
-         "cb": "Craig-Bampton"}
-COLOR = {"lumped": "tab:blue", "static": "tab:gray", "sde": "tab:red", "cb": "tab:green"}
+         "cb": "Craig-Bampton", "cm": "complex modes (DOF = states)"}
+COLOR = {"lumped": "tab:blue", "static": "tab:gray", "sde": "tab:red", "cb": "tab:green", "cm": "tab:purple"}
 
 
 def machine_description():
@@ -40,28 +41,31 @@ def table_markdown(report, paper):
         "# Table A1, reproduced",
         "",
         f"Machine: {machine_description()}. Scenario: {report['scenario_sim_s']:g} s simulated, fixed step "
-        f"{report['dt_s'] * 1e3:g} ms (exact discretisation), times = median of {report['repeats']} runs of the "
-        "integration (driveline + shaft), build and JIT compilation excluded.",
+        f"{report['dt_s'] * 1e3:g} ms (exact discretisation), times = median of {report['repeats']} runs (one "
+        "when it takes over 1 s) of the integration (driveline + shaft), build and JIT compilation excluded.",
         "",
         f"Reference (lumped mass, 200 DOF): peak bearing-2 force **{ref['fx']:.0f} N (x), {ref['fy']:.0f} N (y)** "
         f"at t = {report['peak_force_time_s']:.2f} s, {report['peak_force_speed_rpm']:.2f} rpm (peak speed "
         f"{report['peak_speed_rpm']:.2f} rpm). The paper's reference: 2858 N (x), 3175 N (y) — see the note below.",
         "",
-        "| method | DOF | run/sim (ours) | wall s (ours) | err x % (ours) | err y % (ours) | worst bearing % (ours) "
-        "| run/sim (paper) | err x % (paper) | err y % (paper) |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| method | DOF | states | run/sim (ours) | wall s (ours) | err x % (ours) | err y % (ours) "
+        "| worst bearing % (ours) | run/sim (paper) | err x % (paper) | err y % (paper) |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for m in ORDER:
         for r in (r for r in rows if r["method"] == m):
             p = paper.get((m, r["dof"]))
             best = "**" if r.get("best") else ""
             lines.append(
-                f"| {LABEL[m]} | {best}{r['dof']}{best} | {best}{r['run_sim_ratio']:.2e}{best} | {r['wall_s']:.4f} "
+                f"| {LABEL[m]} | {best}{r['dof']}{best} | {r.get('n_states', '')} "
+                f"| {best}{r['run_sim_ratio']:.2e}{best} | {r['wall_s']:.4f} "
                 f"| {r['err_x_pct']:+.2f} | {r['err_y_pct']:+.2f} | {r['worst_bearing_err_pct']:+.2f} "
                 f"| {_fmt(p and p[0] / 100, '.3f')} | {_fmt(p and p[1], '+.2f')} | {_fmt(p and p[2], '+.2f')} |")
     lines += ["", "Bold: the most efficient configuration of each method within 2 % of the reference in x and y "
               "(the paper's criterion, bearing 2). 'worst bearing': the largest error of the peak force over all "
-              "four bearings and both axes."]
+              "four bearings and both axes. 'states': first-order states integrated (2 per coordinate of a "
+              "second-order model); for cm the DOF column counts states too, so cm 40 has the state size of "
+              "SDE 20. The paper has no cm rows: complex modes are its future work."]
     if report.get("speed_ratios"):
         lines += ["", "Speed ratios (wall time / SDE wall time): " + ", ".join(
             f"{k.replace('_over_', ' : ')} = {v:.2f}" for k, v in report["speed_ratios"].items()) +
@@ -182,11 +186,36 @@ def figure9(report, dl, series, path, zoom_s=0.1):
     save(fig, path)
 
 
+def figure_states(report, path):
+    """Error of SDE and cm at equal state size: bearing 2 (the paper's metric) and the worst bearing."""
+    fig, axes = new_figure(1, 2, figsize=(12, 4.8))
+    for a, title, err in ((axes[0], "bearing 2 (max of x, y)",
+                           lambda r: max(abs(r["err_x_pct"]), abs(r["err_y_pct"]))),
+                          (axes[1], "worst of all bearings and axes", lambda r: abs(r["worst_bearing_err_pct"]))):
+        for m in ("sde", "cm", "cb", "lumped"):
+            rs = sorted((r for r in report["rows"] if r["method"] == m and not (m == "lumped" and r["dof"] == 200)),
+                        key=lambda r: r["n_states"])
+            if rs:
+                a.semilogy([r["n_states"] for r in rs], [max(err(r), 1e-4) for r in rs], "-o", color=COLOR[m],
+                           ms=4, lw=2.0 if m in ("sde", "cm") else 0.8, alpha=1.0 if m in ("sde", "cm") else 0.5,
+                           label=LABEL[m].replace(" (DOF = states)", ""))
+        a.axhline(2.0, color="k", lw=0.6, ls="--")
+        a.axhline(0.1, color="k", lw=0.6, ls=":")
+        a.set_xlabel("first-order states integrated")
+        a.set_ylabel("|error| vs lumped mass 200 DOF [%] (floor 1e-4)")
+        a.set_title(title)
+        a.grid(alpha=0.3, which="both")
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"{report.get('model', '')}: error at equal state size (dashed 2 %, dotted 0.1 %)")
+    save(fig, path)
+
+
 def write_outputs(report, dl, series, out, paper):
-    """Write table_a1.md and the three figures; return the table's markdown."""
+    """Write table_a1.md and the figures; return the table's markdown."""
     md = table_markdown(report, paper)
     (out / "table_a1.md").write_text(md)
     figure4(dl, out / "figure4.png")
     figure8(report, paper, out / "figure8.png")
     figure9(report, dl, series, out / "figure9.png")
+    figure_states(report, out / "figure_states.png")
     return md

@@ -19,7 +19,7 @@ The tables are stored column-major, ``Wc[g, col, row]`` (the kernel accumulates 
 Omega' G q (angular acceleration) is left out of the discrete step: it is ~1e-5 of the stiffness
 terms in this application (measured against the solve_ivp reference, which keeps it).
 """
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.linalg as sla
@@ -27,7 +27,7 @@ import scipy.linalg as sla
 from ..reduction import ReducedModel
 from ..units import RPM_TO_RAD_S
 
-__all__ = ["DiscreteShaft", "discretize", "default_grid_step"]
+__all__ = ["DiscreteShaft", "discretize", "default_grid_step", "without_elastic"]
 
 J = np.array([[0.0, -1.0], [1.0, 0.0]])
 
@@ -160,3 +160,12 @@ def discretize(model: ReducedModel, dt_s, max_speed_rad_s, min_speed_rad_s=0.0, 
     return DiscreteShaft(dt_s=float(dt_s), grid_start_rad_s=float(speeds[0]), grid_step_rad_s=float(h), Wc=Wc,
                          n=n2 // 2, m=m, model=model, elastic=bool(elastic),
                          band=None if band is None else tuple(tuple(b) for b in band))
+
+
+def without_elastic(disc: DiscreteShaft) -> DiscreteShaft:
+    """The same tables without the elastic-part output rows (a copy of the first N + m/2 rows)."""
+    if not disc.elastic:
+        return disc
+    m = disc.m // 2
+    Wc = np.ascontiguousarray(disc.Wc[:, :, :disc.n_state + m])
+    return replace(disc, Wc=Wc, m=m, elastic=False)
