@@ -4,7 +4,7 @@
 twin_node:
   ros__parameters:
     model_file: ""                                    # model file (YAML); empty: the packaged 10 MW model
-    method: sde                                       # shaft model: lumped, static, sde or cb
+    method: sde                                       # shaft model: lumped, static, sde, cb or cm
     dof: 0                                            # DOF as the paper counts them (0: the model file's default)
     dt_s: 0.0005                                      # integration step [s]
     publish_rate_hz: 100.0                            # tick and publish rate [Hz]

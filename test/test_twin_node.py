@@ -84,11 +84,14 @@ def peak_abs(res):
     return np.maximum(res.peak_max_n, -res.peak_min_n)
 
 
-def test_lockstep_replay_matches_simulate(domain_id, tmp_path):
+@pytest.mark.parametrize("method,dof", [("sde", 20), ("cm", 40)])
+def test_lockstep_replay_matches_simulate(domain_id, tmp_path, method, dof):
     """Offline validation: paper scenario bag -> replay_node (lock-step) -> twin_node (plant mode,
-    SDE 20 modes, sim time) gives the bearing-2 peak forces of `simulate --method sde --dof 20`."""
+    SDE 20 modes or 40 complex-mode states, sim time) gives the bearing-2 peak forces of
+    `simulate --method <method> --dof <dof>`."""
     rec = tmp_path / "twin.mcap"
-    twin = start_twin(domain_id, tmp_path, use_sim_time=True, mode="plant", dt_s=1e-3, record_file=str(rec))
+    twin = start_twin(domain_id, tmp_path, use_sim_time=True, mode="plant", dt_s=1e-3, record_file=str(rec),
+                      method=method, dof=dof)
     replay = start_entry("replay_node", domain_id, {"rate": 0.0, "topics": ["/wind_speed"]},
                          log_path=tmp_path / "replay.log")
     try:
@@ -98,7 +101,7 @@ def test_lockstep_replay_matches_simulate(domain_id, tmp_path):
         assert stop(twin) == 0, (tmp_path / "twin.log").read_text()
     spec = load_model(config_path("turbine_10mw.yaml"))
     wind, t_end = load_wind_source(example_path("paper_wind.mcap"))
-    ref = simulate(spec, "sde", 20, wind, t_end_s=t_end, dt_s=1e-3, elastic=False)
+    ref = simulate(spec, method, dof, wind, t_end_s=t_end, dt_s=1e-3, elastic=False)
     bag = BagReader(rec)
     peaks = np.array([(m.message.wrench.force.x, m.message.wrench.force.y)
                       for m in bag.messages(["/bearing_force_peaks/bearing_2"])])

@@ -121,8 +121,10 @@ class TwinCore:
         d = self.disc
         i, t = locate(self.omega_rad_s, d.grid_start_rad_s, d.grid_step_rad_s, d.n_grid)
         n2 = 2 * self.n
-        ya = d.W[i, n2:, :n2] @ self.x
-        return ya if t == 0.0 else (1.0 - t) * ya + t * (d.W[i + 1, n2:, :n2] @ self.x)
+        a = float(self.model.excitation_amplitude(self.omega_rad_s))
+        z = np.concatenate([self.x, [a * np.cos(self.phase), a * np.sin(self.phase)]])   # D u: cm's residual
+        ya = d.W[i, n2:, :] @ z
+        return ya if t == 0.0 else (1.0 - t) * ya + t * (d.W[i + 1, n2:, :] @ z)
 
     @property
     def t_s(self):

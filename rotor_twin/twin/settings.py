@@ -34,7 +34,8 @@ class ParamDef:
 PARAMS = (
     ParamDef("model_file", "string", "", "model file (YAML); empty: the packaged 10 MW model"),
     ParamDef("method", "string", "sde", METHOD_HELP, choices=METHODS),
-    ParamDef("dof", "int", 0, "DOF as the paper counts them (0: the model file's default)", 0, 2000),
+    ParamDef("dof", "int", 0, "DOF as the paper counts them, first-order states for cm (0: the model file's default)",
+             0, 2000),
     ParamDef("dt_s", "double", 5e-4, "integration step [s]", 1e-5, 1e-2),
     ParamDef("publish_rate_hz", "double", 100.0, "tick and publish rate [Hz]", 1.0, 1000.0),
     ParamDef("mode", "string", "follow", "follow: shaft speed comes in on a topic; plant: the twin integrates the "
