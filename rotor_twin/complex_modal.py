@@ -24,7 +24,7 @@ import scipy.linalg as sla
 from scipy.optimize import linear_sum_assignment
 
 __all__ = ["StateModes", "state_modes", "energy_metric", "select_lowest", "match_tracks", "clusters_of",
-           "subspace_mac", "ClusterTables", "track_clusters"]
+           "subspace_mac", "ClusterTables", "track_clusters", "continue_to"]
 
 
 @dataclass(frozen=True)
@@ -248,6 +248,10 @@ class ClusterTables:
         Tracked eigenvalues (block order).
     mac_min : ndarray, shape (s - 1,)
         Smallest subspace MAC of a cluster between neighbouring speeds.
+    tracks : tuple of ndarray
+        Per speed, the eigenvalue index of each track (track order).
+    chain : tuple of StateModes
+        The eigen-solutions at the table speeds.
     """
 
     speeds_rad_s: np.ndarray
@@ -257,6 +261,8 @@ class ClusterTables:
     Lam: np.ndarray
     lam: np.ndarray
     mac_min: np.ndarray
+    tracks: tuple = ()
+    chain: tuple = ()
 
 
 def _cluster_basis(modes: StateModes, idx, prev_P=None):
@@ -371,7 +377,28 @@ def _bases(speeds, chain, tracks, clusters):
             col += d
     order = [j for c in clusters for j in c]
     lam = np.array([m.lam[idx] for m, idx in zip(chain, tracks)])[:, order]
-    return ClusterTables(np.array(speeds), tuple(tuple(c) for c in clusters), P, Q, Lam, lam, macs)
+    return ClusterTables(np.array(speeds), tuple(tuple(c) for c in clusters), P, Q, Lam, lam, macs,
+                         tuple(np.asarray(t) for t in tracks), tuple(chain))
+
+
+def continue_to(tables: ClusterTables, s, modes: StateModes):
+    """Bases (P, Q, Lam) at another speed, continued from table speed ``s`` (tracking and alignment)."""
+    idx, _ = match_tracks_from(tables, s, modes)
+    N = tables.P.shape[2]
+    P = np.zeros((modes.V.shape[0], N))
+    Q = np.zeros((N, modes.V.shape[0]))
+    Lam = np.zeros((N, N))
+    col = 0
+    for c in tables.clusters:
+        b = slice(col, col + len(c))
+        P[:, b], Q[b], Lam[b, b] = _cluster_basis(modes, idx[list(c)], tables.P[s, :, b])
+        col += len(c)
+    return P, Q, Lam
+
+
+def match_tracks_from(tables: ClusterTables, s, modes: StateModes):
+    """Continuation of the tracks of table speed ``s`` among the roots of ``modes``."""
+    return match_tracks(tables.chain[s], tables.tracks[s], modes)
 
 
 def _eig_errors(tables, solve, tol):

@@ -20,7 +20,8 @@ is the exact restriction of the full dynamics to their invariant subspace::
 
 Tables are linear in speed between table speeds and held outside, as for the other methods.  The
 table speeds are the reference speeds plus 0 and 1.25 x the highest, refined where tracking is
-weak (MAC) or where the interpolated blocks miss the true eigenvalues at a midpoint.
+weak (MAC), where the interpolated blocks miss the true eigenvalues at a midpoint, or where the
+interpolated tables miss the midpoint's steady-state bearing forces at the excitation frequency.
 ``--dof N`` counts first-order states (a pair counts 2), so ``cm`` 40 has the state size of
 ``sde`` 20.
 """
@@ -29,14 +30,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..complex_modal import state_modes, track_clusters
+from ..complex_modal import continue_to, state_modes, track_clusters
 from ..config import ConfigError
 from ..model import RotorModel
 from .base import ReducedModel, StateSpace, interp_weights
 
-__all__ = ["ComplexModesModel", "cm_model", "CM_EIG_TOL"]
+__all__ = ["ComplexModesModel", "cm_model", "CM_EIG_TOL", "CM_FORCE_TOL"]
 
 CM_EIG_TOL = 1e-2       # refinement: interpolated eigenvalues within 1 % of the true ones at midpoints
+CM_FORCE_TOL = 5e-3     # and interpolated steady-state bearing forces within 0.5 % of the exact ones
+CM_FORCE_PASSES = 2     # refinement passes for the force criterion (each halves every failing interval)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -126,37 +129,76 @@ def _solver(rotor: RotorModel):
     return solve
 
 
+def _tables(rotor, w, P, Q, L):
+    """(Lam, Bz, C, D, Ce, De) at speed ``w`` from a cluster basis (see module docstring)."""
+    n = rotor.n_dof
+    F = rotor.force_map
+    b = np.zeros((2 * n, 2))
+    b[n:] = np.linalg.solve(rotor.M, F)
+    Bs = Q @ b
+    yq, yv = rotor.bearing_output_maps(w)
+    C = np.hstack([yq, yv]) @ P
+    Ce = np.hstack([yq, np.zeros_like(yq)]) @ P
+    static_full = yq @ np.linalg.solve(rotor.stiffness(w), F)      # y of x = [K^-1 F, 0]
+    z_static = -np.linalg.solve(L, Bs)                               # the kept modes' static state
+    return L, Bs, C, static_full - C @ z_static, Ce, static_full - Ce @ z_static
+
+
+def _response(t, w, excitation):
+    """Bearing-force phasors at the excitation frequency p w of the tables ``t`` = (Lam, Bz, C, D, ...)."""
+    L, B, C, D = t[:4]
+    u = excitation.amplitude_at(w) * np.exp(1j * excitation.phase_rad) * np.array([1.0, -1.0j])
+    x = np.linalg.solve(1j * excitation.pole_multiple * w * np.eye(L.shape[0]) - L, B @ u)
+    return C @ x + D @ u
+
+
+def _response_errors(rotor, tab, tables, solve):
+    """Per interval: how far the linearly interpolated tables miss the exact ones at the midpoint,
+    in steady-state bearing force at the excitation frequency (relative, floored at 5 % of the largest)."""
+    errs = []
+    for i in range(len(tab.speeds_rad_s) - 1):
+        mid = 0.5 * (tab.speeds_rad_s[i] + tab.speeds_rad_s[i + 1])
+        exact = _tables(rotor, mid, *continue_to(tab, i, solve(mid)))
+        blend = [0.5 * (a + b) for a, b in zip(tables[i], tables[i + 1])]
+        ye, yi = _response(exact, mid, rotor.spec.excitation), _response(blend, mid, rotor.spec.excitation)
+        scale = np.maximum(np.abs(ye), 0.05 * np.abs(ye).max() + 1e-300)
+        errs.append(float(np.max(np.abs(yi - ye) / scale)))
+    return np.array(errs)
+
+
 def cm_model(rotor: RotorModel, n_states, reference_speeds_rad_s, mac_threshold=0.9, max_inserted=48,
-             eig_tol=CM_EIG_TOL, speeds_rad_s=None) -> ComplexModesModel:
-    """Build the complex-mode model with ``n_states`` first-order states (see module docstring)."""
+             eig_tol=CM_EIG_TOL, force_tol=CM_FORCE_TOL, speeds_rad_s=None) -> ComplexModesModel:
+    """Build the complex-mode model with ``n_states`` first-order states (see module docstring).
+
+    Table speeds are refined (midpoints, worst first, at most ``max_inserted``) where tracking is
+    weak (``mac_threshold``), where interpolated blocks miss the midpoint eigenvalues by more
+    than ``eig_tol``, and where the interpolated tables miss the midpoint's steady-state bearing
+    forces by more than ``force_tol`` (relative).
+    """
     n_states = int(n_states)
     if n_states < 2 or n_states > 2 * rotor.n_dof:
         raise ConfigError(f"--dof for cm counts first-order states: must lie in [2, {2 * rotor.n_dof}], "
                           f"got {n_states}")
     speeds = default_speeds_rad_s(reference_speeds_rad_s) if speeds_rad_s is None else np.asarray(speeds_rad_s)
     solve = _solver(rotor)
-    tab = track_clusters(solve, speeds, n_states, mac_threshold=mac_threshold, max_inserted=max_inserted,
-                         eig_tol=eig_tol)
-    n = rotor.n_dof
-    Lam, Bz, Cz, Dz, Cez, Dez = [], [], [], [], [], []
-    for s, w in enumerate(tab.speeds_rad_s):
-        P, Q = tab.P[s], tab.Q[s]
-        L = tab.Lam[s]
-        F = rotor.force_map
-        b = np.zeros((2 * n, 2))
-        b[n:] = np.linalg.solve(rotor.M, F)
-        Bs = Q @ b
-        yq, yv = rotor.bearing_output_maps(float(w))
-        C = np.hstack([yq, yv]) @ P
-        Ce = np.hstack([yq, np.zeros_like(yq)]) @ P
-        static_full = yq @ np.linalg.solve(rotor.stiffness(float(w)), F)      # y of x = [K^-1 F, 0]
-        z_static = -np.linalg.solve(L, Bs)                                       # kept modes' static state
-        Lam.append(L)
-        Bz.append(Bs)
-        Cz.append(C)
-        Cez.append(Ce)
-        Dz.append(static_full - C @ z_static)
-        Dez.append(static_full - Ce @ z_static)
+    budget = int(max_inserted)
+    passes = 0
+    while True:
+        tab = track_clusters(solve, speeds, n_states, mac_threshold=mac_threshold, max_inserted=budget,
+                             eig_tol=eig_tol)
+        budget -= len(tab.speeds_rad_s) - len(speeds)
+        tables = [_tables(rotor, float(w), tab.P[s], tab.Q[s], tab.Lam[s]) for s, w in enumerate(tab.speeds_rad_s)]
+        if force_tol is None or budget <= 0 or len(tab.speeds_rad_s) < 2 or passes >= CM_FORCE_PASSES:
+            break
+        passes += 1
+        errs = _response_errors(rotor, tab, tables, solve)
+        bad = [i for i in np.argsort(errs)[::-1] if errs[i] > force_tol][:budget]
+        if not bad:
+            break
+        mids = [0.5 * (tab.speeds_rad_s[i] + tab.speeds_rad_s[i + 1]) for i in bad]
+        speeds = np.unique(np.concatenate([tab.speeds_rad_s, mids]))
+        budget -= len(mids)
+    Lam, Bz, Cz, Dz, Cez, Dez = (np.array(t) for t in zip(*tables))
     blocks, col = [], 0
     for c in tab.clusters:
         blocks.append((col, len(c)))
@@ -164,12 +206,12 @@ def cm_model(rotor: RotorModel, n_states, reference_speeds_rad_s, mac_threshold=
     N = tab.P.shape[2]
     k = len(tab.speeds_rad_s)
     empty = np.zeros((k, 0, 0))
+    m = Cz.shape[1]
     return ComplexModesModel(
         method="cm", speeds_rad_s=tab.speeds_rad_s, M=np.eye(N // 2), C=empty, K=empty, G=empty,
-        F=np.zeros((k, 0, 2)), Yq=np.zeros((k, len(Cz[0]), 0)), Yv=np.zeros((k, len(Cz[0]), 0)),
+        F=np.zeros((k, 0, 2)), Yq=np.zeros((k, m, 0)), Yv=np.zeros((k, m, 0)),
         excitation=rotor.spec.excitation, bearing_labels=tuple(rotor.bearing_labels()),
         bearing_z_m=tuple(b.z_m for b in rotor.bearings), dof_labels=tuple(f"state_{i + 1}" for i in range(N)),
         dof_count=N, info={"eigenvalues": tab.lam, "mac_min": tab.mac_min, "clusters": tab.clusters,
                            "cluster_sizes": [len(c) for c in tab.clusters]},
-        Lam=np.array(Lam), Bz=np.array(Bz), Cz=np.array(Cz), Dz=np.array(Dz), Cez=np.array(Cez),
-        Dez=np.array(Dez), blocks=tuple(blocks), eig_tables=tab)
+        Lam=Lam, Bz=Bz, Cz=Cz, Dz=Dz, Cez=Cez, Dez=Dez, blocks=tuple(blocks), eig_tables=tab)
