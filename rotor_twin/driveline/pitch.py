@@ -26,7 +26,7 @@ import numpy as np
 
 from .._jit import njit
 from ..units import DEG_TO_RAD
-from .filters import lowpass_output, lowpass_step
+from .filters import lowpass_gain, lowpass_output
 from .layout import (
     P_CUT_OUT_WIND,
     P_FEATHER,
@@ -83,7 +83,7 @@ def gain_correction(pitch_f_rad, gk_pitch_rad, gk_factor):
 
 @njit(inline="always")
 def pitch_step(pitch_rad, pitch_f_rad, integral_rad, above_rated, omega_f_rad_s, wind_m_s, dt_s, p,
-               gk_pitch_rad, gk_factor):
+               gk_pitch_rad, gk_factor, pitch_gain=-1.0):
     """One step of the pitch controller (pure: state in, new state out).
 
     Parameters
@@ -106,6 +106,9 @@ def pitch_step(pitch_rad, pitch_f_rad, integral_rad, above_rated, omega_f_rad_s,
         Packed parameters.
     gk_pitch_rad, gk_factor : ndarray
         Gain-correction table.
+    pitch_gain : float
+        Gain 1 - exp(-dt / tau) of the scheduler's pitch filter, precomputed for a fixed step
+        (negative: computed here from ``dt_s``).
 
     Returns
     -------
@@ -120,7 +123,8 @@ def pitch_step(pitch_rad, pitch_f_rad, integral_rad, above_rated, omega_f_rad_s,
     command_rad : float
         Command before the rate limit (already limited to [min, max]) [rad].
     """
-    pitch_f_new = lowpass_step(pitch_f_rad, pitch_rad, dt_s, p[P_PITCH_TAU])
+    a = pitch_gain if pitch_gain >= 0.0 else lowpass_gain(dt_s, p[P_PITCH_TAU])
+    pitch_f_new = pitch_f_rad + a * (pitch_rad - pitch_f_rad)
     err = omega_f_rad_s - p[P_OMEGA_RATED]
     above = 1.0 if err > 0.0 else 0.0
     lo = p[P_PITCH_MIN]

@@ -17,9 +17,15 @@ shaft's bending does not feed back).  Step k maps the state x_k at t_k to x_{k+1
 4. the filters (wind 1/(tau_w s + 1), speed sensor 1/(0.005 s + 1)) advance exactly with their
    input held over the step; their outputs at t_k are their states (with tau = 0: the input).
 
-External commands (controller in the loop) are passed as floats, NaN meaning "use the internal
-controller": the plant applies them as given (no limits); the internal controller's state then
-tracks them so that handing control back is bumpless.
+External commands (controller in the loop) come with explicit flags (``has_torque_cmd``,
+``has_pitch_cmd``): the plant applies them as given (no limits); the internal controller's state
+then tracks them so that handing control back is bumpless.  NaN entries of a command array
+(``run_driveline``'s "no command at this step") become flags at the Python boundary, so the
+compiled loop never tests for NaN.
+
+The filter gains 1 - exp(-dt / tau) are constant for a run: :func:`filter_gains` computes them
+once (three ``exp`` calls per run instead of five per step), and ``run_driveline_rows`` writes only
+the output rows a caller asks for (the live twin needs 6 of the 18).
 
 The controller, aero and brake functions are compiled inline (``inline="always"``) into
 :func:`plant_step`, and it into :func:`run_driveline`: passing the parameter and table arrays
@@ -33,7 +39,7 @@ import numpy as np
 from .._jit import njit
 from .aero import aero_torque
 from .brake import brake_torque
-from .filters import lowpass_output, lowpass_step
+from .filters import lowpass_gain, lowpass_output
 from .generator import generator_step
 from .layout import (
     FLAG_BRAKE,
@@ -94,11 +100,12 @@ from .layout import (
 )
 from .pitch import pitch_step
 
-__all__ = ["plant_step", "run_driveline"]
+__all__ = ["plant_step", "run_driveline", "run_driveline_rows", "filter_gains", "command_flags"]
 
 
 @njit(inline="always")
-def plant_step(x, wind_m_s, dt_s, p, tables, gen_torque_cmd_n_m, pitch_cmd_rad, y):
+def plant_step(x, wind_m_s, dt_s, p, tables, gains, has_torque_cmd, gen_torque_cmd_n_m, has_pitch_cmd, pitch_cmd_rad,
+               y):
     """Advance the driveline by one step (x_k -> x_{k+1} in place) and fill the outputs y_k.
 
     Parameters
@@ -113,10 +120,14 @@ def plant_step(x, wind_m_s, dt_s, p, tables, gen_torque_cmd_n_m, pitch_cmd_rad, 
         Packed parameters (layout P_*).
     tables : tuple of 7 ndarray
         Lookup tables (layout T_*).
+    gains : ndarray, shape (3,)
+        :func:`filter_gains` for ``dt_s``: wind, speed-sensor and scheduler-pitch filters.
+    has_torque_cmd, has_pitch_cmd : bool
+        Whether an external generator torque / pitch command replaces the internal controller.
     gen_torque_cmd_n_m : float
-        External generator torque [N m], NaN for the internal controller.
+        External generator torque [N m] (used when ``has_torque_cmd``).
     pitch_cmd_rad : float
-        External pitch [rad], NaN for the internal controller.
+        External pitch [rad] (used when ``has_pitch_cmd``).
     y : ndarray, shape (N_OUT,)
         Filled with the outputs of step k (layout Y_*).
     """
@@ -130,17 +141,17 @@ def plant_step(x, wind_m_s, dt_s, p, tables, gen_torque_cmd_n_m, pitch_cmd_rad, 
                                                  tables[T_GEN_SPEED], tables[T_GEN_TORQUE])
     if const_power:
         flags |= FLAG_CONSTANT_POWER
-    if not np.isnan(gen_torque_cmd_n_m):
+    if has_torque_cmd:
         torque = gen_torque_cmd_n_m
         flags |= FLAG_EXTERNAL_TORQUE
 
-    if np.isnan(pitch_cmd_rad):
+    if not has_pitch_cmd:
         pitch, pitch_f, integral, above, _ = pitch_step(pitch_prev, x[X_PITCH_F], x[X_PITCH_INT], x[X_ABOVE_RATED],
                                                         omega_f, wind_f, dt_s, p, tables[T_GK_PITCH],
-                                                        tables[T_GK_FACTOR])
+                                                        tables[T_GK_FACTOR], gains[2])
     else:
         pitch = pitch_cmd_rad
-        pitch_f = lowpass_step(x[X_PITCH_F], pitch_prev, dt_s, p[P_PITCH_TAU])
+        pitch_f = x[X_PITCH_F] + gains[2] * (pitch_prev - x[X_PITCH_F])
         integral = pitch
         above = 1.0 if omega_f > p[P_OMEGA_RATED] else 0.0
         flags |= FLAG_EXTERNAL_PITCH
@@ -184,8 +195,8 @@ def plant_step(x, wind_m_s, dt_s, p, tables, gen_torque_cmd_n_m, pitch_cmd_rad, 
     x[X_TIME] = x[X_TIME] + dt_s
     x[X_THETA] = x[X_THETA] + 0.5 * dt_s * (omega + omega_next)
     x[X_OMEGA] = omega_next
-    x[X_WIND_F] = lowpass_step(wind_f, wind_m_s, dt_s, p[P_WIND_TAU])
-    x[X_OMEGA_F] = lowpass_step(omega_f, omega, dt_s, p[P_SPEED_TAU])
+    x[X_WIND_F] = wind_f + gains[0] * (wind_m_s - wind_f)
+    x[X_OMEGA_F] = omega_f + gains[1] * (omega - omega_f)
     x[X_GEN_TORQUE] = torque
     x[X_PITCH] = pitch
     x[X_PITCH_F] = pitch_f
@@ -194,8 +205,19 @@ def plant_step(x, wind_m_s, dt_s, p, tables, gen_torque_cmd_n_m, pitch_cmd_rad, 
 
 
 @njit
-def run_driveline(x0, wind_m_s, dt_s, p, tables, gen_torque_cmd_n_m, pitch_cmd_rad):
-    """Run ``n = len(wind_m_s)`` steps from state ``x0`` (not modified).
+def filter_gains(dt_s, p):
+    """Exact one-step gains 1 - exp(-dt/tau) of the wind, speed-sensor and scheduler-pitch filters."""
+    g = np.empty(3)
+    g[0] = lowpass_gain(dt_s, p[P_WIND_TAU])
+    g[1] = lowpass_gain(dt_s, p[P_SPEED_TAU])
+    g[2] = lowpass_gain(dt_s, p[P_PITCH_TAU])
+    return g
+
+
+@njit
+def run_driveline_rows(x0, wind_m_s, dt_s, p, tables, gen_torque_cmd_n_m, gen_torque_given, pitch_cmd_rad,
+                       pitch_given, rows):
+    """Run ``n = len(wind_m_s)`` steps from state ``x0`` (not modified), keeping only output ``rows``.
 
     Parameters
     ----------
@@ -208,28 +230,61 @@ def run_driveline(x0, wind_m_s, dt_s, p, tables, gen_torque_cmd_n_m, pitch_cmd_r
     p, tables
         Packed parameters and tables.
     gen_torque_cmd_n_m, pitch_cmd_rad : ndarray, shape (n,) or (0,)
-        External commands per step (NaN entries: internal controller); empty: none.
+        External commands per step; empty: none.
+    gen_torque_given, pitch_given : ndarray of bool, shape (n,) or (0,)
+        Whether the command of each step is given (else the internal controller acts).
+    rows : ndarray of int64, shape (r,)
+        The Y_* outputs to keep.
 
     Returns
     -------
-    out : ndarray, shape (N_OUT, n)
-        ``out[Y_*, k]`` is output Y_* of step k (one contiguous row per quantity).
+    out : ndarray, shape (r, n)
+        ``out[j, k]`` is output ``rows[j]`` of step k.
     x : ndarray, shape (N_STATE,)
         State after the last step (at t_0 + n dt).
     """
     n = wind_m_s.shape[0]
-    out = np.empty((N_OUT, n))
+    nr = rows.shape[0]
+    out = np.empty((nr, n))
     x = x0.copy()
     y = np.empty(N_OUT)
     t0 = x0[X_TIME]
+    gains = filter_gains(dt_s, p)
     use_gen = gen_torque_cmd_n_m.shape[0] > 0
     use_pitch = pitch_cmd_rad.shape[0] > 0
     for k in range(n):
         x[X_TIME] = t0 + k * dt_s
-        g = gen_torque_cmd_n_m[k] if use_gen else np.nan
-        b = pitch_cmd_rad[k] if use_pitch else np.nan
-        plant_step(x, wind_m_s[k], dt_s, p, tables, g, b, y)
-        for j in range(N_OUT):
-            out[j, k] = y[j]
+        has_g = use_gen and gen_torque_given[k]
+        has_b = use_pitch and pitch_given[k]
+        g = gen_torque_cmd_n_m[k] if has_g else 0.0
+        b = pitch_cmd_rad[k] if has_b else 0.0
+        plant_step(x, wind_m_s[k], dt_s, p, tables, gains, has_g, g, has_b, b, y)
+        for j in range(nr):
+            out[j, k] = y[rows[j]]
     x[X_TIME] = t0 + n * dt_s
     return out, x
+
+
+ALL_ROWS = np.arange(N_OUT, dtype=np.int64)
+
+
+def command_flags(cmd):
+    """(values, given) of a command array: NaN entries (no command at that step) become flags."""
+    cmd = np.ascontiguousarray(cmd, dtype=float)
+    given = ~np.isnan(cmd)
+    return np.where(given, cmd, 0.0), given
+
+
+def run_driveline(x0, wind_m_s, dt_s, p, tables, gen_torque_cmd_n_m, pitch_cmd_rad, rows=None):
+    """Run ``n = len(wind_m_s)`` steps from state ``x0`` (not modified).
+
+    ``gen_torque_cmd_n_m``, ``pitch_cmd_rad``: ndarray, shape (n,) or (0,) of external commands
+    per step (NaN entries: the internal controller; empty: none).  ``rows`` (default all): the
+    Y_* outputs to compute and return.  Returns ``out`` (N_OUT, n) (``out[Y_*, k]`` is output Y_*
+    of step k; with ``rows``: (len(rows), n) in that order) and the final state.
+    """
+    g, g_on = command_flags(gen_torque_cmd_n_m)
+    b, b_on = command_flags(pitch_cmd_rad)
+    r = ALL_ROWS if rows is None else np.ascontiguousarray(rows, dtype=np.int64)
+    return run_driveline_rows(x0, np.ascontiguousarray(wind_m_s, dtype=float), float(dt_s), p, tables, g, g_on, b,
+                              b_on, r)

@@ -34,7 +34,7 @@ from .layout import (
     Y_WIND_F,
 )
 from .params import DrivelineParams
-from .plant import plant_step, run_driveline
+from .plant import filter_gains, plant_step, run_driveline
 
 __all__ = ["DrivelineResult", "DrivelineSample", "DrivelinePlant", "simulate_driveline"]
 
@@ -195,6 +195,7 @@ class DrivelinePlant:
     def __init__(self, spec, wind_filter_time_constant_s=0.0):
         self.params = _params(spec, wind_filter_time_constant_s)
         self._y = np.empty(N_OUT)
+        self._gains, self._gains_dt = None, None
         self.reset()
 
     def reset(self, initial_speed_rad_s=0.0, initial_wind_m_s=0.0, initial_pitch_rad=0.0, t_s=0.0):
@@ -225,10 +226,14 @@ class DrivelinePlant:
         """
         if not dt_s > 0.0:
             raise ValueError(f"dt_s must be > 0, got {dt_s!r}")
-        g = np.nan if gen_torque_cmd_n_m is None else float(gen_torque_cmd_n_m)
-        b = np.nan if pitch_cmd_rad is None else float(pitch_cmd_rad)
+        has_g = gen_torque_cmd_n_m is not None and not np.isnan(gen_torque_cmd_n_m)
+        has_b = pitch_cmd_rad is not None and not np.isnan(pitch_cmd_rad)
+        if dt_s != self._gains_dt:
+            self._gains, self._gains_dt = filter_gains(float(dt_s), self.params.p), dt_s
         y = self._y
-        plant_step(self.state, float(wind_m_s), float(dt_s), self.params.p, self.params.tables, g, b, y)
+        plant_step(self.state, float(wind_m_s), float(dt_s), self.params.p, self.params.tables, self._gains,
+                   has_g, float(gen_torque_cmd_n_m) if has_g else 0.0, has_b, float(pitch_cmd_rad) if has_b else 0.0,
+                   y)
         vals = [float(v) for v in y]
         vals[Y_FLAGS] = int(y[Y_FLAGS])
         return DrivelineSample(*vals)
