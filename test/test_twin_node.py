@@ -92,10 +92,13 @@ def test_lockstep_replay_matches_simulate(domain_id, tmp_path, method, dof):
     rec = tmp_path / "twin.mcap"
     twin = start_twin(domain_id, tmp_path, use_sim_time=True, mode="plant", dt_s=1e-3, record_file=str(rec),
                       method=method, dof=dof)
-    replay = start_entry("replay_node", domain_id, {"rate": 0.0, "topics": ["/wind_speed"]},
+    # a twin building its model from a cold cache (cm: a few eigen-solves of the full model) takes
+    # longer than replay_node's default 10 s wait for its status publisher on a busy machine
+    replay = start_entry("replay_node", domain_id, {"rate": 0.0, "topics": ["/wind_speed"],
+                                                    "wait_for_subscribers_s": 120.0},
                          log_path=tmp_path / "replay.log")
     try:
-        assert replay.wait(240) == 0, (tmp_path / "replay.log").read_text()
+        assert replay.wait(360) == 0, (tmp_path / "replay.log").read_text()
     finally:
         stop(replay)
         assert stop(twin) == 0, (tmp_path / "twin.log").read_text()
