@@ -31,9 +31,10 @@ FULL_GRID = {"lumped": [40, 80, 120, 160, 200], "static": [8, 12, 16, 20, 24, 32
              "sde": [8, 12, 16, 20, 24, 32, 40, 48, 56, 64], "cb": [20, 24, 28, 32, 36, 44, 52, 60, 68],
              "cm": [16, 24, 32, 40, 48, 64, 80, 96, 128]}
 QUICK_GRID = {"lumped": [40, 80, 200], "static": [8, 20, 40], "sde": [8, 12, 16, 20, 24, 32], "cb": [20, 24, 36],
-              "cm": [16, 24, 40, 64]}
+              "cm": [16, 40]}
 # cm's DOF counts first-order states (a conjugate pair is 2): cm 40 has the state size of sde 20
 CONVERGED = 0.02        # the paper's "converged": within 2 % of the reference in x and y
+LONG_RUN_S = 1.0        # a shaft run longer than this is timed once
 PAPER_NAMES = {"lumped_mass": "lumped", "static_eigenmodes": "static", "speed_dependent_eigenmodes": "sde",
                "craig_bampton": "cb"}
 
@@ -83,17 +84,22 @@ def run_benchmark(spec, wind, t_end_s, out_dir="out/benchmark", quick=False, rep
             disc = without_elastic(disc_el)            # the timed runs: total forces only, as before
             warm_up(disc)
             build_s = time.perf_counter() - tb
-            shaft_s, run = _median_time(lambda d=disc: run_shaft(d, dl.omega_rad_s, dl.theta_rad), repeats)
-            ela = run_shaft(disc_el, dl.omega_rad_s, dl.theta_rad, decimate=0)
+            nb2 = model.n_outputs
+            ela = run_shaft(disc_el, dl.omega_rad_s, dl.theta_rad)
+            if ela.wall_s > LONG_RUN_S:           # one long run is timing enough: the elastic run's own
+                shaft_s = ela.wall_s              # (its tables carry m more output rows; 4 % for lumped 200)
+                forces, peaks = ela.forces_n[:, :nb2], ela.peak_max_n[:nb2]
+            else:
+                shaft_s, run = _median_time(lambda d=disc: run_shaft(d, dl.omega_rad_s, dl.theta_rad), repeats)
+                forces, peaks = run.forces_n, run.peak_max_n
             if (method, dof) == ("lumped", 200):
                 ref_disc = disc
-            nb2 = model.n_outputs
             rows.append({"method": method, "dof": dof, "n_coordinates": model.n, "n_states": model.n_states,
                          "build_s": build_s,
                          "shaft_s": shaft_s, "wall_s": shaft_s + dl_s, "run_sim_ratio": (shaft_s + dl_s) / sim_s,
-                         "peak_n": run.peak_max_n.tolist(), "elastic_peak_n": ela.peak_max_n[nb2:].tolist(),
+                         "peak_n": peaks.tolist(), "elastic_peak_n": ela.peak_max_n[nb2:].tolist(),
                          "table_mb": disc.nbytes / 1e6})
-            series[(method, dof)] = run.forces_n[:, 2:6].astype(np.float32)    # bearings 2 and 3, x and y
+            series[(method, dof)] = forces[:, 2:6].astype(np.float32)    # bearings 2 and 3, x and y
             bar.update(note=f"{method} {dof}")
     ref = next(r for r in rows if r["method"] == "lumped" and r["dof"] == 200)
     k_peak = int(np.argmax(series[("lumped", 200)][:, 1]))

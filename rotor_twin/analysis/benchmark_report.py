@@ -41,8 +41,9 @@ def table_markdown(report, paper):
         "# Table A1, reproduced",
         "",
         f"Machine: {machine_description()}. Scenario: {report['scenario_sim_s']:g} s simulated, fixed step "
-        f"{report['dt_s'] * 1e3:g} ms (exact discretisation), times = median of {report['repeats']} runs (one "
-        "when it takes over 1 s) of the integration (driveline + shaft), build and JIT compilation excluded.",
+        f"{report['dt_s'] * 1e3:g} ms (exact discretisation), times = median of {report['repeats']} runs of the "
+        "integration (driveline + shaft; a shaft run over 1 s is timed once, on the tables that also carry the "
+        "elastic-part rows), build and JIT compilation excluded.",
         "",
         f"Reference (lumped mass, 200 DOF): peak bearing-2 force **{ref['fx']:.0f} N (x), {ref['fy']:.0f} N (y)** "
         f"at t = {report['peak_force_time_s']:.2f} s, {report['peak_force_speed_rpm']:.2f} rpm (peak speed "
