@@ -6,6 +6,7 @@ import sys
 from .config import ConfigError, load_model
 from .config._checks import check_number as _check_number
 from .limits import format_bytes
+from .methods import METHOD_HELP, METHODS
 
 __all__ = ["register", "parse_sets", "check_number"]
 
@@ -137,7 +138,7 @@ def cmd_benchmark(args):
         sys.stdout.write("\n")
     else:
         print(report["table_md"])
-        print(f"wrote {args.out}/table_a1.md, figure4.png, figure8.png, figure9.png, benchmark.json "
+        print(f"wrote {args.out}/table_a1.md, figure4.png, figure8.png, figure9.png, figure_states.png, benchmark.json "
               f"({report['benchmark_wall_s']:.1f} s in all)")
 
 
@@ -157,7 +158,7 @@ def register(sub):
     """Add the simulate and benchmark subcommands to the rotor-twin parser."""
     p = sub.add_parser("simulate", help="transient run of the driveline and one shaft model")
     _common(p)
-    p.add_argument("--method", required=True, choices=("lumped", "static", "sde", "cb"))
+    p.add_argument("--method", required=True, choices=METHODS, help=METHOD_HELP)
     p.add_argument("--dof", type=int, default=None, help="DOF as the paper counts them")
     p.add_argument("--t-end", type=float, default=None, help="end time [s] (default: the scenario's)")
     p.add_argument("--out", help="write the time series to FILE.csv, .npz or .mcap (streamed while it runs)")
@@ -173,5 +174,5 @@ def register(sub):
     p.add_argument("--out", default="out/benchmark", help="output directory (default out/benchmark)")
     p.add_argument("--repeats", type=int, default=3, help="timed runs per configuration (median; default 3)")
     p.add_argument("--reference-window", type=float, default=None,
-                   help="seconds of solve_ivp (Radau) reference on lumped 200 DOF (default 0.5 quick, 2 full)")
+                   help="seconds of solve_ivp (Radau) reference on lumped 200 DOF (default 0.1 quick, 1 full)")
     p.set_defaults(func=cmd_benchmark)

@@ -84,21 +84,27 @@ def peak_abs(res):
     return np.maximum(res.peak_max_n, -res.peak_min_n)
 
 
-def test_lockstep_replay_matches_simulate(domain_id, tmp_path):
+@pytest.mark.parametrize("method,dof", [("sde", 20), ("cm", 40)])
+def test_lockstep_replay_matches_simulate(domain_id, tmp_path, method, dof):
     """Offline validation: paper scenario bag -> replay_node (lock-step) -> twin_node (plant mode,
-    SDE 20 modes, sim time) gives the bearing-2 peak forces of `simulate --method sde --dof 20`."""
+    SDE 20 modes or 40 complex-mode states, sim time) gives the bearing-2 peak forces of
+    `simulate --method <method> --dof <dof>`."""
     rec = tmp_path / "twin.mcap"
-    twin = start_twin(domain_id, tmp_path, use_sim_time=True, mode="plant", dt_s=1e-3, record_file=str(rec))
-    replay = start_entry("replay_node", domain_id, {"rate": 0.0, "topics": ["/wind_speed"]},
+    twin = start_twin(domain_id, tmp_path, use_sim_time=True, mode="plant", dt_s=1e-3, record_file=str(rec),
+                      method=method, dof=dof)
+    # a twin building its model from a cold cache (cm: a few eigen-solves of the full model) takes
+    # longer than replay_node's default 10 s wait for its status publisher on a busy machine
+    replay = start_entry("replay_node", domain_id, {"rate": 0.0, "topics": ["/wind_speed"],
+                                                    "wait_for_subscribers_s": 120.0},
                          log_path=tmp_path / "replay.log")
     try:
-        assert replay.wait(240) == 0, (tmp_path / "replay.log").read_text()
+        assert replay.wait(360) == 0, (tmp_path / "replay.log").read_text()
     finally:
         stop(replay)
         assert stop(twin) == 0, (tmp_path / "twin.log").read_text()
     spec = load_model(config_path("turbine_10mw.yaml"))
     wind, t_end = load_wind_source(example_path("paper_wind.mcap"))
-    ref = simulate(spec, "sde", 20, wind, t_end_s=t_end, dt_s=1e-3, elastic=False)
+    ref = simulate(spec, method, dof, wind, t_end_s=t_end, dt_s=1e-3, elastic=False)
     bag = BagReader(rec)
     peaks = np.array([(m.message.wrench.force.x, m.message.wrench.force.y)
                       for m in bag.messages(["/bearing_force_peaks/bearing_2"])])
