@@ -145,3 +145,15 @@ driveline:
     # aerodynamic torque of the feathered rotor up to 30 m/s: the Cp table ends at 25 deg, so a
     # feathered rotor still sees the 25 deg row (4.8e7 N m at 25 m/s, 6.9e7 at 30 m/s, at lambda 2).
     clamp_force_n: 1.0e7
+
+# Fatigue of the bearing-force channels (rotor-twin fatigue / sweep, twin_node's bearing_damage).
+# N(S) = n_ref_cycles (s_ref_n / S)^wohler_m on the range S [N] of the total dynamic force on a
+# bearing, per axis.  A PROXY for the fatigue of the bearing and its housing under dynamic load,
+# not a bearing rating life: set these from your component's S-N data.  The values below are
+# placeholders (m = 4 as for steel housings and shafts; rolling contact would be 10/3).
+fatigue:
+  f_eq_hz: 1.0                   # DEL reference frequency: N_eq = f_eq T
+  sn_curves:                     # one entry for all bearings, or one per bearing (in bearings order)
+    - wohler_m: 4.0
+      s_ref_n: 1.0e6             # reference range [N]
+      n_ref_cycles: 2.0e6        # cycles to failure at s_ref_n

@@ -15,6 +15,7 @@ import yaml
 
 from ._checks import ConfigError, Node
 from .driveline import DrivelineSpec, parse_driveline
+from .fatigue import FatigueSpec, SNCurveSpec, default_fatigue, parse_fatigue
 from .rotor import (
     BearingSpec,
     BearingTableSpec,
@@ -37,11 +38,11 @@ from .rotor import (
 __all__ = [
     "ConfigError", "ModelSpec", "load_model", "parse_model", "read_yaml", "yaml_load", "apply_overrides",
     "Profile", "MaterialSpec", "ShaftSpec", "DiskSpec", "BearingTableSpec", "ShortBearingSpec", "BearingSpec",
-    "DampingSpec", "ExcitationSpec", "ReductionSpec", "DrivelineSpec",
+    "DampingSpec", "ExcitationSpec", "ReductionSpec", "DrivelineSpec", "FatigueSpec", "SNCurveSpec",
 ]
 
 TOP_KEYS = ("name", "description", "shaft", "disks", "bearings", "damping", "excitation", "reductions",
-            "driveline", "gravity_m_s2", "tables")
+            "driveline", "gravity_m_s2", "tables", "fatigue")
 
 
 @dataclass(frozen=True)
@@ -59,6 +60,7 @@ class ModelSpec:
     gravity_m_s2: float = 9.81
     sha256: str = ""
     source: str = ""
+    fatigue: FatigueSpec | None = None     # None only when built by hand; load_model fills the defaults
 
 
 class _Loader(yaml.SafeLoader):
@@ -105,12 +107,14 @@ def parse_model(data, source="", sha256="") -> ModelSpec:
     excitation = parse_excitation(top.child("excitation"), length)
     reductions = parse_reductions(top.child("reductions"))
     driveline = parse_driveline(top.child("driveline")) if top.has("driveline") else None
+    fatigue = (parse_fatigue(top.child("fatigue"), len(bearings)) if top.has("fatigue")
+               else default_fatigue(len(bearings)))
     top.raw("tables", None)          # a free-form place for YAML anchors (&bearing_table) to live
     top.raw("description", None)
     spec = ModelSpec(name=top.text("name", "unnamed model"), shaft=shaft, disks=disks, bearings=bearings,
                      damping=damping, excitation=excitation, reductions=reductions, driveline=driveline,
                      gravity_m_s2=top.number("gravity_m_s2", 9.81, lo=0.0, hi=100.0), sha256=sha256,
-                     source=source)
+                     source=source, fatigue=fatigue)
     top.reject_unknown(TOP_KEYS)
     return spec
 
