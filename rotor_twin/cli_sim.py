@@ -47,6 +47,8 @@ def cmd_simulate(args):
     if args.out:
         save_result(res, args.out)
     out = res.summary()
+    from .cli_fatigue import add_run_dels
+    add_run_dels(out["bearings"], spec, res.forces_n, out["sim_s"], args.wohler_m)
     out["peak_rss_mb"] = _peak_rss_mb()
     out["table_mb"] = res.timing["table_bytes"] / 1e6
     if args.json:
@@ -58,7 +60,8 @@ def cmd_simulate(args):
           f"shaft {out['shaft_wall_s']:.4f}), run/sim {out['run_sim_ratio']:.2e}, peak RSS {out['peak_rss_mb']:.0f} MB")
     print(f"peak speed {out['peak_speed_rpm']:.3f} rpm")
     for b in out["bearings"]:
-        print(f"  {b['name']:>10} z = {b['z_m']:5.2f} m: peak fx {b['fx_peak_n']:10.1f} N, fy {b['fy_peak_n']:10.1f} N")
+        print(f"  {b['name']:>10} z = {b['z_m']:5.2f} m: peak fx {b['fx_peak_n']:10.1f} N, "
+              f"fy {b['fy_peak_n']:10.1f} N, DEL fx {b['del_fx_n']:10.1f} N, fy {b['del_fy_n']:10.1f} N")
     if args.out:
         print(f"wrote {args.out}")
 
@@ -100,6 +103,8 @@ def register(sub):
     p.add_argument("--out", help="write the time series to FILE.csv, .npz or .mcap")
     p.add_argument("--no-elastic", dest="elastic", action="store_false",
                    help="do not track the elastic part K x of the bearing forces")
+    p.add_argument("--wohler-m", type=float, default=None,
+                   help="Woehler exponent of the DELs del_fx_n, del_fy_n (default: the model's fatigue section)")
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("benchmark", help="the paper's Table A1 / Figure 8: methods x DOF, accuracy and speed")

@@ -1,0 +1,191 @@
+"""One load case: NTM wind -> driveline -> shaft -> peak forces, DELs and damage per bearing.
+
+:func:`run_case` is what a Dask task runs.  The shaft model, its discretisation and the compiled
+kernels are built once per process (:func:`prepared`) and reused by every later case in that
+process; they are tabulated over a fixed speed range (not the case's own), so a case gives the
+same bits whichever process runs it and whatever ran there before.  The run is integrated in
+chunks and its forces feed a streaming rainflow counter, so a 600 s case keeps no full series.
+"""
+import os
+import resource
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..config import ModelSpec
+from ..config.fatigue import default_fatigue
+from ..driveline import DrivelineParams
+from ..driveline.layout import FLAG_SHUTDOWN, Y_FLAGS, Y_OMEGA, Y_POWER, Y_THETA
+from ..driveline.plant import run_driveline
+from ..fatigue import SNCurve, StreamingRainflow, damage_equivalent_load, miner_damage
+from ..reduction import build_reduced
+from ..sim.discrete import discretize
+from ..sim.kernel import shaft_steps
+from ..sim.transient import _phase, warm_up
+from ..twin.cache import ModelCache
+from ..units import RAD_S_TO_RPM
+from .wind import ntm_wind
+
+__all__ = ["SweepSettings", "run_case", "prepared"]
+
+CHUNK_S = 30.0          # integrate and count in chunks of this much simulated time
+
+
+@dataclass(frozen=True)
+class SweepSettings:
+    """What every case of a sweep shares.
+
+    Attributes
+    ----------
+    spec : ModelSpec
+    method, dof : str, int or None
+        Shaft model (see :func:`rotor_twin.reduction.build_reduced`).
+    duration_s : float
+        Analysed time per case [s] (the DELs, damage and peaks cover it).
+    lead_in_s : float
+        Simulated before it and discarded (start-up transient of driveline and shaft) [s].
+    dt_s : float
+        Integration step [s].
+    turbulence_class : str
+        IEC 61400-1 class A+, A, B or C.
+    hub_height_m : float
+    wind_dt_s : float
+        Sampling of the synthesised wind (linear in between) [s].
+    wind_filter_s : float
+        Rotor-effective wind filter 1/(tau s + 1) [s].
+    max_speed_rpm : float
+        Top of the speed grid the shaft maps are tabulated on (held constant above) [rpm].
+    cache_dir : str
+        Disk cache of built shaft models shared with the twin ('' default place, 'off' none).
+    """
+
+    spec: ModelSpec
+    method: str = "sde"
+    dof: int | None = 20
+    duration_s: float = 600.0
+    lead_in_s: float = 60.0
+    dt_s: float = 1e-3
+    turbulence_class: str = "A"
+    hub_height_m: float = 119.0
+    wind_dt_s: float = 0.05
+    wind_filter_s: float = 5.0
+    max_speed_rpm: float = 20.0
+    cache_dir: str = ""
+
+    def key(self):
+        return (self.spec.sha256, self.method, self.dof, self.dt_s, self.max_speed_rpm, self.wind_filter_s)
+
+
+@dataclass
+class _Prepared:
+    model: object
+    disc: object
+    params: DrivelineParams
+    exponents: np.ndarray
+    build_s: float
+
+
+_CACHE = {}
+
+
+def prepared(settings: SweepSettings):
+    """(model, discretisation, driveline parameters), built on the first call in this process: (prep, built_now)."""
+    key = settings.key()
+    if key in _CACHE:
+        return _CACHE[key], False
+    t0 = time.perf_counter()
+    spec = settings.spec
+    cache = ModelCache(settings.cache_dir or None)
+    model = cache.get_or_build(("model", spec.sha256, settings.method, settings.dof),
+                               lambda: build_reduced(spec, settings.method, settings.dof))
+    disc = discretize(model, settings.dt_s, settings.max_speed_rpm / RAD_S_TO_RPM, 0.0)
+    warm_up(disc)
+    params = DrivelineParams.from_spec(spec.driveline, settings.wind_filter_s)
+    none = np.empty(0)
+    run_driveline(params.initial_state(0.0, 0.0, 0.0, 0.0), np.zeros(2), settings.dt_s, params.p, params.tables,
+                  none, none)
+    fat = spec.fatigue or default_fatigue(len(spec.bearings))
+    exps = np.repeat([fat.curve(b).wohler_m for b in range(len(spec.bearings))], 2)
+    _CACHE.clear()
+    _CACHE[key] = _Prepared(model, disc, params, exps, time.perf_counter() - t0)
+    return _CACHE[key], True
+
+
+def _initial_speed(spec, v):
+    r = spec.driveline.rating
+    rated = r.optimal_tsr * r.rated_wind_m_s / spec.driveline.aero.radius_m
+    return min(r.optimal_tsr * v / spec.driveline.aero.radius_m, rated)
+
+
+def run_case(settings: SweepSettings, wind_m_s, seed):
+    """Run one case; returns a dict of plain numbers.
+
+    Keys: ``wind_m_s``, ``seed``, statistics of the analysed window (``mean_wind_m_s``,
+    ``sigma_wind_m_s``, ``max_speed_rpm``, ``mean_power_w``, ``cut_out``: the controller shut the
+    turbine down at some point) and ``bearings``: per bearing ``z_m``, ``fx_peak_n``, ``fy_peak_n``
+    (largest |force|), ``del_fx_n``, ``del_fy_n`` (DEL at f_eq over ``duration_s``), the rainflow
+    sums ``sum_f?_n_m`` [N^m] and the case's Miner damage ``damage_f?``.  Then what ran it:
+    ``worker_pid``, ``model_built`` (this case built the model), ``build_s``, ``wall_s``,
+    ``peak_rss_mb`` (of the process so far).
+    """
+    t_wall = time.perf_counter()
+    prep, built = prepared(settings)
+    spec, s = settings.spec, settings
+    fat = spec.fatigue or default_fatigue(len(spec.bearings))
+    total_s = s.lead_in_s + s.duration_s
+    t_w, u = ntm_wind(wind_m_s, total_s, s.wind_dt_s, seed, s.turbulence_class, s.hub_height_m)
+    n_total = int(round(total_s / s.dt_s)) + 1
+    k_lead = int(round(s.lead_in_s / s.dt_s))
+    disc, model, params = prep.disc, prep.model, prep.params
+    m = disc.m
+    nb2 = model.n_outputs
+    xd = params.initial_state(_initial_speed(spec, wind_m_s), float(u[0]), 0.0, 0.0)
+    xs = np.zeros(2 * disc.n)
+    counter = StreamingRainflow(nb2, prep.exponents)
+    peaks = np.zeros(nb2)
+    none = np.empty(0)
+    q0 = np.zeros((0, 2 * disc.n))
+    mx, mn, ab = np.full(m, -np.inf), np.full(m, np.inf), np.zeros(m)
+    speed_max, power_sum, shutdown, stats_n = 0.0, 0.0, False, 0
+    wind_kept = []
+    chunk = int(round(CHUNK_S / s.dt_s))
+    for a in range(0, n_total, chunk):
+        n = min(chunk, n_total - a)
+        t = (a + np.arange(n)) * s.dt_s
+        raw = np.interp(t, t_w, u)
+        out, xd = run_driveline(xd, raw, s.dt_s, params.p, params.tables, none, none)
+        om = np.ascontiguousarray(out[Y_OMEGA])
+        ph = np.ascontiguousarray(_phase(disc, out[Y_THETA]))
+        amp = np.ascontiguousarray(model.excitation_amplitude(om), dtype=float)
+        y = np.empty((n, m))
+        shaft_steps(disc.W, disc.grid_start_rad_s, disc.grid_step_rad_s, xs, om, ph, amp, y, q0, 1, 1, mx, mn, ab)
+        keep = slice(max(k_lead - a, 0), n)
+        yk = y[keep, :nb2]
+        if yk.shape[0]:
+            counter.feed(yk)
+            np.maximum(peaks, np.abs(yk).max(axis=0), out=peaks)
+            speed_max = max(speed_max, float(om[keep].max()))
+            power_sum += float(out[Y_POWER][keep].sum())
+            shutdown = shutdown or bool(np.any(out[Y_FLAGS][keep].astype(np.int64) & FLAG_SHUTDOWN))
+            stats_n += yk.shape[0]
+            wind_kept.append(raw[keep])
+    sums = counter.finish_sums()
+    dels = damage_equivalent_load(sums, prep.exponents, s.duration_s, fat.f_eq_hz)
+    wk = np.concatenate(wind_kept)
+    bearings = []
+    for b in range(nb2 // 2):
+        c = fat.curve(b)
+        curve = SNCurve(c.wohler_m, c.s_ref_n, c.n_ref_cycles)
+        bearings.append({"name": model.bearing_labels[2 * b].split(".")[0], "z_m": float(model.bearing_z_m[b]),
+                         "fx_peak_n": float(peaks[2 * b]), "fy_peak_n": float(peaks[2 * b + 1]),
+                         "del_fx_n": float(dels[2 * b]), "del_fy_n": float(dels[2 * b + 1]),
+                         "sum_fx_n_m": float(sums[2 * b]), "sum_fy_n_m": float(sums[2 * b + 1]),
+                         "damage_fx": float(miner_damage(sums[2 * b], curve)),
+                         "damage_fy": float(miner_damage(sums[2 * b + 1], curve))})
+    return {"wind_m_s": float(wind_m_s), "seed": int(seed), "mean_wind_m_s": float(wk.mean()),
+            "sigma_wind_m_s": float(wk.std()), "max_speed_rpm": speed_max * RAD_S_TO_RPM,
+            "mean_power_w": power_sum / max(stats_n, 1), "cut_out": shutdown, "bearings": bearings,
+            "worker_pid": os.getpid(), "model_built": built, "build_s": prep.build_s if built else 0.0,
+            "wall_s": time.perf_counter() - t_wall,
+            "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}

@@ -1,0 +1,100 @@
+"""``rotor-twin sweep``: IEC 61400-1 DLC 1.2-style load cases (NTM wind, seeds) on Dask."""
+import json
+import sys
+
+import numpy as np
+
+from ..config import ConfigError, load_model
+
+__all__ = ["register_sweep", "parse_wind_speeds", "cmd_sweep"]
+
+
+def parse_wind_speeds(text):
+    """``start:stop:step`` (inclusive, e.g. 4:24:2) or a comma list ``4,8,12`` [m/s]."""
+    try:
+        if ":" in text:
+            a, b, st = (float(x) for x in text.split(":"))
+            if not (0 < a <= b and st > 0):
+                raise ValueError
+            v = a + st * np.arange(int(np.floor((b - a) / st + 1e-9)) + 1)
+        else:
+            v = np.array([float(x) for x in text.split(",") if x.strip()])
+    except ValueError:
+        raise ConfigError(f"--wind-speeds: expected start:stop:step such as 4:24:2 or a list such as 4,8,12 "
+                          f"(m/s, > 0), got {text!r}") from None
+    if v.size == 0 or np.any(v <= 0) or np.any(v > 50) or np.any(np.diff(v) <= 0):
+        raise ConfigError(f"--wind-speeds: speeds must be increasing and in (0, 50] m/s, got {text!r}")
+    return [round(float(x), 9) for x in v]
+
+
+def cmd_sweep(args):
+    from ..progress import Progress
+    from .cases import SweepSettings
+    from .lifetime import lifetime
+    from .report import write_outputs
+    from .run import case_list, run_sweep
+    spec = load_model(args.model)
+    if spec.driveline is None:
+        raise ConfigError(f"{spec.source}: has no driveline section; a sweep needs one")
+    for name, lo, hi in (("seeds", 1, 10000), ("duration", 1.0, 36000.0), ("lead_in", 0.0, 3600.0),
+                         ("hub_height", 1.0, 500.0), ("years", 0.1, 100.0)):
+        v = getattr(args, name)
+        if not (lo <= v <= hi):
+            raise ConfigError(f"--{name.replace('_', '-')}: {v:g} is outside the allowed range [{lo:g}, {hi:g}]")
+    if not (0.0 < args.dt <= 0.01):
+        raise ConfigError(f"--dt: must lie in (0, 0.01] s, got {args.dt:g}")
+    if args.workers is not None and args.workers < 0:
+        raise ConfigError(f"--workers: must be >= 0 (0: serial, no Dask), got {args.workers}")
+    speeds = parse_wind_speeds(args.wind_speeds)
+    settings = SweepSettings(spec=spec, method=args.method, dof=args.dof, duration_s=args.duration,
+                             lead_in_s=args.lead_in, dt_s=args.dt, turbulence_class=args.turbulence_class,
+                             hub_height_m=args.hub_height)
+    cases = case_list(speeds, args.seeds, args.base_seed)
+    with Progress(len(cases), f"sweep {len(cases)} cases") as bar:
+        results, info = run_sweep(settings, cases, workers=args.workers, scheduler=args.scheduler,
+                                  progress=lambda done, result: bar.update(done))
+    life = lifetime(results, spec, args.duration, args.wind_class, args.years)
+    meta = {"model": str(args.model), "method": args.method, "dof": args.dof, "duration_s": args.duration,
+            "lead_in_s": args.lead_in, "dt_s": args.dt, "turbulence_class": args.turbulence_class,
+            "wind_class": args.wind_class, "hub_height_m": args.hub_height, "wind_speeds_m_s": speeds,
+            "seeds": args.seeds, "base_seed": args.base_seed, "title": spec.name}
+    doc = write_outputs(results, life, meta, info, args.out)
+    if args.json:
+        json.dump(doc, sys.stdout, indent=1)
+        sys.stdout.write("\n")
+        return
+    print(f"{len(cases)} cases on {info['engine']} in {info['wall_s']:.1f} s; wrote {args.out}/cases.parquet, "
+          f"cases.csv, sweep.json, del_vs_wind.png, peak_vs_wind.png")
+    print(f"lifetime ({args.years:g} years, wind class {args.wind_class}, V_ave {life['v_ave_m_s']:g} m/s, "
+          f"DEL at f_eq = {life['f_eq_hz']:g} Hz):")
+    for b in life["bearings"]:
+        print(f"  {b['name']:>10} z = {b['z_m']:5.2f} m: DEL fx {b['fx']['del_n']:10.1f} N, "
+              f"fy {b['fy']['del_n']:10.1f} N; damage fx {b['fx']['damage']:.3g}, fy {b['fy']['damage']:.3g}")
+
+
+def register_sweep(sub):
+    p = sub.add_parser("sweep", help="load-case sweep (IEC 61400-1 NTM wind x seeds) on Dask: DELs, peaks, "
+                                     "lifetime damage")
+    p.add_argument("model", help="model file (YAML) with driveline and fatigue sections")
+    p.add_argument("--wind-speeds", default="4:24:2", help="hub-height mean winds, start:stop:step or a list [m/s] "
+                                                          "(default 4:24:2)")
+    p.add_argument("--seeds", type=int, default=6, help="turbulence seeds per wind speed (default 6)")
+    p.add_argument("--base-seed", type=int, default=1, help="first seed (seeds are base, base+1, ...)")
+    p.add_argument("--duration", type=float, default=600.0, help="analysed time per case [s] (default 600)")
+    p.add_argument("--lead-in", type=float, default=60.0, help="simulated first and discarded [s] (default 60)")
+    p.add_argument("--dt", type=float, default=1e-3, help="time step [s] (default 0.001)")
+    p.add_argument("--turbulence-class", default="A", choices=("A+", "A", "B", "C"),
+                   help="IEC 61400-1 turbulence class (I_ref 0.18, 0.16, 0.14, 0.12; default A)")
+    p.add_argument("--wind-class", default="I", choices=("I", "II", "III"),
+                   help="IEC wind class for the Rayleigh distribution (V_ave 10, 8.5, 7.5 m/s; default I)")
+    p.add_argument("--hub-height", type=float, default=119.0, help="hub height [m] (default 119)")
+    p.add_argument("--years", type=float, default=20.0, help="design life for the lifetime DEL and damage (default 20)")
+    p.add_argument("--method", default="sde", choices=("lumped", "static", "sde", "cb"))
+    p.add_argument("--dof", type=int, default=20, help="DOF as the paper counts them (default 20)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--workers", type=int, default=None,
+                   help="worker processes of the local Dask cluster (default: the cores; 0: serial, no Dask)")
+    g.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler, e.g. tcp://host:8786")
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--json", action="store_true", help="sweep.json on stdout as well")
+    p.set_defaults(func=cmd_sweep)

@@ -1,0 +1,75 @@
+"""Run a sweep of load cases: serially, or as one task per case on ``dask.distributed``.
+
+By default a :class:`distributed.LocalCluster` of worker processes (one thread each) is started
+and closed again; ``scheduler`` connects to an existing cluster instead (``tcp://host:8786``),
+whose workers need rotor_twin installed.  Each case is one task; results come back in case order
+whatever order they finish in, so a sweep gives the same table serially, on one worker or on many.
+A task whose worker dies (killed, out of memory) is re-run elsewhere by the scheduler.
+"""
+import time
+
+from .cases import SweepSettings, run_case
+
+__all__ = ["case_list", "run_sweep"]
+
+
+def case_list(wind_speeds_m_s, n_seeds, base_seed=1):
+    """[(wind_m_s, seed)], wind-major: seed = base_seed + j, j = 0 .. n_seeds - 1."""
+    return [(float(v), int(base_seed + j)) for v in wind_speeds_m_s for j in range(int(n_seeds))]
+
+
+def _serial(settings, cases, progress):
+    out = []
+    for i, (v, seed) in enumerate(cases):
+        out.append(run_case(settings, v, seed))
+        progress(i + 1, out[-1])
+    return out
+
+
+def run_sweep(settings: SweepSettings, cases, workers=None, scheduler=None, progress=None):
+    """Run ``cases`` [(wind_m_s, seed)]; returns (results in case order, info dict).
+
+    Parameters
+    ----------
+    workers : int, optional
+        0: serially in this process (no Dask); N >= 1: a LocalCluster of N worker processes
+        (default: the machine's cores).
+    scheduler : str, optional
+        Address of an existing Dask scheduler (then ``workers`` is ignored).
+    progress : callable(done, result), optional
+        Called as each case finishes, with the number done and that case's result.
+    """
+    progress = progress or (lambda done, result: None)
+    t0 = time.perf_counter()
+    if scheduler is None and workers == 0:
+        res = _serial(settings, cases, progress)
+        return res, {"engine": "serial", "workers": 0, "wall_s": time.perf_counter() - t0}
+    from distributed import Client, LocalCluster, as_completed
+    cluster = None
+    if scheduler is None:
+        import os
+        n = workers or os.cpu_count() or 1
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                               silence_logs=40)
+        client = Client(cluster)
+        engine = f"LocalCluster({n} processes)"
+    else:
+        client = Client(scheduler)
+        engine = f"scheduler {scheduler}"
+    try:
+        spec_future = client.scatter(settings, broadcast=True)
+        futures = [client.submit(run_case, spec_future, v, seed, key=f"case-{i}-{v:g}-{seed}", pure=False)
+                   for i, (v, seed) in enumerate(cases)]
+        index = {f.key: i for i, f in enumerate(futures)}
+        results = [None] * len(futures)
+        done = 0
+        for fut in as_completed(futures):
+            results[index[fut.key]] = fut.result()
+            done += 1
+            progress(done, results[index[fut.key]])
+        n_workers = len(client.scheduler_info()["workers"])
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return results, {"engine": engine, "workers": n_workers, "wall_s": time.perf_counter() - t0}
