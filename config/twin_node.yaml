@@ -38,3 +38,13 @@ twin_node:
       enabled: true                                   # forecast exceedances from the steady-state response and speed trend
       horizon_s: 30.0                                 # look-ahead of the forecast [s]
       trend_window_s: 2.0                             # speed-trend fit window [s]
+    fatigue:
+      enabled: true                                   # count rainflow cycles of every bearing force online and publish bearing_damage
+      topic: bearing_damage                           # Float64MultiArray 5 x channels: DEL window, DEL run [N], damage [-], damage rate [1/h], remaining life [h]
+      publish_rate_hz: 1.0                            # bearing_damage publish rate [Hz]
+      window_s: 600.0                                 # moving window of the DEL and the damage rate [s]
+      window_blocks: 10                               # the window is counted in this many consecutive blocks
+      warn_remaining_life_h: 43830.0                  # WARN below this remaining life at the current damage rate [h] (5 years)
+      error_remaining_life_h: 8766.0                  # ERROR below this remaining life [h] (1 year)
+      state_file: ""                                  # accumulated damage persists here (JSON, atomic writes; empty: not persisted)
+      save_period_s: 10.0                             # write the state file at least this often [s]

@@ -65,7 +65,13 @@ def test_damage_persists_across_a_restart(tmp_path):
 @pytest.mark.parametrize("content", ["{not json", json.dumps({"format": "something else"}),
                                      json.dumps({"format": "rotor_twin.fatigue_state", "version": 1,
                                                  "channels": ["x"], "wohler_m": [4.0], "operating_s": 1.0,
-                                                 "counter": {}})])
+                                                 "counter": {}}),
+                                     json.dumps({"format": "rotor_twin.fatigue_state", "version": 1,
+                                                 "channels": [f"bearing_{b}.{a}" for b in (1, 2) for a in ("fx", "fy")],
+                                                 "wohler_m": [4.0, 4.0, 3.0, 3.0], "operating_s": 1.0,
+                                                 "counter": {"stack": [[1.0]] * 4, "cand": [0.0] * 4,
+                                                             "cand_open": [0] * 4, "direction": [0] * 4,
+                                                             "started": [1] * 4, "sums": [1.0, "x", 1.0, 1.0]}})])
 def test_a_corrupt_state_file_is_reported_kept_and_not_silently_reset(tmp_path, content):
     path = tmp_path / "fatigue.json"
     path.write_text(content)

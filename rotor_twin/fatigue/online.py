@@ -101,9 +101,9 @@ class FatigueMonitor:
         self.capacity = np.repeat([c.n_ref_cycles * c.s_ref_n ** c.wohler_m
                                    for c in (fatigue_spec.curve(b) for b in range(nb))], 2)
         c = len(self.channels)
-        self.life = StreamingRainflow(c, self.m)
-        self.run = StreamingRainflow(c, self.m)
-        self.block = StreamingRainflow(c, self.m)
+        # one counter of 3 c channels (life, run, block side by side): one kernel call per tick
+        self.rf = StreamingRainflow(3 * c, np.tile(self.m, 3))
+        self.life, self.run, self.block = slice(0, c), slice(c, 2 * c), slice(2 * c, 3 * c)
         self.block_s = settings.window_s / settings.blocks
         self.done_blocks = deque(maxlen=settings.blocks - 1)      # + the current block = the window
         self.t0_s = None
@@ -116,8 +116,12 @@ class FatigueMonitor:
             self.store = FatigueStateFile(settings.state_file, self.channels, self.m)
             doc = self.store.load()
             if doc is not None:
-                self.life.load_state(doc["counter"])
-                self.operating0_s = float(doc["operating_s"])
+                try:
+                    self.rf.load_state(doc["counter"], self.life)
+                    self.operating0_s = float(doc["operating_s"])
+                except (ValueError, TypeError, KeyError) as exc:
+                    self.rf.reset()
+                    self.store.reject(exc)
 
     # -- per tick ------------------------------------------------------------------------------
     def update(self, t_s, step_forces_n):
@@ -134,12 +138,10 @@ class FatigueMonitor:
             self.last_save_s += shift
         self.t_s = t_s
         if step_forces_n is not None and len(step_forces_n):
-            self.life.feed(step_forces_n)
-            self.run.feed(step_forces_n)
-            self.block.feed(step_forces_n)
+            self.rf.feed(np.tile(step_forces_n, 3))
         if self.t_s - self.block_t0_s >= self.block_s - 1e-9:
-            self.done_blocks.append((self.block.finish_sums(), self.t_s - self.block_t0_s))
-            self.block.reset()
+            self.done_blocks.append((self.rf.finish_sums(self.block), self.t_s - self.block_t0_s))
+            self.rf.reset(self.block)
             self.block_t0_s = self.t_s
         if self.store is not None and self.t_s - self.last_save_s >= self.settings.save_period_s:
             self.save()
@@ -149,8 +151,8 @@ class FatigueMonitor:
         if self.store is None or self.t_s is None:
             return False
         self.last_save_s = self.t_s
-        damage = (self.life.finish_sums() / self.capacity).tolist()
-        return self.store.save(self.life.state(), self.operating_s, {"damage": damage})
+        damage = (self.rf.finish_sums(self.life) / self.capacity).tolist()
+        return self.store.save(self.rf.state(self.life), self.operating_s, {"damage": damage})
 
     @property
     def operating_s(self):
@@ -162,14 +164,14 @@ class FatigueMonitor:
         """The current figures (no NaN: zero before any data, inf remaining life at zero rate)."""
         f_eq = self.spec.f_eq_hz
         run_s = 0.0 if self.t0_s is None else self.t_s - self.t0_s
-        del_run = damage_equivalent_load(self.run.finish_sums(), self.m, run_s, f_eq)
-        win = self.block.finish_sums()
+        del_run = damage_equivalent_load(self.rf.finish_sums(self.run), self.m, run_s, f_eq)
+        win = self.rf.finish_sums(self.block)
         covered = 0.0 if self.t0_s is None else self.t_s - self.block_t0_s
         for sums, dur in self.done_blocks:
             win = win + sums
             covered += dur
         del_win = damage_equivalent_load(win, self.m, covered, f_eq)
-        damage = self.life.finish_sums() / self.capacity
+        damage = self.rf.finish_sums(self.life) / self.capacity
         with np.errstate(divide="ignore", invalid="ignore"):
             rate = np.where(covered > 0, win / self.capacity / (covered / 3600.0), 0.0)
             remaining = np.where(rate > 0, np.maximum(1.0 - damage, 0.0) / rate, np.inf)

@@ -225,18 +225,22 @@ class StreamingRainflow:
         self.keep = bool(keep_cycles)
         self.reset()
 
-    def reset(self):
-        """Forget everything: no samples seen."""
+    def reset(self, channels=None):
+        """Forget everything (or, with ``channels``, a slice or index array, only those channels)."""
         c = self.c
-        self.stack = np.zeros((c, 64))
-        self.top = np.zeros(c, dtype=np.int64)
-        self.cand = np.zeros(c)
-        self.cand_open = np.zeros(c, dtype=np.int64)
-        self.direction = np.zeros(c, dtype=np.int64)
-        self.started = np.zeros(c, dtype=np.int64)
-        self.sums = np.zeros(c)
-        self._cycles = []
-        self._none = np.zeros((0, 4))
+        if channels is None:
+            self.stack = np.zeros((c, 64))
+            self.top = np.zeros(c, dtype=np.int64)
+            self.cand = np.zeros(c)
+            self.cand_open = np.zeros(c, dtype=np.int64)
+            self.direction = np.zeros(c, dtype=np.int64)
+            self.started = np.zeros(c, dtype=np.int64)
+            self.sums = np.zeros(c)
+            self._cycles = []
+            self._none = np.zeros((0, 4))
+            return
+        for a in (self.top, self.cand, self.cand_open, self.direction, self.started, self.sums):
+            a[channels] = 0
 
     def feed(self, y):
         """Feed samples ``y`` of shape (k, n_channels) (or (k,) for one channel); non-finite samples are skipped."""
@@ -256,14 +260,15 @@ class StreamingRainflow:
             if self.keep and n:
                 self._cycles.append(out[:n].copy())
 
-    def finish_sums(self):
+    def finish_sums(self, channels=None):
         """sum n S^m per channel if the series ended now: counted cycles plus the last point and the
-        residue as half cycles, shape (n_channels,).  The state is not changed."""
-        out = self.sums.copy()
-        for c in range(self.c):
+        residue as half cycles, shape (n_channels,) (or of ``channels``, a slice).  The state is not changed."""
+        idx = range(self.c)[channels] if channels is not None else range(self.c)
+        out = self.sums[list(idx)].copy()
+        for j, c in enumerate(idx):
             extra, _ = _finish(self.stack[c], int(self.top[c]), self.cand[c], int(self.cand_open[c]), self.m[c],
                                False, self._none, c)
-            out[c] += extra
+            out[j] += extra
         return out
 
     def cycles(self, channel=0, finish=True) -> Cycles:
@@ -280,27 +285,37 @@ class StreamingRainflow:
         return Cycles(rows[:, 1].copy(), rows[:, 2].copy(), rows[:, 3].copy())
 
     # -- persistence -------------------------------------------------------------------------
-    def state(self):
-        """The counter's state as plain lists (for a JSON state file)."""
-        return {"stack": [self.stack[c, :self.top[c]].tolist() for c in range(self.c)],
-                "cand": self.cand.tolist(), "cand_open": self.cand_open.tolist(),
-                "direction": self.direction.tolist(), "started": self.started.tolist(), "sums": self.sums.tolist()}
+    def state(self, channels=None):
+        """The counter's state (of ``channels``, a slice) as plain lists, for a JSON state file."""
+        idx = list(range(self.c)[channels] if channels is not None else range(self.c))
+        return {"stack": [self.stack[c, :self.top[c]].tolist() for c in idx],
+                "cand": self.cand[idx].tolist(), "cand_open": self.cand_open[idx].tolist(),
+                "direction": self.direction[idx].tolist(), "started": self.started[idx].tolist(),
+                "sums": self.sums[idx].tolist()}
 
-    def load_state(self, st):
-        """Restore :meth:`state` output; raises ValueError (naming the field) when it does not fit."""
-        c = self.c
+    def load_state(self, st, channels=None):
+        """Restore :meth:`state` output (into ``channels``, a slice); raises ValueError (naming the
+        field) when it does not fit."""
+        idx = list(range(self.c)[channels] if channels is not None else range(self.c))
+        c = len(idx)
         for key in ("stack", "cand", "cand_open", "direction", "started", "sums"):
             if key not in st or len(st[key]) != c:
                 raise ValueError(f"rainflow state: field {key!r} missing or not {c} channels long")
-        tops = [len(s) for s in st["stack"]]
-        self.stack = np.zeros((c, max(64, 2 * max(tops))))
-        for i, s in enumerate(st["stack"]):
-            self.stack[i, :len(s)] = np.asarray(s, dtype=float)
-        self.top = np.asarray(tops, dtype=np.int64)
-        self.cand = np.asarray(st["cand"], dtype=float)
-        self.cand_open = np.asarray(st["cand_open"], dtype=np.int64)
-        self.direction = np.asarray(st["direction"], dtype=np.int64)
-        self.started = np.asarray(st["started"], dtype=np.int64)
-        self.sums = np.asarray(st["sums"], dtype=float)
-        if not (np.all(np.isfinite(self.stack)) and np.all(np.isfinite(self.sums)) and np.all(self.sums >= 0)):
+        stacks = [np.asarray(v, dtype=float).reshape(-1) for v in st["stack"]]
+        vals = {k: np.asarray(st[k], dtype=float) for k in ("cand", "cand_open", "direction", "started", "sums")}
+        if not (all(np.all(np.isfinite(v)) for v in stacks) and all(np.all(np.isfinite(v)) for v in vals.values())
+                and np.all(vals["sums"] >= 0)):
             raise ValueError("rainflow state: non-finite or negative values")
+        need = max([len(v) for v in stacks] + [int(self.top.max()) if self.c else 0])
+        if need > self.stack.shape[1]:
+            grown = np.zeros((self.c, 2 * need))
+            grown[:, :self.stack.shape[1]] = self.stack
+            self.stack = grown
+        for j, ch in enumerate(idx):
+            self.stack[ch, :len(stacks[j])] = stacks[j]
+            self.top[ch] = len(stacks[j])
+        self.cand[idx] = vals["cand"]
+        self.cand_open[idx] = vals["cand_open"].astype(np.int64)
+        self.direction[idx] = vals["direction"].astype(np.int64)
+        self.started[idx] = vals["started"].astype(np.int64)
+        self.sums[idx] = vals["sums"]

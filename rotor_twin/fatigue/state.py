@@ -60,13 +60,17 @@ class FatigueStateFile:
             self.load_message = f"accumulated damage restored from {self.path} ({doc['operating_s']:.6g} s operated)"
             return doc
         except (OSError, ValueError, TypeError, KeyError) as exc:
-            reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-            self.moved_to = self._move_aside()
-            kept = f"kept as {self.moved_to}" if self.moved_to else "could not be moved aside"
-            self.load_level = ERROR
-            self.load_message = (f"state file {self.path} is unusable ({reason}); {kept}; accumulated damage "
-                            "restarted from 0")
+            self.reject(exc)
             return None
+
+    def reject(self, exc):
+        """The loaded file cannot be used (``exc`` says why): move it aside and report ERROR."""
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        self.moved_to = self._move_aside()
+        kept = f"kept as {self.moved_to}" if self.moved_to else "could not be moved aside"
+        self.load_level = ERROR
+        self.load_message = (f"state file {self.path} is unusable ({reason}); {kept}; accumulated damage "
+                             "restarted from 0")
 
     def _check(self, doc):
         if not isinstance(doc, dict) or doc.get("format") != FORMAT:

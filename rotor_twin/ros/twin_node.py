@@ -71,6 +71,12 @@ class TwinNode(Node):
         self.cmd = {"torque": None, "pitch": None}
         self.cmd_t = {"torque": -np.inf, "pitch": -np.inf}
         self._make_publishers(s)
+        self.fatigue = self.damage_m = None
+        if s.fatigue_enabled:                         # online rainflow of every step (rotor_twin.fatigue)
+            from ..twin.fatigue_hook import TwinFatigue
+            self.fatigue = TwinFatigue(spec, s, self.names, s.dt_s)
+            self.core.record_steps = True
+            self.pub_damage = self.create_publisher(Float64MultiArray, s.fatigue_topic, OUTPUT_QOS)
         self.sub_topics = {}
         if s.mode == "follow":
             sub = self.create_subscription(Float64, s.shaft_speed_topic, self._on_speed, INPUT_QOS)
@@ -187,6 +193,8 @@ class TwinNode(Node):
             self._acknowledge()
             return
         peaks = self.health.after_tick(out)
+        if self.fatigue is not None:
+            self._publish_damage(self.fatigue.after_tick(out), out.t_s)
         if out.t_s >= self.next_publish_s - 1e-9 or not self.sim_time:
             self.next_publish_s = out.t_s + self.period
             self.ticks += 1
@@ -220,9 +228,18 @@ class TwinNode(Node):
             self.first_output_logged = True
             self.get_logger().info(f"first output published (sim time {out.t_s:.3f} s)")
 
+    def _publish_damage(self, report, t_s):
+        if report is None:
+            return
+        from .fatigue_msg import damage_msg
+        self.damage_m = damage_msg(report, self.fatigue.channels, self.damage_m)
+        self.pub_damage.publish(self.damage_m)
+        self._record(self.pub_damage.topic_name, self.damage_m, self.t0_ns + int(round(t_s * 1e9)))
+
     def _publish_diagnostics(self):
         t_ns = self.get_clock().now().nanoseconds
-        arr = diagnostic_array(t_ns, self.health.statuses(self._now_s()))
+        statuses = self.health.statuses(self._now_s()) + (self.fatigue.statuses() if self.fatigue else [])
+        arr = diagnostic_array(t_ns, statuses)
         self.pub_diag.publish(arr)
         self._record("/diagnostics", arr, t_ns)
 
@@ -242,12 +259,16 @@ class TwinNode(Node):
         try:
             new = validate(changes, base=self.settings)
             self.health.update_settings(new)
+            if self.fatigue is not None:
+                self.fatigue.update_settings(new)
         except ConfigError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         self.settings = new
         return SetParametersResult(successful=True)
 
     def close(self):
+        if getattr(self, "fatigue", None) is not None:
+            self.fatigue.close()
         if self.recorder is not None:
             self.recorder.close()
             self.recorder = None

@@ -43,6 +43,9 @@ class TickOutput:
         Model coordinates and their rates.
     plant : dict or None
         Plant mode: pitch_rad, gen_torque_n_m, power_w, wind_filtered_m_s.
+    step_forces_n : ndarray, shape (steps, m), or None
+        With ``record_steps``: the bearing forces of every step of the tick (the states before
+        each step; the next tick starts with ``forces_n``).  A view, valid until the next tick.
     """
 
     t_s: float
@@ -54,6 +57,7 @@ class TickOutput:
     q: np.ndarray
     qdot: np.ndarray
     plant: dict | None = None
+    step_forces_n: np.ndarray | None = None
 
 
 class TwinCore:
@@ -101,6 +105,8 @@ class TwinCore:
             run_driveline(self.params.initial_state(0.0, 0.0, 0.0, 0.0), np.zeros(2), self.dt_s, self.params.p,
                           self.params.tables, self._none, self._none)            # compile
         self.resets = 0
+        self.record_steps = False           # keep every step's forces (fatigue counting)
+        self._ysteps = np.empty((self.max_steps, self.m))
         self.reset(0.0, initial_speed_rad_s)
 
     # -- state -----------------------------------------------------------------------------
@@ -165,14 +171,16 @@ class TwinCore:
             amp[:] = self.model.excitation_amplitude(om)
             ymax = np.full(self.m, -np.inf)
             ymin = np.full(self.m, np.inf)
+            ys = self._ysteps[:n] if self.record_steps else self._y0
             shaft_steps(self.disc.W, self.disc.grid_start_rad_s, self.disc.grid_step_rad_s, self.x, om, ph, amp,
-                        self._y0, self._q0, 1, 1, ymax, ymin, peak)
+                        ys, self._q0, 1, 1, ymax, ymin, peak)
             self.k += n
         forces = self.outputs()
         np.maximum(peak, np.abs(forces), out=peak)
         return TickOutput(t_s=self.t_s, steps=n, omega_rad_s=self.omega_rad_s, theta_rad=self.theta_rad,
                           forces_n=forces, peak_abs_n=peak, q=self.x[:self.n].copy(), qdot=self.x[self.n:].copy(),
-                          plant=self.plant_out)
+                          plant=self.plant_out,
+                          step_forces_n=self._ysteps[:max(n, 0)] if self.record_steps else None)
 
     def _run_plant(self, n, wind, torque, pitch, phase_out):
         c = self._cmd

@@ -79,6 +79,20 @@ PARAMS = (
     ParamDef("record_flush_period_s", "double", 0.5, "recording: flush to disk at least this often [s]", 0.01, 60.0),
     ParamDef("cache_dir", "string", "", "cache of built models keyed by model-file content (empty: ~/.cache/"
              "rotor_twin/models; 'off': no cache)"),
+    ParamDef("fatigue.enabled", "bool", True, "count rainflow cycles of every bearing force online and publish "
+             "bearing_damage"),
+    ParamDef("fatigue.topic", "string", "bearing_damage", "Float64MultiArray 5 x channels: DEL over the window, DEL "
+             "over the run [N], damage [-], damage rate [1/h], remaining life [h]"),
+    ParamDef("fatigue.publish_rate_hz", "double", 1.0, "bearing_damage publish rate [Hz]", 0.01, 100.0),
+    ParamDef("fatigue.window_s", "double", 600.0, "moving window of the DEL and the damage rate [s]", 1.0, 86400.0),
+    ParamDef("fatigue.window_blocks", "int", 10, "the window is counted in this many consecutive blocks", 1, 1000),
+    ParamDef("fatigue.warn_remaining_life_h", "double", 43830.0, "WARN when the remaining life at the current "
+             "damage rate falls below this [h] (5 years)", 0.0, 1e9, read_only=False),
+    ParamDef("fatigue.error_remaining_life_h", "double", 8766.0, "ERROR below this remaining life [h] (1 year)",
+             0.0, 1e9, read_only=False),
+    ParamDef("fatigue.state_file", "string", "", "accumulated damage persists here (JSON, written atomically; "
+             "empty: not persisted)"),
+    ParamDef("fatigue.save_period_s", "double", 10.0, "write the state file at least this often [s]", 0.1, 86400.0),
 )
 _BY_NAME = {p.name: p for p in PARAMS}
 
@@ -120,6 +134,15 @@ class TwinSettings:
     record_file: str
     record_flush_period_s: float
     cache_dir: str
+    fatigue_enabled: bool = True
+    fatigue_topic: str = "bearing_damage"
+    fatigue_publish_rate_hz: float = 1.0
+    fatigue_window_s: float = 600.0
+    fatigue_window_blocks: int = 10
+    fatigue_warn_remaining_life_h: float = 43830.0
+    fatigue_error_remaining_life_h: float = 8766.0
+    fatigue_state_file: str = ""
+    fatigue_save_period_s: float = 10.0
 
     @property
     def steps_per_tick(self):
@@ -167,6 +190,9 @@ def validate(values=None, base: TwinSettings = None) -> TwinSettings:
     for w, e in zip(s.alarm_warn_force_n, s.alarm_error_force_n):
         if e < w:
             raise ConfigError(f"parameter alarm.error_force_n: {e:g} N is below alarm.warn_force_n {w:g} N")
+    if s.fatigue_error_remaining_life_h > s.fatigue_warn_remaining_life_h:
+        raise ConfigError(f"parameter fatigue.error_remaining_life_h: {s.fatigue_error_remaining_life_h:g} h is above "
+                          f"fatigue.warn_remaining_life_h {s.fatigue_warn_remaining_life_h:g} h")
     if s.dt_s * s.publish_rate_hz > 1.0 + 1e-9:
         raise ConfigError(f"parameter dt_s: {s.dt_s:g} s is longer than one tick at publish_rate_hz "
                           f"{s.publish_rate_hz:g} Hz; allowed dt_s <= {1.0 / s.publish_rate_hz:g} s")

@@ -1,0 +1,67 @@
+"""Per-tick cost of the twin's online fatigue counting: ``python -m rotor_twin.fatigue.bench``.
+
+Runs the live twin's core (SDE 20 modes, dt 0.5 ms, 100 Hz ticks = 20 steps, follow mode at
+8.6 rpm) and, in the same loop, the fatigue monitor on every tick's per-step forces.  Prints per
+tick: the core's integration, the monitor's update, the limit (one bare rainflow kernel pass over
+the same 20 x 8 samples: the work that cannot be avoided), the monitor's report (done at the
+publish rate, 1 Hz by default) and the ratios, all measured in one run.
+"""
+import json
+import sys
+import time
+
+__all__ = ["main"]
+
+
+def main(argv=None):
+    from ..config import load_model
+    from ..reduction import build_reduced
+    from ..resources import config_path
+    from ..twin.core import TwinCore
+    from ..units import RPM_TO_RAD_S
+    from .online import FatigueMonitor, FatigueSettings
+    from .rainflow import StreamingRainflow
+    ticks = int(argv[0]) if argv else 20000
+    spec = load_model(config_path("turbine_10mw.yaml"))
+    model = build_reduced(spec, "sde", 20)
+    core = TwinCore(model, 5e-4, 25.7 * RPM_TO_RAD_S)
+    core.record_steps = True
+    names = tuple(model.bearing_labels[2 * b].split(".")[0] for b in range(len(model.bearing_z_m)))
+    mon = FatigueMonitor(names, spec.fatigue, FatigueSettings(window_s=60.0, blocks=10), 5e-4)
+    bare = StreamingRainflow(2 * len(names), 4.0)
+    w = 8.6 * RPM_TO_RAD_S
+    t_core = t_mon = t_bare = 0.0
+    for k in range(1, ticks + 1):
+        a = time.perf_counter()
+        out = core.advance(k * 0.01, omega_rad_s=w)
+        b = time.perf_counter()
+        mon.update(out.t_s, out.step_forces_n)
+        c = time.perf_counter()
+        bare.feed(out.step_forces_n)
+        d = time.perf_counter()
+        t_core += b - a
+        t_mon += c - b
+        t_bare += d - c
+    reps = 200
+    a = time.perf_counter()
+    for _ in range(reps):
+        mon.report()
+    t_rep = (time.perf_counter() - a) / reps
+    res = {"ticks": ticks, "steps_per_tick": out.steps, "channels": 2 * len(names),
+           "core_advance_us": 1e6 * t_core / ticks, "fatigue_update_us": 1e6 * t_mon / ticks,
+           "bare_kernel_pass_us": 1e6 * t_bare / ticks, "report_us": 1e6 * t_rep,
+           "update_over_core": t_mon / t_core, "update_over_bare": t_mon / t_bare,
+           "stack_depth_max": int(mon.rf.top[mon.life].max())}
+    if "--json" in (argv or []):
+        json.dump(res, sys.stdout, indent=1)
+        print()
+        return
+    print(f"{ticks} ticks of {out.steps} steps, {res['channels']} channels:")
+    print(f"  core advance      {res['core_advance_us']:8.1f} us/tick")
+    print(f"  fatigue update    {res['fatigue_update_us']:8.1f} us/tick  ({100 * res['update_over_core']:.1f} % of the "
+          f"core; {res['update_over_bare']:.2f} x one bare kernel pass, {res['bare_kernel_pass_us']:.1f} us)")
+    print(f"  report (1 Hz)     {res['report_us']:8.1f} us each (residue depth {res['stack_depth_max']})")
+
+
+if __name__ == "__main__":
+    main([a for a in sys.argv[1:] if a != "--json"] + (["--json"] if "--json" in sys.argv else []))
