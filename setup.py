@@ -27,6 +27,9 @@ ROS_WHEELS = [
     "ros-diagnostic-msgs",
 ]
 
+# load-case sweeps (rotor-twin sweep): tasks on dask.distributed, results as Parquet
+SWEEP = ["dask[distributed]>=2024.1", "pyarrow>=14"]
+
 setup(
     name=PACKAGE,
     version="0.1.0",
@@ -45,7 +48,9 @@ setup(
     extras_require={
         "ros": ROS_WHEELS,
         # the tests also build the package with colcon (test_packaging.py), so they need it too
-        "test": ["pytest>=7", "ruff>=0.4", "colcon-core", "colcon-ros", "ros-ament-package"],
+        # rainflow: an independent ASTM E1049 count the tests check ours against
+        "test": ["pytest>=7", "ruff>=0.4", "colcon-core", "colcon-ros", "ros-ament-package", "rainflow>=3.2", *SWEEP],
+        "sweep": SWEEP,
         "colcon": ["colcon-core", "colcon-ros", "ros-ament-package"],
     },
     zip_safe=True,

@@ -136,6 +136,20 @@ def test_cli_writes_table_json_and_plots(tmp_path, capsys):
     assert (out / "del_vs_wind.png").stat().st_size > 10_000 and (out / "peak_vs_wind.png").stat().st_size > 10_000
 
 
+def test_cli_on_an_existing_dask_cluster_gives_the_same_cases(spec, tmp_path, capsys):
+    """--scheduler ADDRESS: a cluster started elsewhere (here: in this test) runs the tasks."""
+    from distributed import LocalCluster
+    argv = ["sweep", str(config_path("turbine_10mw.yaml")), "--wind-speeds", "10", "--seeds", "2", "--duration", "3",
+            "--lead-in", "1", "--json"]
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        assert main([*argv, "--scheduler", cluster.scheduler_address, "--out", str(tmp_path / "a")]) == 0
+        remote = json.loads(capsys.readouterr().out)
+    assert main([*argv, "--workers", "0", "--out", str(tmp_path / "b")]) == 0
+    local = json.loads(capsys.readouterr().out)
+    assert remote["engine"].startswith("scheduler tcp://") and remote["cases"] == local["cases"]
+    assert remote["lifetime"] == local["lifetime"]
+
+
 @pytest.mark.parametrize("args, key", [(["--wind-speeds", "4:2:1"], "--wind-speeds"), (["--seeds", "0"], "--seeds"),
                                        (["--workers", "-1"], "--workers"), (["--duration", "0"], "--duration")])
 def test_cli_rejects_bad_input_with_one_line(tmp_path, capsys, args, key):

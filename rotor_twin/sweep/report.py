@@ -24,8 +24,12 @@ def case_rows(results):
 
 def write_tables(results, out_dir):
     """``cases.parquet`` (pyarrow) and ``cases.csv`` (floats written with repr: exact)."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError:
+        from ..config import ConfigError
+        raise ConfigError("rotor-twin sweep writes Parquet with pyarrow: pip install 'rotor_twin[sweep]'") from None
     rows = case_rows(results)
     out = Path(out_dir)
     pq.write_table(pa.Table.from_pylist(rows), out / "cases.parquet")

@@ -44,7 +44,12 @@ def run_sweep(settings: SweepSettings, cases, workers=None, scheduler=None, prog
     if scheduler is None and workers == 0:
         res = _serial(settings, cases, progress)
         return res, {"engine": "serial", "workers": 0, "wall_s": time.perf_counter() - t0}
-    from distributed import Client, LocalCluster, as_completed
+    try:
+        from distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        from ..config import ConfigError
+        raise ConfigError("rotor-twin sweep needs dask.distributed: pip install 'rotor_twin[sweep]' "
+                          "(or --workers 0 to run the cases serially)") from None
     cluster = None
     if scheduler is None:
         import os
