@@ -2,7 +2,9 @@
 
 - The paper scenario replayed in lock-step: the twin's DEL over the run at bearing 2 equals
   ``simulate --json``'s ``del_fx_n`` / ``del_fy_n`` of the same run within 0.5 % (the same
-  model, step and wind; the twin counts every integration step online).
+  model, step and wind; the twin counts every integration step online).  That run is the one of
+  ``test_twin_node.py::test_lockstep_replay_matches_simulate``, which calls
+  ``fatigue_util.check_online_fatigue`` (one lock-step run serves both checks).
 - Accumulated damage survives a restart through the state file; a corrupt file is reported on
   /diagnostics (ERROR, kept aside), never silently reset.
 """
@@ -14,13 +16,9 @@ import pytest
 from ros_util import Peer, fresh_domain_id, wait_until
 from twin_util import TwinProbe, start_entry, stop
 
-from rotor_twin.cli_fatigue import add_run_dels
 from rotor_twin.config import load_model
-from rotor_twin.fatigue.online import QUANTITIES, FatigueMonitor, FatigueSettings
-from rotor_twin.replay import BagReader
-from rotor_twin.resources import config_path, example_path
-from rotor_twin.sim.io import load_wind_source
-from rotor_twin.sim.transient import simulate
+from rotor_twin.fatigue.online import FatigueMonitor, FatigueSettings
+from rotor_twin.resources import config_path
 
 OK, WARN, ERROR = 0, 1, 2
 NAMES = ("bearing_1", "bearing_2", "bearing_3", "bearing_4")
@@ -35,45 +33,6 @@ def start_twin(domain_id, tmp_path, **params):
     base = {"dof": 20, "diagnostics_rate_hz": 10.0}
     base.update(params)
     return start_entry("twin_node", domain_id, base, log_path=tmp_path / "twin.log")
-
-
-def test_online_del_of_the_paper_scenario_equals_simulate(domain_id, tmp_path):
-    rec, state = tmp_path / "twin.mcap", tmp_path / "fatigue.json"
-    twin = start_twin(domain_id, tmp_path, use_sim_time=True, mode="plant", dt_s=1e-3, record_file=str(rec),
-                      **{"fatigue.state_file": str(state), "fatigue.publish_rate_hz": 1.0})
-    # a cold start compiles the kernels (tens of seconds on a busy machine): replay only once the twin is up
-    wait_until(lambda: "ready in" in (tmp_path / "twin.log").read_text() or twin.poll() is not None, 180.0,
-               "twin_node ready")
-    replay = start_entry("replay_node", domain_id, {"rate": 0.0, "topics": ["/wind_speed"]},
-                         log_path=tmp_path / "replay.log")
-    try:
-        assert replay.wait(240) == 0, (tmp_path / "replay.log").read_text()
-    finally:
-        stop(replay)
-        assert stop(twin) == 0, (tmp_path / "twin.log").read_text()
-    spec = load_model(config_path("turbine_10mw.yaml"))
-    wind, t_end = load_wind_source(example_path("paper_wind.mcap"))
-    ref = simulate(spec, "sde", 20, wind, t_end_s=t_end, dt_s=1e-3, elastic=False)
-    rows = add_run_dels(ref.bearing_peaks(), spec, ref.forces_n, ref.timing["sim_s"])
-    bag = BagReader(rec)
-    msgs = list(bag.messages(["/bearing_damage"]))
-    assert len(msgs) >= 95
-    last = msgs[-1]
-    dims = last.message.layout.dim
-    assert dims[0].label.split(",") == list(QUANTITIES) and dims[1].label.split(",")[2:4] == [
-        "bearing_2.fx", "bearing_2.fy"]
-    values = np.array(last.message.data).reshape(dims[0].size, dims[1].size)
-    assert abs(last.log_time_ns * 1e-9 - t_end) < 1e-6
-    assert np.all(np.isfinite(values[:4]))
-    del_run = values[QUANTITIES.index("del_run_n")]
-    np.testing.assert_allclose(del_run[2:4], [rows[1]["del_fx_n"], rows[1]["del_fy_n"]], rtol=0.005)
-    np.testing.assert_allclose(values[QUANTITIES.index("damage")][2:4], [rows[1]["damage_fx"], rows[1]["damage_fy"]],
-                               rtol=0.02)
-    names = {s.name for m in bag.messages(["/diagnostics"]) for s in m.message.status}
-    assert {"rotor_twin: fatigue bearing_2", "rotor_twin: fatigue state"} <= names
-    saved = json.loads(state.read_text())                     # saved on shutdown, after the last report
-    assert saved["operating_s"] == pytest.approx(t_end, abs=0.05)
-    assert np.all(np.array(saved["damage"])[2:4] >= values[QUANTITIES.index("damage")][2:4] * (1 - 1e-9))
 
 
 def _saved_state(path):

@@ -87,8 +87,10 @@ def peak_abs(res):
 def test_lockstep_replay_matches_simulate(domain_id, tmp_path):
     """Offline validation: paper scenario bag -> replay_node (lock-step) -> twin_node (plant mode,
     SDE 20 modes, sim time) gives the bearing-2 peak forces of `simulate --method sde --dof 20`."""
+    from fatigue_util import check_online_fatigue, fatigue_params
     rec = tmp_path / "twin.mcap"
-    twin = start_twin(domain_id, tmp_path, use_sim_time=True, mode="plant", dt_s=1e-3, record_file=str(rec))
+    twin = start_twin(domain_id, tmp_path, use_sim_time=True, mode="plant", dt_s=1e-3, record_file=str(rec),
+                      **fatigue_params(tmp_path))
     replay = start_entry("replay_node", domain_id, {"rate": 0.0, "topics": ["/wind_speed"]},
                          log_path=tmp_path / "replay.log")
     try:
@@ -106,6 +108,7 @@ def test_lockstep_replay_matches_simulate(domain_id, tmp_path):
     speed = np.array([m.message.data for m in bag.messages(["/shaft_speed"])])
     assert abs(speed.max() - ref.omega_rad_s.max()) < 0.001 * ref.omega_rad_s.max()
     assert "0 ack timeouts" in (tmp_path / "replay.log").read_text()
+    check_online_fatigue(rec, ref, spec, tmp_path, t_end)     # issue 11: online DEL = simulate's, within 0.5 %
 
 
 def test_bad_inputs_are_rejected_reported_and_never_published(domain_id, tmp_path):

@@ -160,42 +160,23 @@ def _feed(y, m, stack, top, cand, cand_open, direction, started, sums, emit, out
 def _finish(stack_row, top, cand, cand_open, m, emit, out, c):
     """sum n S^m of what finishing the series would add (the last point, then the residue), and the
     rows written to ``out``; works on a copy of the stack."""
-    s = np.empty(top + 1)
+    s = np.empty((1, top + 1))
     for i in range(top):
-        s[i] = stack_row[i]
-    t = top
-    total = 0.0
-    n_out = 0
+        s[0, i] = stack_row[i]
+    acc = np.zeros(1)
+    t, n_out = top, 0
     if cand_open == 1:
-        s[t] = cand
-        t += 1
-        while t >= 3:
-            big_x = abs(s[t - 1] - s[t - 2])
-            y = abs(s[t - 2] - s[t - 3])
-            if big_x < y:
-                break
-            n = 0.5 if t == 3 else 1.0
-            total += n * y ** m
-            if emit:
-                out[n_out, 0] = c
-                out[n_out, 1] = y
-                out[n_out, 2] = 0.5 * (s[t - 2] + s[t - 3])
-                out[n_out, 3] = n
-                n_out += 1
-            if t == 3:
-                s[0] = s[1]
-                s[1] = s[2]
-                t = 2
-            else:
-                s[t - 3] = s[t - 1]
-                t -= 2
+        t, n_out = _push(s, t, 0, cand, m, acc, emit, out, 0)
+        if emit:
+            out[:n_out, 0] = c
+    total = acc[0]
     for i in range(t - 1):
-        y = abs(s[i + 1] - s[i])
+        y = abs(s[0, i + 1] - s[0, i])
         total += 0.5 * y ** m
         if emit:
             out[n_out, 0] = c
             out[n_out, 1] = y
-            out[n_out, 2] = 0.5 * (s[i + 1] + s[i])
+            out[n_out, 2] = 0.5 * (s[0, i + 1] + s[0, i])
             out[n_out, 3] = 0.5
             n_out += 1
     return total, n_out
