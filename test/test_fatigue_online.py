@@ -135,3 +135,23 @@ def test_levels_follow_the_remaining_life_thresholds():
     feed(quiet, np.zeros((100, 4)))
     assert quiet.statuses()[0][1] == OK and "no damage accumulating" in quiet.statuses()[0][2]
     assert np.all(np.isinf(quiet.report().remaining_life_h)) and not np.any(np.isnan(quiet.report().values))
+
+
+def test_twin_hook_reports_on_the_publish_grid_and_the_run_end():
+    from types import SimpleNamespace
+
+    from rotor_twin.config import load_model
+    from rotor_twin.resources import config_path
+    from rotor_twin.twin.fatigue_hook import TwinFatigue
+    from rotor_twin.twin.settings import validate
+    spec = load_model(config_path("turbine_10mw.yaml"))
+    hook = TwinFatigue(spec, validate({"fatigue.publish_rate_hz": 2.0}), [f"bearing_{i}" for i in range(1, 5)], 1e-3)
+    y = np.tile(signal(np.arange(10000) * DT), (1, 2))       # 8 channels
+    due = []
+    for k in range(1, 1001):                                   # 10 s of 10 ms ticks
+        out = SimpleNamespace(t_s=k * 0.01, step_forces_n=y[10 * (k - 1):10 * k])
+        if hook.after_tick(out) is not None:
+            due.append(round(out.t_s, 6))
+    assert due == [0.5 * i for i in range(1, 21)]              # every 0.5 s, the last at the run's end
+    assert hook.monitor.report().run_s == pytest.approx(10.0)
+    assert hook.after_tick(SimpleNamespace(t_s=0.01, step_forces_n=y[:10])) is not None   # clock went back

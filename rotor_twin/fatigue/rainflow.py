@@ -28,7 +28,7 @@ import numpy as np
 
 from .._jit import njit
 
-__all__ = ["Cycles", "turning_points", "count_cycles", "StreamingRainflow"]
+__all__ = ["Cycles", "turning_points", "count_cycles", "StreamingRainflow", "warm_up"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -300,3 +300,11 @@ class StreamingRainflow:
         self.direction[idx] = vals["direction"].astype(np.int64)
         self.started[idx] = vals["started"].astype(np.int64)
         self.sums[idx] = vals["sums"]
+
+
+def warm_up():
+    """Compile (or load from the cache) the streaming kernels, e.g. before a live loop starts."""
+    s = StreamingRainflow(2, 4.0, keep_cycles=True)
+    s.feed(np.array([[0.0, 1.0], [2.0, -1.0], [1.0, 3.0], [3.0, 0.0]]))
+    s.finish_sums()
+    s.cycles(0)

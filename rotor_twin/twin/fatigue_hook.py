@@ -10,6 +10,7 @@ import math
 
 from ..config.fatigue import default_fatigue
 from ..fatigue.online import FatigueMonitor, FatigueSettings
+from ..fatigue.rainflow import warm_up
 from .settings import TwinSettings
 
 __all__ = ["TwinFatigue", "fatigue_settings"]
@@ -36,6 +37,7 @@ class TwinFatigue:
 
     def __init__(self, spec, settings: TwinSettings, bearing_names, dt_s):
         fat = spec.fatigue or default_fatigue(len(spec.bearings))
+        warm_up()                   # compile before the first tick, not during it
         self.monitor = FatigueMonitor(bearing_names, fat, fatigue_settings(settings), dt_s)
         self.channels = self.monitor.channels
         self.nb2 = len(self.channels)
