@@ -116,6 +116,7 @@ def test_a_worker_killed_mid_sweep_and_the_sweep_still_completes_identically(spe
     assert case_rows(res) == case_rows(ref)
     later = [r for r in res if r["worker_pid"] not in killed]
     assert len({r["worker_pid"] for r in res}) >= 2 and later
+    assert info["worker_processes"] == len({r["worker_pid"] for r in res})
 
 
 def test_cli_writes_table_json_and_plots(tmp_path, capsys):

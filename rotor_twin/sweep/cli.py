@@ -63,7 +63,9 @@ def cmd_sweep(args):
         json.dump(doc, sys.stdout, indent=1)
         sys.stdout.write("\n")
         return
-    print(f"{len(cases)} cases on {info['engine']} in {info['wall_s']:.1f} s; wrote {args.out}/cases.parquet, "
+    procs = info.get("worker_processes", 0)
+    ran = f" ({procs} worker process{'es' if procs != 1 else ''} ran them)" if info["engine"] != "serial" else ""
+    print(f"{len(cases)} cases on {info['engine']}{ran} in {info['wall_s']:.1f} s; wrote {args.out}/cases.parquet, "
           f"cases.csv, sweep.json, del_vs_wind.png, peak_vs_wind.png")
     print(f"lifetime ({args.years:g} years, wind class {args.wind_class}, V_ave {life['v_ave_m_s']:g} m/s, "
           f"DEL at f_eq = {life['f_eq_hz']:g} Hz):")

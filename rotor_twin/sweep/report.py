@@ -50,7 +50,8 @@ def sweep_json(results, life, settings, info):
         w["cases"] += 1
         w["models_built"] += int(r["model_built"])
         w["peak_rss_mb"] = max(w["peak_rss_mb"], r["peak_rss_mb"])
-    return {"settings": settings, "engine": info["engine"], "wall_s": info["wall_s"], "cases": cases,
+    return {"settings": settings, "engine": info["engine"], "wall_s": info["wall_s"],
+            "worker_processes": info.get("worker_processes", 0), "cases": cases,
             "lifetime": life, "workers": workers,
             "tasks": [{k: r[k] for k in ("wind_m_s", "seed", *TASK_KEYS)} for r in results]}
 

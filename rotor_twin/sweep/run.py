@@ -6,6 +6,7 @@ whose workers need rotor_twin installed.  Each case is one task; results come ba
 whatever order they finish in, so a sweep gives the same table serially, on one worker or on many.
 A task whose worker dies (killed, out of memory) is re-run elsewhere by the scheduler.
 """
+import logging
 import time
 
 from .cases import SweepSettings, run_case
@@ -54,8 +55,10 @@ def run_sweep(settings: SweepSettings, cases, workers=None, scheduler=None, prog
     if scheduler is None:
         import os
         n = workers or os.cpu_count() or 1
+        # CRITICAL: a worker's heartbeat racing the shutdown logs a harmless traceback at ERROR; task
+        # errors still reach us through fut.result(), and the processes that ran cases are counted
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                               silence_logs=40)
+                               silence_logs=logging.CRITICAL)
         client = Client(cluster)
         engine = f"LocalCluster({n} processes)"
     else:
@@ -77,4 +80,5 @@ def run_sweep(settings: SweepSettings, cases, workers=None, scheduler=None, prog
         client.close()
         if cluster is not None:
             cluster.close()
-    return results, {"engine": engine, "workers": n_workers, "wall_s": time.perf_counter() - t0}
+    return results, {"engine": engine, "workers": n_workers, "wall_s": time.perf_counter() - t0,
+                     "worker_processes": len({r["worker_pid"] for r in results})}
