@@ -316,6 +316,8 @@ def build_parser():
     register(sub)
     from .cli_bench import register as register_bench
     register_bench(sub)
+    from .cli_fatigue import register as register_fatigue
+    register_fatigue(sub)
 
     p = sub.add_parser("demo", help="the Quick-start demo: the paper's wind scenario through the live twin (ROS)")
     p.add_argument("model", nargs="?", default=_default_model(), help="model file for --core-plots")

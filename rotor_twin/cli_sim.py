@@ -77,6 +77,8 @@ def cmd_simulate(args):
     check_number(args.decimate, "--decimate", lo=1, hi=1e9, integer=True)
     wind, t_end, t_end_key = _scenario(args)
     out, suffix = _check_out(args, t_end, 2 * len(spec.bearings))
+    from .fatigue.offline import RunFatigue
+    fatigue = RunFatigue(spec.fatigue, len(spec.bearings), args.wohler_m)
     consumers, writer, safe = [], None, None
     if out is not None:
         from .outputs import SafeOutput
@@ -90,7 +92,8 @@ def cmd_simulate(args):
             stats = run_transient(spec, args.method, args.dof, wind, t_end_s=t_end, dt_s=args.dt,
                                   consumers=consumers, decimate=args.decimate if out is not None else 0,
                                   decimate_states=10 * args.decimate if suffix == ".npz" else 0,
-                                  elastic=args.elastic, progress=bar if bar.enabled else None, t_end_key=t_end_key)
+                                  elastic=args.elastic, progress=bar if bar.enabled else None, t_end_key=t_end_key,
+                                  step_force_consumers=[fatigue.feed])
     finally:
         if writer is not None:
             writer.close(stats)
@@ -99,13 +102,15 @@ def cmd_simulate(args):
     failure = None
     if writer is not None:
         failure = safe.fail(writer.error) if writer.error is not None else safe.commit()
-    _report(args, stats, out if failure is None else None)
+    _report(args, stats, out if failure is None else None, fatigue)
     if failure is not None:
         raise failure
 
 
-def _report(args, stats, written):
+def _report(args, stats, written, fatigue):
     out = stats.summary()
+    for b, row in zip(out["bearings"], fatigue.bearings(out["sim_s"])):
+        b.update(row)
     out["peak_rss_mb"] = _peak_rss_mb()
     out["table_mb"] = stats.timing["table_bytes"] / 1e6
     if args.json:
@@ -117,7 +122,8 @@ def _report(args, stats, written):
           f"shaft {out['shaft_wall_s']:.4f}), run/sim {out['run_sim_ratio']:.2e}, peak RSS {out['peak_rss_mb']:.0f} MB")
     print(f"peak speed {out['peak_speed_rpm']:.3f} rpm")
     for b in out["bearings"]:
-        print(f"  {b['name']:>10} z = {b['z_m']:5.2f} m: peak fx {b['fx_peak_n']:10.1f} N, fy {b['fy_peak_n']:10.1f} N")
+        print(f"  {b['name']:>10} z = {b['z_m']:5.2f} m: peak fx {b['fx_peak_n']:10.1f} N, "
+              f"fy {b['fy_peak_n']:10.1f} N, DEL fx {b['del_fx_n']:10.1f} N, fy {b['del_fy_n']:10.1f} N")
     if written:
         print(f"wrote {written}")
 
@@ -166,6 +172,8 @@ def register(sub):
                    help="write every N-th step to --out (default 1: every step)")
     p.add_argument("--no-elastic", dest="elastic", action="store_false",
                    help="do not track the elastic part K x of the bearing forces")
+    p.add_argument("--wohler-m", type=float, default=None,
+                   help="Woehler exponent of the DELs del_fx_n, del_fy_n (default: the model's fatigue section)")
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("benchmark", help="the paper's Table A1 / Figure 8: methods x DOF, accuracy and speed")

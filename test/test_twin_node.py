@@ -89,9 +89,10 @@ def test_lockstep_replay_matches_simulate(domain_id, tmp_path, method, dof):
     """Offline validation: paper scenario bag -> replay_node (lock-step) -> twin_node (plant mode,
     SDE 20 modes or 40 complex-mode states, sim time) gives the bearing-2 peak forces of
     `simulate --method <method> --dof <dof>`."""
+    from fatigue_util import check_online_fatigue, fatigue_params
     rec = tmp_path / "twin.mcap"
     twin = start_twin(domain_id, tmp_path, use_sim_time=True, mode="plant", dt_s=1e-3, record_file=str(rec),
-                      method=method, dof=dof)
+                      method=method, dof=dof, **fatigue_params(tmp_path))
     # a twin building its model from a cold cache (cm: a few eigen-solves of the full model) takes
     # longer than replay_node's default 10 s wait for its status publisher on a busy machine
     replay = start_entry("replay_node", domain_id, {"rate": 0.0, "topics": ["/wind_speed"],
@@ -112,6 +113,7 @@ def test_lockstep_replay_matches_simulate(domain_id, tmp_path, method, dof):
     speed = np.array([m.message.data for m in bag.messages(["/shaft_speed"])])
     assert abs(speed.max() - ref.omega_rad_s.max()) < 0.001 * ref.omega_rad_s.max()
     assert "0 ack timeouts" in (tmp_path / "replay.log").read_text()
+    check_online_fatigue(rec, ref, spec, tmp_path, t_end)     # issue 11: online DEL = simulate's, within 0.5 %
 
 
 def test_bad_inputs_are_rejected_reported_and_never_published(domain_id, tmp_path):

@@ -92,6 +92,12 @@ class TwinNode(Node):
         self.cmd = {"torque": None, "pitch": None}
         self.cmd_t = {"torque": -np.inf, "pitch": -np.inf}
         self._make_publishers(s)
+        self.fatigue = self.damage_m = None
+        if s.fatigue_enabled:                         # online rainflow of every step (rotor_twin.fatigue)
+            from ..twin.fatigue_hook import TwinFatigue
+            self.fatigue = TwinFatigue(spec, s, self.names, s.dt_s)
+            self.core.record_steps = True
+            self.pub_damage = self.create_publisher(Float64MultiArray, s.fatigue_topic, OUTPUT_QOS)
         self.sub_topics = {}
         inputs = [("speed", s.shaft_speed_topic, True)] if s.mode == "follow" else []
         inputs.append(("wind", s.wind_speed_topic, True))
@@ -316,6 +322,8 @@ class TwinNode(Node):
             self.health.report_fault(out.t_s, "non-finite model state: the twin restarted from rest, nothing published")
             core.reset(t_ns, 0.0)
             return None
+        if self.fatigue is not None:
+            self._publish_damage(self.fatigue.after_tick(out), out.t_ns if self.sim_time else self.stamp0_ns + out.t_ns)
         return out, self.health.after_tick(out)
 
     def _idle_status(self):
@@ -358,9 +366,18 @@ class TwinNode(Node):
             self.first_output_logged = True
             self.get_logger().info(f"first output published (sim time {t_ns * 1e-9:.9f} s)")
 
+    def _publish_damage(self, report, t_ns):
+        if report is None:
+            return
+        from .fatigue_msg import damage_msg
+        self.damage_m = damage_msg(report, self.fatigue.channels, self.damage_m)
+        self.pub_damage.publish(self.damage_m)
+        self._record(self.pub_damage.topic_name, self.damage_m, t_ns)
+
     def _publish_diagnostics(self):
         t_ns = self.get_clock().now().nanoseconds
-        arr = diagnostic_array(t_ns, self.health.statuses(self.core.t_s))
+        statuses = self.health.statuses(self.core.t_s) + (self.fatigue.statuses() if self.fatigue else [])
+        arr = diagnostic_array(t_ns, statuses)
         self.pub_diag.publish(arr)
         self._record("/diagnostics", arr, t_ns, DIAGNOSTICS_QOS)
 
@@ -380,12 +397,16 @@ class TwinNode(Node):
         try:
             new = validate(changes, base=self.settings)
             self.health.update_settings(new)
+            if self.fatigue is not None:
+                self.fatigue.update_settings(new)
         except ConfigError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         self.settings = new
         return SetParametersResult(successful=True)
 
     def close(self):
+        if getattr(self, "fatigue", None) is not None:
+            self.fatigue.close()
         if self.recorder is not None:
             self.recorder.close()
             self.recorder = None

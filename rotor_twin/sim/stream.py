@@ -143,7 +143,8 @@ def _driveline_chunks(params, wind, dt_s, t0_s, n, length):
 
 def run_transient(spec: ModelSpec, method: str, dof=None, wind: WindSeries = None, t_end_s=None, dt_s=1e-3,
                   consumers=(), decimate=1, decimate_states=0, model: ReducedModel = None, grid_step_rad_s=None,
-                  t0_s=0.0, elastic=True, progress=None, chunk_steps=CHUNK_STEPS, t_end_key="--t-end") -> RunStats:
+                  t0_s=0.0, elastic=True, progress=None, chunk_steps=CHUNK_STEPS, t_end_key="--t-end",
+                  step_force_consumers=()) -> RunStats:
     """Run the driveline and a shaft model over ``wind`` in chunks; feed each chunk to ``consumers``.
 
     Parameters
@@ -158,6 +159,9 @@ def run_transient(spec: ModelSpec, method: str, dof=None, wind: WindSeries = Non
         Steps per chunk (rounded up to a multiple of both decimations).
     t_end_key : str
         Name of the end time in error messages (``--t-end`` or the scenario's).
+    step_force_consumers : sequence of callables
+        Each is called with the bearing forces of every step of a chunk, shape (k, 2 n_bearings)
+        [N], whatever ``decimate`` is (a rainflow counter needs every step).
 
     Returns
     -------
@@ -206,18 +210,24 @@ def run_transient(spec: ModelSpec, method: str, dof=None, wind: WindSeries = Non
         if item is None:
             break
         a, b, out = item
-        run = run_shaft(disc, out[Y_OMEGA], out[Y_THETA], x0=x, decimate=dy, decimate_states=dq,
+        every = bool(step_force_consumers)
+        run = run_shaft(disc, out[Y_OMEGA], out[Y_THETA], x0=x, decimate=1 if every else dy, decimate_states=dq,
                         progress=progress if single else None)
         shaft_s += run.wall_s
         x = run.final_state
         np.maximum(stats.peak_max_n, run.peak_max_n, out=stats.peak_max_n)
         np.minimum(stats.peak_min_n, run.peak_min_n, out=stats.peak_min_n)
+        forces = run.forces_n[:, :nb2]
+        if every:
+            for consume in step_force_consumers:
+                consume(forces)
+            forces = forces[::dy] if dy else forces[:0]
         if consumers:
             sel = slice(None, None, dy) if dy else slice(0, 0)
             qsel = slice(None, None, dq) if dq else slice(0, 0)
             chunk = Chunk(t_s=out[0, sel], omega_rad_s=out[Y_OMEGA, sel], theta_rad=out[Y_THETA, sel],
                           pitch_rad=out[Y_PITCH, sel], gen_torque_n_m=out[Y_GEN_TORQUE, sel],
-                          power_w=out[Y_POWER, sel], wind_m_s=out[Y_WIND, sel], forces_n=run.forces_n[:, :nb2],
+                          power_w=out[Y_POWER, sel], wind_m_s=out[Y_WIND, sel], forces_n=forces,
                           states_t_s=out[0, qsel], states=run.states, first_step=a)
             for consume in consumers:
                 consume(chunk)
