@@ -4,7 +4,8 @@ Turbulent wind (IEC 61400-1 Kaimal spectrum, NTM class B, 11 m/s mean, fixed see
 third-party writers: ``rosbags``' rosbag2 Writer (MCAP and sqlite3 storage, bag directories) and
 the official ``mcap_ros2`` writer (a bare .mcap), with wall-clock stamps (from 1.7e18 ns) at 20 Hz
 and 100 Hz, and once with stamps from 0.  Each is replayed into its own twin_node (plant mode, sim
-time, recording) in lock-step, one at a real-time factor; all runs share one module fixture and
+time, recording) in lock-step, one at a real-time factor (1x: with five twins at once on two
+cores a faster replay outruns the twin, which then drops /clock stamps as a real-time twin must); all runs share one module fixture and
 run at the same time, each on its own ROS_DOMAIN_ID.  The recordings are read back with
 ``rosbags``.  What must hold:
 
@@ -98,7 +99,7 @@ RUNS = {   # name: (bag, replay rate)
     "zero": ("mcap_zero_20hz", 0.0),
     "sqlite": ("sqlite_wall_20hz", 0.0),
     "hz100": ("official_wall_100hz", 0.0),
-    "rate": ("mcap_wall_20hz", 4.0),
+    "rate": ("mcap_wall_20hz", 1.0),
 }
 
 
@@ -203,7 +204,7 @@ def recordings(runs):
 def test_every_run_finishes_in_lock_step_without_timeouts(runs, recordings):
     for name, (_, rate) in RUNS.items():
         log = runs[name]["replay_log"]
-        assert ("0 ack timeouts" in log and "the twin is ready" in log) if rate == 0.0 else ("rate 4x" in log), \
+        assert ("0 ack timeouts" in log and "the twin is ready" in log) if rate == 0.0 else ("rate 1x" in log), \
             (name, log[-1500:])
 
 

@@ -213,3 +213,20 @@ def test_replay_needs_no_ros_install():
     root = Path(__file__).resolve().parents[1]
     result = subprocess.run([sys.executable, "-c", _NO_ROS], cwd=root, capture_output=True, text=True, timeout=60)
     assert result.returncode == 0 and result.stdout.strip() == "ok", result.stderr
+
+
+def test_simulate_scenario_reads_bags_and_its_hint_names_no_option_it_lacks(tmp_path):
+    """Issue 8: ``simulate --scenario`` has no recover option, so its hint must not offer one."""
+    from rotor_twin.config import ConfigError
+    from rotor_twin.sim.io import load_wind_source
+    for storage in ("mcap", "sqlite3"):
+        wind, t_end = load_wind_source(_rosbags_bag(tmp_path / f"bag_{storage}", storage))
+        assert t_end == pytest.approx(199 * 0.05) and wind.at(0.05) == 1.0
+    data = _wind_mcap(tmp_path / "good.mcap")
+    (tmp_path / "cut.mcap").write_bytes(data[: len(data) // 2])
+    with pytest.raises(ConfigError) as err:
+        load_wind_source(tmp_path / "cut.mcap")
+    message = _one_line(err)
+    assert "is truncated" in message and "mcap recover" in message and "recover=True" not in message
+    with pytest.raises(ConfigError, match="does not match its schema"):
+        load_wind_source(_rosbags_bag(tmp_path / "short", "mcap", n=3, payload=b"\x00\x01"))

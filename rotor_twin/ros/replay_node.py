@@ -55,9 +55,10 @@ __all__ = ["PARAMS", "DATA_QOS", "CLOCK_QOS", "STATUS_QOS", "ReplayNode", "Repla
 
 DATA_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
-CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
+CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.VOLATILE)
-"""Reliable: matches rclpy's and rclcpp's TimeSource (best effort, depth 1) and reliable readers alike."""
+"""Reliable: matches rclpy's and rclcpp's TimeSource (best effort, depth 1) and reliable readers alike; a
+history of 100 so that a subscriber lagging for a moment behind a fast replay loses no stamp."""
 STATUS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.BEST_EFFORT,
                         durability=DurabilityPolicy.VOLATILE)
 """Best effort: matches the twin's status publisher whichever reliability it offers."""

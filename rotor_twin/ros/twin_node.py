@@ -205,12 +205,16 @@ class TwinNode(Node):
         factor still gives each input its own stamp.
         """
         accepted = {}
-        for key, (topic, msg) in self.pending.due(self.clock_source_ns):
+        late = self.pending.late
+        for key, (topic, msg), stamp_ns in self.pending.due(self.clock_source_ns, t_ns):
             value = self._check_input(key, msg, t_ns)
             if value is not None:
                 accepted[key] = value
             if topic is not None:
-                self._record(topic, msg, t_ns, INPUT_QOS)
+                self._record(topic, msg, stamp_ns, INPUT_QOS)     # its original stamp
+        if self.pending.late > late and late == 0:
+            self.get_logger().warning("an input arrived after the /clock it belongs to (delayed in transport); it "
+                                      "is recorded with its own stamp and used from the next /clock on (warned once)")
         return accepted
 
     def _commands(self, now_s):
