@@ -6,8 +6,8 @@ the official ``mcap_ros2`` writer (a bare .mcap), with wall-clock stamps (from 1
 and 100 Hz, and once with stamps from 0.  Each is replayed into its own twin_node (plant mode, sim
 time, recording) in lock-step, one at a real-time factor (1x: with five twins at once on two
 cores a faster replay outruns the twin, which then drops /clock stamps as a real-time twin must);
-all runs share one module fixture and run at the same time, each on its own ROS_DOMAIN_ID.  The recordings are read back with
-``rosbags``.  What must hold:
+all runs share one module fixture and run at the same time, each on its own ROS_DOMAIN_ID.  The
+recordings are read back with ``rosbags``.  What must hold:
 
 - wall-clock stamps replay exactly as stamps from 0: bearing-2 peaks equal to 1e-9 relative;
 - ``rotor-twin simulate --scenario <the same bag>`` gives those peaks within 0.5 % (MCAP and sqlite3);
