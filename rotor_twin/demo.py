@@ -56,20 +56,21 @@ def read_recording(path):
     """Arrays from a twin recording: time, speed, forces and peaks per bearing, diagnostics."""
     bag = BagReader(path, recover=True)      # complete after a clean stop; recover reads a killed twin's too
     topics = bag.topics()
+    t0 = bag.start_ns or 0                   # times from the recording's start: a bag may be wall-clock stamped
     names = sorted(t.rsplit("/", 1)[1] for t in topics if t.startswith("/bearing_forces/"))
     out = {"bearings": names, "forces": {}, "peaks": {}, "diagnostics": []}
-    speed = [(m.log_time_ns * 1e-9, m.message.data) for m in bag.messages(["/shaft_speed"])] if (
+    speed = [((m.log_time_ns - t0) * 1e-9, m.message.data) for m in bag.messages(["/shaft_speed"])] if (
         "/shaft_speed" in topics) else []
     out["speed"] = np.array(speed) if speed else np.zeros((0, 2))
     for b in names:
         for key, prefix in (("forces", "/bearing_forces/"), ("peaks", "/bearing_force_peaks/")):
-            rows = [(m.log_time_ns * 1e-9, m.message.wrench.force.x, m.message.wrench.force.y)
+            rows = [((m.log_time_ns - t0) * 1e-9, m.message.wrench.force.x, m.message.wrench.force.y)
                     for m in bag.messages([prefix + b])]
             out[key][b] = np.array(rows)
     for m in bag.messages(["/diagnostics"]):
         rows = {s.name: (s.level[0] if isinstance(s.level, bytes) else int(s.level), s.message)
                 for s in m.message.status}
-        out["diagnostics"].append((m.log_time_ns * 1e-9, rows))
+        out["diagnostics"].append(((m.log_time_ns - t0) * 1e-9, rows))
     return out
 
 
@@ -176,8 +177,9 @@ def run_demo(out_dir="out/demo", bag=None, timeout_s=900.0):
                                         "wait_for_twin_s": str(float(timeout_s))}, env, rlog)
         try:
             ready_s = _wait_until_ready(twin, replay, t0, out, timeout_s)
-            print(f"demo: twin_node ready after {ready_s:.1f} s "
-                  f"({_last_line(out / 'twin_node.log', ['kernels ready']) or 'kernels compiled'})", flush=True)
+            if replay.poll() is None or _last_line(out / "replay_node.log", ["the twin is ready"]):
+                print(f"demo: twin_node ready after {ready_s:.1f} s "
+                      f"({_last_line(out / 'twin_node.log', ['kernels ready']) or 'kernels compiled'})", flush=True)
             reported = 0
             with Progress(100, "demo: replaying the wind through the twin") as bar:
                 while replay.poll() is None:
@@ -254,7 +256,7 @@ def _summary(rec, timeline, wall_s):
 
 def _markdown(s):
     lines = ["# rotor_twin demo\n",
-             f"{s['sim_s']:.1f} s of the paper's scenario in {s['wall_s']:.1f} s wall time "
+             f"{s['sim_s']:.1f} s of wind in {s['wall_s']:.1f} s wall time "
              f"({s['speedup']:.1f}x real time, lock-step replay, sim time; twin_node was ready after "
              f"{s.get('twin_ready_s', 0.0):.1f} s of it), peak speed {s['peak_speed_rpm']:.2f} rpm.\n",
              "| bearing | peak fx [kN] | peak fy [kN] | fy peak at [s] |", "|---|---:|---:|---:|"]

@@ -101,9 +101,12 @@ class TwinNode(Node):
         for key, topic, recorded in inputs:
             name = self.resolve_topic_name(topic)
             self.sub_topics[key] = name
-            self.input_subs.append(self.create_subscription(
-                Float64, topic, lambda m, i, k=key, t=(name if recorded else None): self._on_input(k, t, m, i),
-                INPUT_QOS))
+            t = name if recorded else None
+            if self.sim_time:     # the source timestamp tells which /clock an input belongs to
+                callback = lambda m, i, k=key, t=t: self._on_input(k, t, m, i)  # noqa: E731
+            else:                 # wall time: no MessageInfo (it costs per message in a burst)
+                callback = lambda m, k=key, t=t: self._on_input(k, t, m)  # noqa: E731
+            self.input_subs.append(self.create_subscription(Float64, topic, callback, INPUT_QOS))
         self.recorder = None
         if s.record_file:
             from .recorder import Recorder
