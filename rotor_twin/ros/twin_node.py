@@ -107,9 +107,12 @@ class TwinNode(Node):
         for key, topic, recorded in inputs:
             name = self.resolve_topic_name(topic)
             self.sub_topics[key] = name
-            self.input_subs.append(self.create_subscription(
-                Float64, topic, lambda m, i, k=key, t=(name if recorded else None): self._on_input(k, t, m, i),
-                INPUT_QOS))
+            t = name if recorded else None
+            if self.sim_time:     # the source timestamp tells which /clock an input belongs to
+                callback = lambda m, i, k=key, t=t: self._on_input(k, t, m, i)  # noqa: E731
+            else:                 # wall time: no MessageInfo (it costs per message in a burst)
+                callback = lambda m, k=key, t=t: self._on_input(k, t, m)  # noqa: E731
+            self.input_subs.append(self.create_subscription(Float64, topic, callback, INPUT_QOS))
         self.recorder = None
         if s.record_file:
             from .recorder import Recorder
@@ -211,12 +214,16 @@ class TwinNode(Node):
         factor still gives each input its own stamp.
         """
         accepted = {}
-        for key, (topic, msg) in self.pending.due(self.clock_source_ns):
+        late = self.pending.late
+        for key, (topic, msg), stamp_ns in self.pending.due(self.clock_source_ns, t_ns):
             value = self._check_input(key, msg, t_ns)
             if value is not None:
                 accepted[key] = value
             if topic is not None:
-                self._record(topic, msg, t_ns, INPUT_QOS)
+                self._record(topic, msg, stamp_ns, INPUT_QOS)     # its original stamp
+        if self.pending.late > late and late == 0:
+            self.get_logger().warning("an input arrived after the /clock it belongs to (delayed in transport); it "
+                                      "is recorded with its own stamp and used from the next /clock on (warned once)")
         return accepted
 
     def _commands(self, now_s):
