@@ -71,7 +71,7 @@ def cmd_simulate(args):
     from .progress import Progress
     from .sim.stream import run_transient
     spec = load_model(args.model, parse_sets(args.set))
-    check_dof(spec, args.method, args.dof)
+    check_dof(spec, args.method, args.dof, discretize=True)
     check_number(args.dt, "--dt", lo=0.0, lo_open=True, hi=0.01, unit="s")
     check_number(args.decimate, "--decimate", lo=1, hi=1e9, integer=True)
     wind, t_end, t_end_key = _scenario(args)

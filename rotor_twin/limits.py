@@ -26,7 +26,7 @@ from pathlib import Path
 from .config import ConfigError
 
 __all__ = ["available_bytes", "format_bytes", "require_memory", "physical_dof", "need_bytes",
-           "check_dof", "check_rotor_memory", "USABLE_FRACTION", "PER_N2"]
+           "check_dof", "check_rotor_memory", "USABLE_FRACTION", "EXPM_COPIES", "PER_N2"]
 
 USABLE_FRACTION = 0.8
 """A request may use at most this fraction of the available memory (the rest: OS, other twins)."""
@@ -119,11 +119,18 @@ def need_bytes(operation, n, speeds=4):
     return PER_N2[operation] * n * n
 
 
-def check_dof(spec, method, dof, key="--dof"):
+EXPM_COPIES = 24
+"""Matrices of the augmented state size (2n + 2)^2 alive while the one-step maps are tabulated
+(scipy's batched ``expm`` over 16 speeds and the table rows): measured 17 for the lumped model
+with 800 DOF (peak RSS 564 MB, 220 MB of it the interpreter), rounded up."""
+
+
+def check_dof(spec, method, dof, key="--dof", discretize=False):
     """Refuse a DOF request the model cannot give or the machine cannot hold; returns ``dof``.
 
-    ``lumped``: dof = 4 x elements, elements within the model file's range; ``static``/``sde``:
-    at most the physical DOF (never silently fewer modes); ``cb``: at most the physical DOF.
+    ``lumped``: dof = 4 x elements, elements within the model file's range, memory for its tables
+    (and, with ``discretize``, for the exact one-step maps of a time-stepping run); ``static``/
+    ``sde``/``cb``: at most the physical DOF (never silently fewer modes).
     """
     from .config.rotor import MAX_ELEMENTS
     if dof is None:
@@ -139,8 +146,9 @@ def check_dof(spec, method, dof, key="--dof"):
                               f"({MAX_ELEMENTS} elements, the model file's limit)")
         n = physical_dof(spec, n_el)
         speeds = max(len(b.table.speed_rpm) if b.table else len(b.short.speeds_rpm) for b in spec.bearings)
-        require_memory(key, need_bytes("lumped", n, speeds), f"the lumped model with {dof} DOF ({n} physical)",
-                       "use fewer DOF or a reduction (--method sde)")
+        need = need_bytes("lumped", n, speeds) + (EXPM_COPIES * 8.0 * (2 * n + 2) ** 2 if discretize else 0.0)
+        require_memory(key, need, f"the lumped model with {dof} DOF ({n} physical)"
+                       + (" and its one-step maps" if discretize else ""), "use fewer DOF or a reduction (sde)")
         return dof
     n = physical_dof(spec)
     if dof > n:

@@ -187,6 +187,7 @@ def cli_cases(d):
         (("simulate", model, "--method", "sde", "--dof", "10000"), "--dof: 10000 modes"),
         (("simulate", model, "--method", "lumped", "--dof", "10000"), "--dof: 10000 is 2500 elements"),
         (("simulate", model, "--method", "lumped", "--dof", "42"), "--dof"),
+        (("simulate", model, "--method", "lumped", "--dof", "8000"), "--dof: the lumped model with 8000 DOF"),
         (("simulate", model, "--method", "sde", "--dof", "-3"), "--dof"),
         ((*sim, "--out", "run.txt"), "--out"),
         ((*sim, "--out", "/dev/full"), "--out"),
@@ -232,5 +233,6 @@ TWIN_CASES = [
     ("alarm.warn_force_n:=[1,2]", "alarm.warn_force_n", "expected a list of floating-point numbers"),
     ("alarm.error_force_n:=[10.0]", "alarm.error_force_n", "below alarm.warn_force_n"),
     ("predict.enabled:=maybe", "predict.enabled", "expected true or false"),
+    ("dof:=300", "dof", "300 modes asked, but the model has 204"),
     ("model_file:=/nonexistent_model.yaml", "/nonexistent_model.yaml", "file not found"),
 ]

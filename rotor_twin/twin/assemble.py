@@ -42,8 +42,9 @@ def assemble_twin(spec: ModelSpec, settings: TwinSettings, log=None, sim_time=Fa
     t0 = time.perf_counter()
     if settings.mode == "plant" and spec.driveline is None:
         raise ConfigError(f"{spec.source}: mode plant needs a driveline section in the model file")
+    from ..limits import check_dof
+    dof = check_dof(spec, settings.method, settings.dof or None, key="dof", discretize=True)
     cache = ModelCache(settings.cache_dir or None)
-    dof = settings.dof or None
     max_speed = settings.max_speed_rpm * RPM_TO_RAD_S
     model = cache.get_or_build(("model", spec.sha256, settings.method, dof),
                                lambda: build_reduced(spec, settings.method, dof))
