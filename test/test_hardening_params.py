@@ -2,7 +2,8 @@
 
 Each case starts the real node process (``python -m rotor_twin.entry twin_node --ros-args -p ...``),
 which exits at once on a bad parameter, before it builds a model; exit status and the whole stderr
-are checked.  At run time the same validation answers set-parameters requests.
+are checked.  At run time the same validation answers set-parameters requests
+(``test_twin_params_live.py``).
 """
 import subprocess
 import sys
@@ -10,11 +11,10 @@ from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 from hardening_cases import TWIN_CASES
-from ros_util import Peer, fresh_domain_id, ros_env, wait_until
-from twin_util import start_entry, stop
+from ros_util import fresh_domain_id, ros_env
 
 from rotor_twin.config import ConfigError
-from rotor_twin.twin.settings import PARAMS, check_overrides, validate
+from rotor_twin.twin.settings import PARAMS, check_overrides
 
 
 def start_and_fail(node, domain_id, args):
@@ -66,24 +66,3 @@ def test_overrides_are_checked_like_the_yaml_file():
             check_overrides(values)
         assert str(exc.value).startswith(message), str(exc.value)
     assert {p.name for p in PARAMS} >= {"dt_s", "record_file", "cache_dir"}
-
-
-def test_a_live_change_gets_the_same_message_as_a_bad_start_up_value(tmp_path):
-    from rclpy.parameter import Parameter
-    from rclpy.parameter_client import AsyncParameterClient
-    domain = fresh_domain_id()
-    twin = start_entry("twin_node", domain, {"cache_dir": str(tmp_path / "cache")}, log_path=tmp_path / "twin.log")
-    try:
-        with Peer(domain) as peer:
-            client = AsyncParameterClient(peer.node, "/twin_node")
-            assert client.wait_for_services(timeout_sec=60.0)
-            for name, value in (("alarm.hysteresis", 5.0), ("predict.horizon_s", float("nan")),
-                                ("alarm.error_force_n", [10.0])):
-                fut = client.set_parameters([Parameter(name, value=value)])
-                wait_until(fut.done, 20.0, f"set {name}")
-                res = fut.result().results[0]
-                with pytest.raises(ConfigError) as exc:
-                    validate({name: value})
-                assert not res.successful and res.reason == str(exc.value), (res.reason, str(exc.value))
-    finally:
-        assert stop(twin) == 0, (tmp_path / "twin.log").read_text()
