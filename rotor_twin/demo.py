@@ -85,7 +85,7 @@ def _timeline(diag):
     return changes
 
 
-def _plot(rec, timeline, path):
+def _plot(rec, timeline, path, what="the paper's wind scenario"):
     from .analysis.plots import new_figure, save
     from .twin.settings import validate
     defaults = validate()
@@ -122,7 +122,7 @@ def _plot(rec, timeline, path):
     ax[3].set_title("diagnostics: green OK, yellow WARN, red ERROR, grey STALE", fontsize=9)
     for a in ax[:3]:
         a.grid(alpha=0.3)
-    fig.suptitle("rotor_twin demo: the paper's wind scenario replayed through twin_node (lock-step)")
+    fig.suptitle(f"rotor_twin demo: {what} replayed through twin_node (lock-step)")
     save(fig, path)
 
 
@@ -212,7 +212,8 @@ def run_demo(out_dir="out/demo", bag=None, timeout_s=900.0):
         raise RuntimeError(f"twin_node exited with status {twin.returncode}; see {out / 'twin_node.log'}")
     rec_data = read_recording(rec)
     timeline = _timeline(rec_data["diagnostics"])
-    _plot(rec_data, timeline, out / "demo.png")
+    _plot(rec_data, timeline, out / "demo.png",
+          "the paper's wind scenario" if bag == str(example_path("paper_wind.mcap")) else Path(bag).name)
     summary = _summary(rec_data, timeline, wall)
     summary["twin_ready_s"] = ready_s
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
