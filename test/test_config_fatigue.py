@@ -55,5 +55,5 @@ def test_twin_fatigue_parameters_are_checked():
     assert s.fatigue_window_s == 60.0 and s.fatigue_enabled
     with pytest.raises(ConfigError, match="fatigue.error_remaining_life_h: 200 h is above fatigue.warn_remaining"):
         validate({"fatigue.warn_remaining_life_h": 100.0, "fatigue.error_remaining_life_h": 200.0})
-    with pytest.raises(ConfigError, match=r"parameter fatigue.publish_rate_hz: 0 is outside the allowed range"):
+    with pytest.raises(ConfigError, match=r"^fatigue.publish_rate_hz: 0 is outside the allowed range"):
         validate({"fatigue.publish_rate_hz": 0.0})

@@ -71,8 +71,6 @@ class TwinNode(Node):
         self.settings = s = read_twin_parameters(self)
         self.sim_time = bool(self.get_parameter("use_sim_time").value)
         spec = load_model(s.model_file or config_path("turbine_10mw.yaml"))
-        self.get_logger().info(f"building the {s.method} model ({s.dof or 'default'} DOF) of {spec.source} "
-                               "(from cold 10-40 s on 2 cores; then loaded from the model cache)")
         self.twin = assemble_twin(spec, s, log=self.get_logger().info, sim_time=self.sim_time)
         self.core, self.health, self.names = self.twin.core, self.twin.health, self.twin.bearing_names
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)

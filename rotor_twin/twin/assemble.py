@@ -44,6 +44,9 @@ def assemble_twin(spec: ModelSpec, settings: TwinSettings, log=None, sim_time=Fa
         raise ConfigError(f"{spec.source}: mode plant needs a driveline section in the model file")
     from ..limits import check_dof
     dof = check_dof(spec, settings.method, settings.dof or None, key="dof", discretize=True)
+    if log:                                  # after the checks: a refused request logs nothing
+        log(f"building the {settings.method} model ({settings.dof or 'default'} DOF) of {spec.source} "
+            "(from cold 10-40 s on 2 cores; then loaded from the model cache)")
     cache = ModelCache(settings.cache_dir or None)
     max_speed = settings.max_speed_rpm * RPM_TO_RAD_S
     model = cache.get_or_build(("model", spec.sha256, settings.method, dof),
