@@ -14,7 +14,7 @@ import time
 
 __all__ = ["domain_range", "fresh_domain_id", "ros_env", "wait_until", "Peer", "ros_args", "start_replay"]
 
-_USED: set[int] = set()
+_USED: list[int] = []          # in the order handed out: when all are used, the oldest is reused first
 
 
 def domain_range() -> range:
@@ -31,14 +31,19 @@ def domain_range() -> range:
 
 
 def fresh_domain_id() -> int:
-    """A ROS_DOMAIN_ID from :func:`domain_range` not yet used by this test run."""
+    """A ROS_DOMAIN_ID from :func:`domain_range` not yet used by this test run.
+
+    When every ID of the range has been handed out, the least recently used one is reused, so
+    the longest possible time lies between two tests on one domain (a node of the earlier test
+    may still be shutting down).
+    """
     run_id = int(os.environ.get("ROS_DOMAIN_ID", "-1"))
     free = [d for d in domain_range() if d not in _USED and d != run_id]
-    if not free:
-        _USED.clear()
-        free = [d for d in domain_range() if d != run_id]
-    domain = random.SystemRandom().choice(free)
-    _USED.add(domain)
+    if free:
+        domain = random.SystemRandom().choice(free)
+    else:
+        domain = _USED.pop(0)
+    _USED.append(domain)
     return domain
 
 

@@ -5,13 +5,14 @@ which exits at once on a bad parameter, before it builds a model; exit status an
 are checked.  At run time the same validation answers set-parameters requests
 (``test_twin_params_live.py``).
 """
+import os
 import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 from hardening_cases import TWIN_CASES
-from ros_util import fresh_domain_id, ros_env
+from ros_util import ros_env
 
 from rotor_twin.config import ConfigError
 from rotor_twin.twin.settings import PARAMS, check_overrides
@@ -33,8 +34,13 @@ def check_one_line(r, node, key):
     return ""
 
 
+def quiet_domain():
+    """The run's own ROS_DOMAIN_ID, which no test's peer uses: these nodes exit before they talk."""
+    return int(os.environ["ROS_DOMAIN_ID"])
+
+
 def test_bad_twin_node_parameters_are_one_line_and_exit_2():
-    domain = fresh_domain_id()           # the nodes exit before any discovery; one domain serves all
+    domain = quiet_domain()
     with ThreadPoolExecutor(4) as pool:
         results = list(pool.map(lambda c: start_and_fail("twin_node", domain, ["-p", c[0]]), TWIN_CASES))
     problems = []
@@ -46,7 +52,7 @@ def test_bad_twin_node_parameters_are_one_line_and_exit_2():
 
 
 def test_bad_controller_node_parameters_are_one_line_and_exit_2():
-    domain = fresh_domain_id()
+    domain = quiet_domain()
     cases = [("max_step_s:=0.0", "max_step_s"), ("wind_filter_time_constant_s:=5", "wind_filter_time_constant_s"),
              ("max_stp_s:=0.1", "max_stp_s")]
     with ThreadPoolExecutor(3) as pool:
