@@ -1,6 +1,7 @@
 """Declare the twin's parameters from the one table in :mod:`rotor_twin.twin.settings`."""
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 
+from ..config import ConfigError
 from ..twin.settings import PARAMS, TwinSettings, check_overrides, check_paths, validate
 
 __all__ = ["declare_twin_parameters", "read_twin_parameters", "descriptor", "node_overrides", "declare_checked"]
@@ -44,7 +45,13 @@ def declare_checked(node, params):
 
     Raises ConfigError (``<name>: <what is wrong and what is allowed>``) before declaring anything.
     """
-    check_overrides(node_overrides(node), params, node.get_name())
+    try:
+        check_overrides(node_overrides(node), params, node.get_name())
+    except ConfigError:
+        # The node's constructor is failing: destroy its handles now, while the context is alive
+        # (garbage-collected after rclpy.shutdown they can crash the process on exit).
+        node.destroy_node()
+        raise
     for p in params:
         default = list(p.default) if p.kind == "double_array" else p.default
         node.declare_parameter(p.name, default, descriptor(p))
@@ -66,8 +73,12 @@ def read_twin_parameters(node) -> TwinSettings:
     for p in PARAMS:   # ROS hands integers to a double parameter given as "5" on the command line
         if p.kind == "double" and isinstance(values[p.name], int) and not isinstance(values[p.name], bool):
             values[p.name] = float(values[p.name])
-    settings = validate(values)
-    check_paths(settings)
+    try:
+        settings = validate(values)
+        check_paths(settings)
+    except ConfigError:
+        node.destroy_node()             # see declare_checked
+        raise
     return settings
 
 
