@@ -240,6 +240,37 @@ def test_sigkill_while_recording_keeps_all_but_the_last_second(domain_id, tmp_pa
     assert np.all(np.diff(stamps) > 0)
 
 
+def test_a_full_disk_stops_the_recording_not_the_twin(domain_id, tmp_path):
+    """issue 8: record_file on a full device (a .mcap link to /dev/full: every write fails with
+    ENOSPC).  The recording stops with ERROR on /diagnostics, naming the reason; the twin keeps
+    publishing for 10 s, and exits 0 on SIGINT with no traceback."""
+    rec = tmp_path / "full.mcap"
+    rec.symlink_to("/dev/full")
+    twin = start_twin(domain_id, tmp_path, record_file=str(rec), **{"record_flush_period_s": 0.2})
+    name = "rotor_twin: recording"
+    try:
+        with Peer(domain_id) as peer:
+            probe = TwinProbe(peer)
+            drv = Driver(peer, probe, clock=False)
+            drv.wait_matched()
+            drv.speed(0.9)
+            level, message, values = probe.wait_diag(name, lambda r: r[0] == ERROR, 30.0, "recording ERROR")
+            assert "No space left on device" in message and "the twin runs on" in message, message
+            n0, t0 = len(probe.force_array("bearing_2")), time.monotonic()
+            wait_until(lambda: time.monotonic() - t0 >= 10.0, 15.0, "10 s after the recording failed")
+            n1, t1 = len(probe.force_array("bearing_2")), time.monotonic()
+            forces = probe.force_array("bearing_2")
+            print(f"\nafter the recording failed: {(n1 - n0) / (t1 - t0):.1f} Hz of bearing forces over "
+                  f"{t1 - t0:.1f} s; diagnostics: {message}")
+            assert n1 - n0 > 100 and np.all(np.isfinite(forces[:, 1:]))    # still publishing, never NaN
+            assert probe.last_diag(name)[0] == ERROR
+            assert twin.poll() is None
+    finally:
+        code = stop(twin)
+    log = (tmp_path / "twin.log").read_text()
+    assert code == 0 and "Traceback" not in log, log
+
+
 def test_controller_in_the_loop_reproduces_the_builtin_closed_loop(domain_id, tmp_path):
     """The built-in controllers in a separate process close the loop through twin_node (plant
     mode, external controller) on the paper scenario: the speed trace stays within 1 %."""

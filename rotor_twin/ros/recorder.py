@@ -1,13 +1,29 @@
-"""Record the twin's topics to a rosbag2 bag (MCAP storage), flushed so that a kill loses little.
+"""Record the twin's topics to a rosbag2 bag (MCAP storage) without ever stopping the twin.
 
-Messages are serialised by rclpy's C serialiser and appended as raw CDR, each topic registered
-with the QoS it is offered with (publishers) or subscribed with (inputs), as ``ros2 bag record``
-stores it.  The bag writer closes its open chunk and flushes the file every
-``flush_period_s / 2`` from a background thread, so a SIGKILL loses at most about that much data.
+Messages are serialised by rclpy's C serialiser in the caller's thread (the node reuses its
+message objects) and handed as raw CDR to a bounded queue; one background thread appends them to
+the bag, each topic registered with the QoS it is offered with (publishers) or subscribed with
+(inputs), as ``ros2 bag record`` stores it.  The same thread closes the open chunk and flushes the
+file every ``flush_period_s / 2``, so a SIGKILL loses at most about that much data.
+
+Faults stay here: a write error (disk full, file removed, permission) stops the recording, keeps
+the reason and what had been written, and :meth:`Recorder.status` reports it as ERROR; a full
+queue (a disk slower than the twin) drops messages and reports WARN.  ``write`` never raises
+and never blocks, so the twin keeps integrating and publishing whatever the disk does.
 """
+import queue
+import threading
+import time
+
+from ..monitor import ERROR, OK, WARN
 from ..replay import BagWriter
 
-__all__ = ["Recorder", "qos_dict", "type_name"]
+__all__ = ["Recorder", "qos_dict", "type_name", "QUEUE_MESSAGES"]
+
+QUEUE_MESSAGES = 20000
+"""Messages the queue holds (about 2 s of the twin's output at the defaults) before it drops."""
+
+_STOP = object()
 
 
 def type_name(msg):
@@ -23,19 +39,104 @@ def qos_dict(profile):
 
 
 class Recorder:
-    """``write(topic, msg, t_ns, qos)``: one message at ROS time ``t_ns`` [ns]; ``close()`` completes the bag."""
+    """``write(topic, msg, t_ns, qos)``: one message at ROS time ``t_ns`` [ns]; ``close()`` completes the bag.
 
-    def __init__(self, path, flush_period_s, serialize):
-        self.writer = BagWriter(path, chunk_size=64 * 1024, flush_period_s=flush_period_s)
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Bag directory, or a path ending in ``.mcap`` (see :class:`~rotor_twin.replay.BagWriter`).
+    flush_period_s : float
+        Data older than this [s] is on the operating system.
+    serialize : callable
+        ``serialize(msg) -> bytes`` (rclpy.serialization.serialize_message).
+    queue_messages : int
+        Bound of the queue between the twin and the writer thread.
+    """
+
+    def __init__(self, path, flush_period_s, serialize, queue_messages=QUEUE_MESSAGES):
+        self.path = str(path)
+        self.writer = BagWriter(path, chunk_size=64 * 1024, flush_period_s=None)
         self.serialize = serialize
         self._types = {}
+        self._queue = queue.Queue(maxsize=int(queue_messages))
+        self._period_s = 0.5 * float(flush_period_s)
+        self.error = None           # why the recording stopped (str), or None
+        self.written = 0            # messages handed to the bag writer
+        self.dropped = 0            # messages not recorded because the queue was full
+        self.last_ns = None         # log time of the last message written
+        self._thread = threading.Thread(target=self._run, name="rotor_twin-recorder", daemon=True)
+        self._thread.start()
 
+    # -- the twin's side -------------------------------------------------------------------
     def write(self, topic, msg, t_ns, qos=None):
-        name = self._types.get(topic)
-        if name is None:
-            name = self._types[topic] = type_name(msg)
-            self.writer.add_topic(topic, name, qos_dict(qos) if qos is not None else None)
-        self.writer.write_serialized(topic, name, self.serialize(msg), int(t_ns))
+        """Queue one message; never raises, never blocks (a full queue drops and counts it)."""
+        if self.error is not None:
+            return
+        kind = self._types.get(topic)
+        if kind is None:
+            kind = self._types[topic] = (type_name(msg), qos_dict(qos) if qos is not None else None)
+        try:
+            self._queue.put_nowait((topic, kind, self.serialize(msg), int(t_ns)))
+        except queue.Full:
+            self.dropped += 1
 
-    def close(self):
-        self.writer.close()
+    def status(self):
+        """(level, message, values) for /diagnostics."""
+        values = {"file": self.path, "messages": str(self.written), "dropped": str(self.dropped),
+                  "last_log_time_s": "" if self.last_ns is None else f"{self.last_ns * 1e-9:.9f}"}
+        if self.error is not None:
+            upto = "" if self.last_ns is None else f", the last at {self.last_ns * 1e-9:.3f} s"
+            return ERROR, (f"recording stopped: {self.error}; {self.written} messages were written to {self.path} "
+                           f"before it{upto}; the twin runs on"), values
+        if self.dropped:
+            return WARN, f"recording to {self.path}: {self.dropped} messages dropped (the disk is too slow)", values
+        return OK, f"recording to {self.path}: {self.written} messages", values
+
+    def close(self, timeout_s=30.0):
+        """Write what is queued, complete the bag (metadata, summary) and stop the thread."""
+        if self._thread.is_alive():
+            try:
+                self._queue.put(_STOP, timeout=timeout_s)
+            except queue.Full:
+                self._fail("the queue did not drain at shutdown")
+            self._thread.join(timeout_s)
+
+    # -- the writer thread -----------------------------------------------------------------
+    def _run(self):
+        registered = set()
+        next_flush = time.monotonic() + self._period_s
+        try:
+            while True:
+                try:
+                    item = self._queue.get(timeout=max(0.0, next_flush - time.monotonic()))
+                except queue.Empty:
+                    item = None
+                if item is _STOP:
+                    break
+                if item is not None:
+                    topic, (name, qos), data, t_ns = item
+                    if topic not in registered:
+                        self.writer.add_topic(topic, name, qos)
+                        registered.add(topic)
+                    self.writer.write_serialized(topic, name, data, t_ns)
+                    self.written += 1
+                    self.last_ns = t_ns
+                if time.monotonic() >= next_flush:
+                    self.writer.flush()
+                    next_flush = time.monotonic() + self._period_s
+            self.writer.close()
+        except Exception as exc:  # noqa: BLE001 - any failure of the side output stops it, never the twin
+            self._fail(f"{type(exc).__name__}: {exc}")
+
+    def _fail(self, reason):
+        if self.error is None:
+            self.error = reason
+        try:
+            self.writer.close()
+        except Exception:  # noqa: BLE001, S110 - the bag is already lost; the reason above says why
+            pass
+        while True:                  # let go of what is queued
+            try:
+                self._queue.get_nowait()
+            except queue.Empty:
+                return

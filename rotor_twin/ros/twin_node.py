@@ -382,6 +382,8 @@ class TwinNode(Node):
     def _publish_diagnostics(self):
         t_ns = self.get_clock().now().nanoseconds
         statuses = self.health.statuses(self.core.t_s) + (self.fatigue.statuses() if self.fatigue else [])
+        if self.recorder is not None:
+            statuses.append(("rotor_twin: recording", *self.recorder.status()))
         arr = diagnostic_array(t_ns, statuses)
         self.pub_diag.publish(arr)
         self._record("/diagnostics", arr, t_ns, DIAGNOSTICS_QOS)
