@@ -247,6 +247,7 @@ def _error_cases(tmp_path):
                          "installed".format(tmp_path / "unknown_type.mcap")),
         "int_for_double": ({"rate": 2}, "parameter 'rate': expected a number with a decimal point (e.g. 2.0)"),
         "negative_rate": ({"rate": -1.0}, "parameter 'rate': "),
+        "unknown_name": ({"rtae": 2.0}, "rtae: not a parameter of replay_node; did you mean rate?"),
         "offset_past_end": ({"start_offset_s": 200.0},
                             "no messages on /wind_speed, /shaft_speed from 200 s after the start of"),
         "clock_twice": ({"topics": ["/clock"]}, "topics: /clock is published from the bag's log time"),

@@ -153,6 +153,12 @@ class ReplayNode(Node):
 
     # ------------------------------------------------------------------ parameters
     def _declare_parameters(self):
+        from ..twin.settings import ROS_BUILTIN, unknown_message
+        from .params import node_overrides
+        known = {name for name, *_ in PARAMS}
+        for name in node_overrides(self):          # a typo is an error, not silently ignored
+            if name not in known and name not in ROS_BUILTIN and not name.startswith("qos_overrides."):
+                raise ReplayError(unknown_message(name, known, "replay_node"))
         values = {}
         for name, default, description, bounds in PARAMS:
             descriptor = ParameterDescriptor(description=description, read_only=True)
