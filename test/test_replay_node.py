@@ -245,8 +245,9 @@ def _error_cases(tmp_path):
         "unknown_type": ({"bag": str(tmp_path / "unknown_type.mcap")},
                          "topic '/bar' in {}: unknown message type 'foo_msgs/msg/Bar': package 'foo_msgs' is not "
                          "installed".format(tmp_path / "unknown_type.mcap")),
-        "int_for_double": ({"rate": 2}, "parameter 'rate': expected a number with a decimal point (e.g. 2.0)"),
-        "negative_rate": ({"rate": -1.0}, "parameter 'rate': "),
+        "int_for_double": ({"rate": 2}, "rate: expected a floating-point number (write 2.0, not 2), got the "
+                           "integer 2; allowed range [0, 1e+06]"),
+        "negative_rate": ({"rate": -1.0}, "rate: -1 is outside the allowed range [0, 1e+06]"),
         "unknown_name": ({"rtae": 2.0}, "rtae: not a parameter of replay_node; did you mean rate?"),
         "offset_past_end": ({"start_offset_s": 200.0},
                             "no messages on /wind_speed, /shaft_speed from 200 s after the start of"),
@@ -298,14 +299,14 @@ def test_parameters_are_declared_with_descriptions_and_ranges(domain_id, tmp_pat
     rclpy.init(context=ctx, domain_id=domain_id)
     try:
         node = ReplayNode(context=ctx, parameter_overrides=[Parameter("bag", value=str(bag))])
-        names = [p[0] for p in PARAMS]
+        names = [p.name for p in PARAMS]
         assert set(names) <= set(node._parameters)
-        for name, default, _, bounds in PARAMS:
-            d = node.describe_parameter(name)
-            assert d.description and d.read_only, name
-            if isinstance(default, float):
+        for p in PARAMS:
+            d = node.describe_parameter(p.name)
+            assert d.description and d.read_only, p.name
+            if p.kind == "double":
                 (r,) = d.floating_point_range
-                assert (r.from_value, r.to_value) == bounds, name
+                assert (r.from_value, r.to_value) == (p.lo, p.hi), p.name
         assert node.settings["topics"] == [] and node.plan.topics == {"/wind_speed": "std_msgs/msg/Float64"}
         assert ReplayNode.__module__ == "rotor_twin.ros.replay_node"
         node.destroy_node()
@@ -320,4 +321,4 @@ def test_help_lists_every_parameter():
     from rotor_twin.ros.replay_node import PARAMS
     r = subprocess.run([sys.executable, "-m", "rotor_twin.ros.replay_node", "--help"], capture_output=True, text=True,
                        env=ros_env(fresh_domain_id()), timeout=30)
-    assert r.returncode == 0 and all(f"  {p[0]} (default" in r.stdout for p in PARAMS)
+    assert r.returncode == 0 and all(f"  {p.name} (default" in r.stdout for p in PARAMS)

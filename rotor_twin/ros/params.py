@@ -8,12 +8,16 @@ __all__ = ["declare_twin_parameters", "read_twin_parameters", "descriptor", "nod
 
 _TYPES = {"double": ParameterType.PARAMETER_DOUBLE, "int": ParameterType.PARAMETER_INTEGER,
           "bool": ParameterType.PARAMETER_BOOL, "string": ParameterType.PARAMETER_STRING,
-          "double_array": ParameterType.PARAMETER_DOUBLE_ARRAY}
+          "double_array": ParameterType.PARAMETER_DOUBLE_ARRAY, "string_array": ParameterType.PARAMETER_STRING_ARRAY}
 
 
-def descriptor(p):
-    """ParameterDescriptor with description, type, range and read-only flag of a ParamDef."""
-    d = ParameterDescriptor(name=p.name, type=_TYPES[p.kind], read_only=False)
+def descriptor(p, ros_read_only=False):
+    """ParameterDescriptor with description, type, range and read-only flag of a ParamDef.
+
+    ``ros_read_only``: mark start-up parameters read-only for rclpy too (a node without a
+    parameter callback of its own, such as replay_node, has nothing else that refuses a change).
+    """
+    d = ParameterDescriptor(name=p.name, type=_TYPES[p.kind], read_only=bool(ros_read_only and p.read_only))
     extra = f" (one of: {', '.join(p.choices)})" if p.choices else ""
     d.description = p.description + extra + ("" if not p.read_only else "; takes effect at start-up")
     if not p.read_only:
@@ -40,10 +44,11 @@ def node_overrides(node):
     return {name: _value(param) for name, param in dict(getattr(node, "_parameter_overrides", {}) or {}).items()}
 
 
-def declare_checked(node, params):
+def declare_checked(node, params, ros_read_only=False):
     """Validate the overrides against ``params`` (ParamDefs), then declare each with its descriptor.
 
     Raises ConfigError (``<name>: <what is wrong and what is allowed>``) before declaring anything.
+    Returns {name: value} as declared (an empty string array without an override: None).
     """
     try:
         check_overrides(node_overrides(node), params, node.get_name())
@@ -52,9 +57,14 @@ def declare_checked(node, params):
         # (garbage-collected after rclpy.shutdown they can crash the process on exit).
         node.destroy_node()
         raise
+    values = {}
     for p in params:
-        default = list(p.default) if p.kind == "double_array" else p.default
-        node.declare_parameter(p.name, default, descriptor(p))
+        default = list(p.default) if p.kind.endswith("_array") else p.default
+        if p.kind == "string_array" and not default:        # rclpy cannot type an empty list
+            from rclpy.parameter import Parameter
+            default = Parameter.Type.STRING_ARRAY
+        values[p.name] = node.declare_parameter(p.name, default, descriptor(p, ros_read_only)).value
+    return values
 
 
 def declare_twin_parameters(node):

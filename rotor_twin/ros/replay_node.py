@@ -37,18 +37,16 @@ import threading
 import time
 
 import rclpy
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.duration import Duration
-from rclpy.exceptions import InvalidParameterTypeException, ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
 from ..replay.playback import CLOCK_TOPIC, AckTracker, Pacer, describe_plan, open_plan
 from ..replay.reader import BagError
 from ..resources import example_path
+from ..twin.settings import ParamDef
 from .yaml_msg import MessageFieldError, message_class
 
 __all__ = ["PARAMS", "DATA_QOS", "CLOCK_QOS", "STATUS_QOS", "ReplayNode", "ReplayError", "main"]
@@ -68,32 +66,32 @@ CLOCK_RESEND_S = 0.5        # lock-step: re-send /clock(t) this often while wait
 _BIG = 1e9
 
 
-def _range(lo, hi):
-    return [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
-
-
-# name, default (None: string array), description, (lo, hi) for doubles
 PARAMS = (
-    ("bag", "", "rosbag2 bag to replay: a bag directory, an .mcap or a .db3 file; default: the packaged "
-     "msg_examples/paper_wind.mcap", None),
-    ("rate", 1.0, "speed-up: 1 = recorded timing, 10 = ten times faster; 0 = lock-step with the twin", (0.0, 1e6)),
-    ("topics", None, "topics to replay (string array); empty: every topic of the bag except /clock", None),
-    ("loop", False, "start again at the end of the bag (the clock jumps back)", None),
-    ("publish_clock", True, "publish /clock (rosgraph_msgs/Clock) with the bag's log time at every message time",
-     None),
-    ("start_offset_s", 0.0, "skip messages logged earlier than this after the bag's first message [s]", (0.0, _BIG)),
-    ("duration_s", 0.0, "replay this much bag time from the offset, both ends included [s]; 0: to the end",
-     (0.0, _BIG)),
-    ("recover", False, "replay what can be read from a truncated or damaged bag instead of refusing it", None),
-    ("lockstep_status_topic", "/twin/status", "lock-step: the twin's Float64MultiArray status, data[0] = sim "
-     "time [s]", None),
-    ("lockstep_timeout_s", 10.0, "lock-step: give up waiting for one acknowledgement after this long [s]",
-     (1e-3, _BIG)),
-    ("wait_for_subscribers_s", 10.0, "before starting, wait up to this long until every replayed topic with a "
-     "subscriber is matched [s]; 0: start at once", (0.0, 3600.0)),
-    ("wait_for_twin_s", 600.0, "lock-step: wait up to this long for the twin to be ready (its status publisher; "
-     "a cold twin_node builds its model and compiles its kernels first) [s]", (0.0, 86400.0)),
+    ParamDef("bag", "string", "", "rosbag2 bag to replay: a bag directory, an .mcap or a .db3 file; empty: the "
+             "packaged msg_examples/paper_wind.mcap"),
+    ParamDef("rate", "double", 1.0, "speed-up: 1 = recorded timing, 10 = ten times faster; 0 = lock-step with the "
+             "twin", 0.0, 1e6),
+    ParamDef("topics", "string_array", (), "topics to replay (string array); empty: every topic of the bag except "
+             "/clock"),
+    ParamDef("loop", "bool", False, "start again at the end of the bag (the clock jumps back)"),
+    ParamDef("publish_clock", "bool", True, "publish /clock (rosgraph_msgs/Clock) with the bag's log time at every "
+             "message time"),
+    ParamDef("start_offset_s", "double", 0.0, "skip messages logged earlier than this after the bag's first "
+             "message [s]", 0.0, _BIG),
+    ParamDef("duration_s", "double", 0.0, "replay this much bag time from the offset, both ends included; 0: to "
+             "the end [s]", 0.0, _BIG),
+    ParamDef("recover", "bool", False, "replay what can be read from a truncated or damaged bag instead of "
+             "refusing it"),
+    ParamDef("lockstep_status_topic", "string", "/twin/status", "lock-step: the twin's Float64MultiArray status, "
+             "data[0] = sim time [s]"),
+    ParamDef("lockstep_timeout_s", "double", 10.0, "lock-step: give up waiting for one acknowledgement after this "
+             "long [s]", 1e-3, _BIG),
+    ParamDef("wait_for_subscribers_s", "double", 10.0, "before starting, wait up to this long until every replayed "
+             "topic with a subscriber is matched; 0: start at once [s]", 0.0, 3600.0),
+    ParamDef("wait_for_twin_s", "double", 600.0, "lock-step: wait up to this long for the twin to be ready (its "
+             "status publisher; a cold twin_node builds its model and compiles its kernels first) [s]", 0.0, 86400.0),
 )
+"""The parameter table (one validation path with twin_node: :func:`rotor_twin.ros.params.declare_checked`)."""
 READY_REPORT_S = 5.0        # lock-step: log the wait for the twin this often
 
 
@@ -153,30 +151,14 @@ class ReplayNode(Node):
 
     # ------------------------------------------------------------------ parameters
     def _declare_parameters(self):
-        from ..twin.settings import ROS_BUILTIN, unknown_message
-        from .params import node_overrides
-        known = {name for name, *_ in PARAMS}
-        for name in node_overrides(self):          # a typo is an error, not silently ignored
-            if name not in known and name not in ROS_BUILTIN and not name.startswith("qos_overrides."):
-                raise ReplayError(unknown_message(name, known, "replay_node"))
-        values = {}
-        for name, default, description, bounds in PARAMS:
-            descriptor = ParameterDescriptor(description=description, read_only=True)
-            if bounds is not None:
-                descriptor.floating_point_range = _range(*bounds)
-            if name == "bag":
-                default = str(example_path("paper_wind.mcap"))
-            value = Parameter.Type.STRING_ARRAY if default is None else default
-            try:
-                values[name] = self.declare_parameter(name, value, descriptor).value
-            except InvalidParameterTypeException as exc:
-                expected = {bool: "true or false", float: "a number with a decimal point (e.g. 2.0)",
-                            str: "a string", type(None): "a list of strings, e.g. [/wind_speed]"}[type(default)]
-                raise ReplayError(f"parameter {name!r}: expected {expected} ({exc.args[0] if exc.args else exc})"
-                                  ) from None
-            except ParameterException as exc:
-                raise ReplayError(f"parameter {name!r}: {' '.join(str(exc).split())}") from None
+        from ..config import ConfigError
+        from .params import declare_checked
+        try:
+            values = declare_checked(self, PARAMS, ros_read_only=True)     # names, ROS types and ranges, one line each
+        except ConfigError as exc:
+            raise ReplayError(str(exc)) from None
         values["topics"] = list(values["topics"] or [])
+        values["bag"] = values["bag"] or str(example_path("paper_wind.mcap"))
         return values
 
     # ------------------------------------------------------------------ lock-step
@@ -376,9 +358,10 @@ class ReplayNode(Node):
 def _usage():
     lines = ["usage: replay_node [--ros-args -p NAME:=VALUE ... -r FROM:=TO ...]", "", __doc__.split("\n")[0],
              "", "parameters:"]
-    for name, default, description, _ in PARAMS:
-        shown = "[]" if default is None else ("<packaged paper_wind.mcap>" if name == "bag" else repr(default))
-        lines.append(f"  {name} (default {shown}): {description}")
+    for p in PARAMS:
+        shown = "<packaged paper_wind.mcap>" if p.name == "bag" else repr(list(p.default) if p.kind.endswith(
+            "_array") else p.default)
+        lines.append(f"  {p.name} (default {shown}): {p.description}")
     return "\n".join(lines)
 
 

@@ -19,7 +19,7 @@ __all__ = ["ParamDef", "PARAMS", "TwinSettings", "validate", "defaults", "load_p
 @dataclass(frozen=True)
 class ParamDef:
     name: str
-    kind: str                  # 'double', 'int', 'bool', 'string', 'double_array'
+    kind: str                  # 'double', 'int', 'bool', 'string', 'double_array', 'string_array'
     default: object
     description: str
     lo: float | None = None
@@ -160,7 +160,8 @@ def _unit(p: ParamDef):
 
 
 _KIND_TEXT = {"double": "a floating-point number", "int": "an integer", "bool": "true or false",
-              "string": "a string", "double_array": "a list of floating-point numbers"}
+              "string": "a string", "double_array": "a list of floating-point numbers",
+              "string_array": "a list of strings, e.g. [/wind_speed]"}
 
 
 def _type_name(value):
@@ -188,7 +189,8 @@ def check_type(p: ParamDef, value):
           "int": lambda v: isinstance(v, int) and not isinstance(v, bool),
           "bool": lambda v: isinstance(v, bool),
           "string": lambda v: isinstance(v, str),
-          "double_array": lambda v: isinstance(v, (list, tuple)) and all(isinstance(x, float) for x in v)}[kind]
+          "double_array": lambda v: isinstance(v, (list, tuple)) and all(isinstance(x, float) for x in v),
+          "string_array": lambda v: isinstance(v, (list, tuple)) and all(isinstance(x, str) for x in v)}[kind]
     if ok(value):
         return
     hint = ""
@@ -213,6 +215,8 @@ def _check(p: ParamDef, value):
         if not isinstance(value, bool):
             raise ConfigError(f"{where}: expected true or false, got {value!r}")
         return value
+    if p.kind == "string_array":
+        return tuple(value or ())
     try:
         if p.kind == "double_array":
             seq = [value] if isinstance(value, (int, float)) and not isinstance(value, bool) else list(value or ())
