@@ -6,6 +6,7 @@ it every integration step of each tick (``TickOutput.step_forces_n``) and says w
 ``bearing_damage`` report is due (on a grid of the publish period, so the last one of a run falls
 on its end).
 """
+import dataclasses
 import math
 
 from ..config.fatigue import default_fatigue
@@ -62,9 +63,9 @@ class TwinFatigue:
 
     def update_settings(self, s: TwinSettings):
         """Apply live-changeable thresholds."""
-        cur = self.monitor.settings
-        self.monitor.settings = FatigueSettings(cur.window_s, cur.blocks, s.fatigue_warn_remaining_life_h,
-                                                s.fatigue_error_remaining_life_h, cur.state_file, cur.save_period_s)
+        self.monitor.settings = dataclasses.replace(self.monitor.settings,
+                                                    warn_remaining_life_h=s.fatigue_warn_remaining_life_h,
+                                                    error_remaining_life_h=s.fatigue_error_remaining_life_h)
 
     def close(self):
         """Save the accumulated damage (on shutdown)."""
