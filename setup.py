@@ -62,6 +62,7 @@ setup(
         "console_scripts": [
             "rotor-twin = rotor_twin.entry:cli",
             "twin_node = rotor_twin.entry:twin_node",
+            "twin_farm = rotor_twin.entry:twin_farm",
             "replay_node = rotor_twin.entry:replay_node",
             "controller_node = rotor_twin.entry:controller_node",
         ],

@@ -25,6 +25,7 @@ twin_node:
     speed_timeout_s: 0.5                              # no accepted speed for this long: STALE [s]
     envelope_window_s: 1.0                            # moving window of the published peak forces [s]
     diagnostics_rate_hz: 2.0                          # /diagnostics publish rate [Hz]
+    peaks_rate_hz: 10.0                               # bearing_force_peaks (and wall-time twin/status) rate [Hz]
     record_file: ""                                   # record inputs and outputs to this rosbag2 bag directory (MCAP; *.mcap: one file; empty: none)
     record_flush_period_s: 0.5                        # recording: flush to disk at least this often [s]
     cache_dir: ""                                     # cache of built models keyed by model-file content (empty: ~/.cache/rotor_twin/models; 'off': no cache)

@@ -259,8 +259,17 @@ def cmd_bench_twin(args):
     check_number(args.duration, "--duration", lo=0.0, lo_open=True, hi=86400.0, unit="s")
     check_number(args.dt, "--dt", lo=1e-5, hi=1e-2, unit="s")
     check_number(args.rate, "--rate", lo=1.0, hi=1000.0, unit="Hz")
-    rest = ["--duration", str(args.duration), "--dt", str(args.dt), "--rate", str(args.rate)]
-    return bench_main(rest + (["--json"] if args.json else []))
+    check_number(args.speed_rpm, "--speed-rpm", lo=0.0, hi=100.0, unit="rpm")
+    check_number(args.twins, "--twins", lo=1, hi=200, integer=True)
+    if args.pin_core is not None and args.pin_core not in os.sched_getaffinity(0):
+        raise ConfigError(f"--pin-core: {args.pin_core} is not one of this machine's cores "
+                       f"{sorted(os.sched_getaffinity(0))}")
+    rest = ["--duration", str(args.duration), "--dt", str(args.dt), "--rate", str(args.rate),
+            "--speed-rpm", str(args.speed_rpm), "--twins", str(args.twins), "--method", args.method]
+    rest += ["--one-process"] * args.one_process + ["--busy"] * args.busy + ["--json"] * args.json
+    if args.pin_core is not None:
+        rest += ["--pin-core", str(args.pin_core)]
+    return bench_main(rest)
 
 
 def _add_speed_args(p):
@@ -334,6 +343,13 @@ def build_parser():
     p.add_argument("--duration", type=float, default=60.0, help="measured window [s]")
     p.add_argument("--dt", type=float, default=5e-4, help="integration step [s]")
     p.add_argument("--rate", type=float, default=100.0, help="tick / publish rate [Hz]")
+    p.add_argument("--speed-rpm", type=float, default=8.6, help="mean shaft speed fed to the twins [rpm] (0: at rest)")
+    p.add_argument("--method", choices=METHODS, default="sde", help="reduction method")
+    p.add_argument("--twins", type=int, default=1, help="twins, each in its own namespace /turbine_NN")
+    p.add_argument("--one-process", action="store_true", help="host the twins in one twin_farm process")
+    p.add_argument("--busy", action="store_true", help="keep one core busy with another process meanwhile")
+    p.add_argument("--pin-core", type=int, default=None, help="run the twins on this core only (what one core "
+                   "sustains); the feeder runs on the others")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_bench_twin)
     return ap

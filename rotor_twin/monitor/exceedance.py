@@ -164,6 +164,7 @@ class ExceedanceAlarm:
         self.nan_count = [0] * n
         """Number of NaN values seen per channel."""
         self._alarms = None
+        self._vals = None
         self._t_last = None
         self._restart_timers()
 
@@ -180,6 +181,10 @@ class ExceedanceAlarm:
     @property
     def alarms(self):
         """The results of the latest update (list of ChannelAlarm), or None before the first."""
+        if self._alarms is None and self._vals is not None:
+            h = self.settings.hysteresis
+            self._alarms = [ChannelAlarm(c, lv, v, w, e, h) for c, lv, v, w, e in
+                            zip(self.channel_names, self._levels, self._vals, self._warn, self._err)]
         return self._alarms
 
     def _restart_timers(self):
@@ -191,12 +196,12 @@ class ExceedanceAlarm:
         """Return every channel to OK with no pending timers and no history."""
         self._levels = [OK] * self.n_channels
         self.nan_count = [0] * self.n_channels
-        self._alarms = None
+        self._alarms = self._vals = None
         self._t_last = None
         self._restart_timers()
 
     def update(self, t_s, values_n):
-        """Judge one set of values.
+        """Judge one set of values (:meth:`observe`) and return the results (:attr:`alarms`).
 
         Parameters
         ----------
@@ -210,6 +215,12 @@ class ExceedanceAlarm:
         list of ChannelAlarm
             One per channel, in channel order.
         """
+        self.observe(t_s, values_n)
+        return self.alarms
+
+    def observe(self, t_s, values_n):
+        """Judge one set of values, as :meth:`update`, without building the results (the live twin's
+        per-tick path: :attr:`alarms` and :meth:`summary` build them when asked)."""
         vals = np.asarray(values_n, dtype=float)
         if vals.shape != (self.n_channels,):
             raise ValueError(f"values_n: shape {vals.shape}, expected ({self.n_channels},)")
@@ -261,10 +272,8 @@ class ExceedanceAlarm:
                 else:
                     up_w[i] = None
             levels[i] = ERROR if err_on else (WARN if warn_on else OK)
-        h = self.settings.hysteresis
-        self._alarms = [ChannelAlarm(c, lv, v, w, e, h) for c, lv, v, w, e in
-                        zip(self.channel_names, levels, vals.tolist(), self._warn, self._err)]
-        return self._alarms
+        self._vals = vals.tolist()
+        self._alarms = None
 
     def summary(self, names=None):
         """One result per bearing, from the latest update; channels pair up as (x, y) in order.
@@ -291,7 +300,7 @@ class ExceedanceAlarm:
         names = list(names)
         if len(names) != n // 2:
             raise ValueError(f"names: {len(names)} bearing names for {n} channels, expected {n // 2}")
-        if self._alarms is None:
+        if self.alarms is None:
             return [Status(STALE, f"{b}: no force values yet", {}) for b in names]
         out = []
         for b, (ax, ay) in zip(names, zip(self._alarms[::2], self._alarms[1::2])):

@@ -1,12 +1,17 @@
-"""Real-time benchmark of twin_node: wall-clock mode, measured from outside the process.
+"""Real-time benchmark of twin_node on wall time, measured from outside the twin processes.
 
-Starts ``twin_node`` (follow mode, wall time; 0.5 ms steps, 100 Hz by default) as a child
-process, feeds it a shaft speed at 100 Hz from this process, and measures over ``duration_s``:
+Starts ``twins`` twins (separate ``twin_node`` processes, each in its own namespace
+``/turbine_01`` ...; or one ``twin_farm`` process hosting them all), feeds each a shaft speed at
+100 Hz from this process (follow mode), optionally with another process keeping one core busy, or
+with the twins pinned to one core (``pin_core``: how many twins one core sustains), and measures
+over ``duration_s``:
 
 - start-up: launch to the first bearing-force message (model build and JIT included);
-- sim-time tracking: wall time minus the twin's sim time in its last status messages;
-- late ticks and tick work time (p50 / p99 / max) from the twin's own loop diagnostics;
-- CPU use of the twin process (user + system time from /proc over the window), in % of a core.
+- the output rate: bearing_2 force messages received per second, per twin;
+- late ticks and ticks from each twin's ``twin/status``, over the window;
+- tick work p50 / p99 / max from each twin's own loop diagnostics (its last report);
+- CPU of each twin process: user + system time from ``/proc/<pid>/stat`` over the window, in % of
+  one core (a farm process's CPU divided by its twins).
 """
 import json
 import math
@@ -20,107 +25,168 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64, Float64MultiArray
 
-__all__ = ["run_bench"]
+from ..units import RPM_TO_RAD_S
+from .qos import DIAGNOSTICS_QOS, INPUT_QOS, OUTPUT_QOS, STATUS_QOS
+
+__all__ = ["run_bench", "cpu_seconds"]
 
 
-def _cpu_s(pid):
+def cpu_seconds(pid):
+    """User + system CPU time of a process [s], from /proc/<pid>/stat (all its threads)."""
     with open(f"/proc/{pid}/stat") as f:
         parts = f.read().rsplit(")", 1)[1].split()
-    tick = os.sysconf("SC_CLK_TCK")
-    return (int(parts[11]) + int(parts[12])) / tick
+    return (int(parts[11]) + int(parts[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def run_bench(duration_s=60.0, dt_s=5e-4, rate_hz=100.0, method="sde", dof=0, progress=True):
+class _Twin:
+    """What the bench sees of one twin."""
+
+    def __init__(self, node, ns, lock):
+        self.ns, self.lock = ns, lock
+        self.forces, self.status, self.loop = [], [], None
+        node.create_subscription(WrenchStamped, f"{ns}/bearing_forces/bearing_2", self._on_force, OUTPUT_QOS)
+        node.create_subscription(Float64MultiArray, f"{ns}/twin/status", self._on_status, STATUS_QOS)
+        self.pub = node.create_publisher(Float64, f"{ns}/shaft_speed", INPUT_QOS)
+
+    def _on_force(self, m):
+        with self.lock:
+            self.forces.append(time.monotonic())
+
+    def _on_status(self, m):
+        with self.lock:
+            self.status.append((time.monotonic(), time.time(), m.data[0], m.data[1], m.data[2]))
+
+
+def _busy_loop():
+    """A process keeping one core busy (started with ``busy=True``)."""
+    return subprocess.Popen([sys.executable, "-c", "while True: pass"])
+
+
+def run_bench(duration_s=60.0, dt_s=5e-4, rate_hz=100.0, method="sde", dof=0, speed_rpm=8.6, twins=1,
+              one_process=False, busy=False, pin_core=None, progress=True):
     env = dict(os.environ)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env.setdefault("ROS_DOMAIN_ID", str(40 + os.getpid() % 50))
     env.setdefault("OPENBLAS_NUM_THREADS", "1")
     os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")})
+    if pin_core is not None:       # the twins on one core, this process (the feeder) on the others
+        others = set(range(os.cpu_count() or 1)) - {pin_core}
+        if others:
+            os.sched_setaffinity(0, others)
+    width = max(2, len(str(twins)))
+    names = [f"/turbine_{k:0{width}d}" for k in range(1, twins + 1)] if twins > 1 or one_process else [""]
     rclpy.init()
     node = rclpy.create_node("bench_twin")
-    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
     lock = threading.Lock()
-    first = {}
-    status, diag = [], []
-
-    def on_force(m):
-        first.setdefault("t", time.monotonic())
-
-    def on_status(m):
-        with lock:
-            status.append((time.time(), m.data[0], m.data[1], m.data[2]))
+    seen = [_Twin(node, ns, lock) for ns in names]
+    by_id = {f"{ns}/twin_node": t for ns, t in zip(names, seen)}
 
     def on_diag(m):
         for s in m.status:
-            if s.name == "rotor_twin: loop":
+            if s.name == "rotor_twin: loop" and s.hardware_id in by_id:
                 with lock:
-                    diag.append((time.monotonic(), {kv.key: kv.value for kv in s.values}, s.message))
+                    by_id[s.hardware_id].loop = ({kv.key: kv.value for kv in s.values}, s.message)
 
-    node.create_subscription(WrenchStamped, "/bearing_forces/bearing_2", on_force, qos)
-    node.create_subscription(Float64MultiArray, "/twin/status", on_status, qos)
-    node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, qos)
-    pub = node.create_publisher(Float64, "/shaft_speed", qos)
+    node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, DIAGNOSTICS_QOS)
     ex = SingleThreadedExecutor()
     ex.add_node(node)
     spin = threading.Thread(target=ex.spin, daemon=True)
     spin.start()
-    args = ["-p", f"dt_s:={dt_s!r}", "-p", f"publish_rate_hz:={float(rate_hz)!r}", "-p", f"method:={method}",
-            "-p", f"dof:={int(dof)}", "-p", "diagnostics_rate_hz:=1.0"]
+    params = ["-p", f"dt_s:={dt_s!r}", "-p", f"publish_rate_hz:={float(rate_hz)!r}", "-p", f"method:={method}",
+              "-p", f"dof:={int(dof)}", "-p", "diagnostics_rate_hz:=1.0"]
+    pin = (lambda: os.sched_setaffinity(0, {pin_core})) if pin_core is not None else None
+    entry = [sys.executable, "-m", "rotor_twin.entry"]
+    if one_process:
+        cmds = [[*entry, "twin_farm", "--count", str(twins), "--ros-args", *params]]
+    else:
+        cmds = [[*entry, "twin_node", "--ros-args", *(["-r", f"__ns:={ns}"] if ns else []), *params] for ns in names]
     t_launch = time.monotonic()
-    proc = subprocess.Popen([sys.executable, "-m", "rotor_twin.entry", "twin_node", "--ros-args", *args], env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    procs = [subprocess.Popen(c, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                              preexec_fn=pin) for c in cmds]
+    load = None
     try:
-        while "t" not in first:
-            if proc.poll() is not None or time.monotonic() - t_launch > 60:
-                log = proc.stdout.read() if proc.poll() is not None else ""
-                raise RuntimeError("twin_node did not start: " + log)
+        while not all(t.forces for t in seen):
+            for p in procs:
+                if p.poll() is not None or time.monotonic() - t_launch > 120 + 10 * twins:
+                    raise RuntimeError("twin_node did not start: " + (p.stderr.read() if p.poll() is not None else
+                                                                      "no output within the time allowed"))
+            for t in seen:
+                t.pub.publish(Float64(data=speed_rpm * RPM_TO_RAD_S))
             time.sleep(0.01)
-        startup_s = first["t"] - t_launch
+        startup_s = max(t.forces[0] for t in seen) - t_launch
+        if busy:
+            load = _busy_loop()
         time.sleep(2.0)                                      # settle (first diagnostics, caches warm)
-        cpu0, t0 = _cpu_s(proc.pid), time.monotonic()
+        cpu0, t0 = [cpu_seconds(p.pid) for p in procs], time.monotonic()
+        with lock:
+            st0 = [t.status[-1] for t in seen]
         k = 0
         while time.monotonic() - t0 < duration_s:
             t = time.monotonic() - t0
-            pub.publish(Float64(data=(8.6 + 2.0 * math.sin(2 * math.pi * t / 20.0)) * math.pi / 30))
+            w = (speed_rpm + (2.0 * math.sin(2 * math.pi * t / 20.0) if speed_rpm > 0 else 0.0)) * RPM_TO_RAD_S
+            msg = Float64(data=w)
+            for tw in seen:
+                tw.pub.publish(msg)
             k += 1
             time.sleep(max(0.0, t0 + k / 100.0 - time.monotonic()))
             if progress and k % 500 == 0:
                 sys.stderr.write(f"\rbench: {t:5.1f} / {duration_s:g} s")
                 sys.stderr.flush()
-        cpu1, t1 = _cpu_s(proc.pid), time.monotonic()
-        time.sleep(1.5)
+        cpu1, t1 = [cpu_seconds(p.pid) for p in procs], time.monotonic()
+        with lock:
+            st1 = [t.status[-1] for t in seen]
+        time.sleep(1.5)                                      # the last diagnostics
     finally:
-        proc.send_signal(2)
-        try:
-            proc.wait(10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
+        if load is not None:
+            load.kill()
+            load.wait()
+        for p in procs:
+            p.send_signal(2)
+        for p in procs:
+            try:
+                p.wait(20)
+            except subprocess.TimeoutExpired:
+                p.kill()
         ex.shutdown()
         node.destroy_node()
         rclpy.shutdown()
     if progress:
         sys.stderr.write("\n")
-    with lock:
-        st = list(status)
-        loop = diag[-1] if diag else None
-    window = [s for s in st if s[0] >= st[-1][0] - 1.0]
-    lag_ms = [1e3 * (recv - sim) for recv, sim, _, _ in window]
-    ticks = st[-1][2] - next(s for s in st if s[0] >= st[0][0] + 2.0)[2]
-    late = st[-1][3]
-    out = {"duration_s": duration_s, "dt_s": dt_s, "publish_rate_hz": rate_hz, "startup_s": startup_s,
-           "sim_lag_ms_last_second": {"median": sorted(lag_ms)[len(lag_ms) // 2], "max": max(lag_ms)},
-           "ticks": st[-1][2], "late_ticks": late, "late_pct": 100.0 * late / max(st[-1][2], 1),
-           "achieved_rate_hz": ticks / (st[-1][0] - next(s for s in st if s[0] >= st[0][0] + 2.0)[0]),
-           "cpu_pct_of_one_core": 100.0 * (cpu1 - cpu0) / (t1 - t0)}
-    if loop is not None:
-        v = loop[1]
-        out["tick_work_us"] = {"p50": float(v.get("work_p50_us", "nan")), "p99": float(v.get("work_p99_us", "nan")),
-                               "max": float(v.get("work_max_us", "nan"))}
-        out["loop_message"] = loop[2]
-    return out
+    window = t1 - t0
+    per_proc_cpu = [100.0 * (b - a) / window for a, b in zip(cpu0, cpu1)]
+    cpu = per_proc_cpu * twins if one_process else per_proc_cpu
+    rows = []
+    for i, tw in enumerate(seen):
+        with lock:
+            n = sum(1 for x in tw.forces if t0 <= x < t1)
+            loop = tw.loop
+            lag_ms = [1e3 * (wall - sim) for _, wall, sim, _, _ in tw.status if _ >= t1 - 1.0 and _ < t1]
+        ticks, late = st1[i][3] - st0[i][3], st1[i][4] - st0[i][4]
+        row = {"twin": tw.ns or "/", "rate_hz": n / window, "ticks": ticks, "late_ticks": late,
+               "late_pct": 100.0 * late / max(ticks, 1),
+               "cpu_pct_of_one_core": cpu[0] / twins if one_process else cpu[i]}
+        if lag_ms:
+            row["sim_lag_ms_last_second"] = {"median": sorted(lag_ms)[len(lag_ms) // 2], "max": max(lag_ms)}
+        if loop is not None:
+            v = loop[0]
+            row["tick_work_us"] = {q: float(v.get(f"work_{q}_us", "nan")) for q in ("p50", "p99", "max")}
+            row["loop_message"] = loop[1]
+        rows.append(row)
+    return {"duration_s": duration_s, "dt_s": dt_s, "publish_rate_hz": rate_hz, "speed_rpm": speed_rpm,
+            "method": method, "twins": twins, "one_process": one_process, "busy_core": busy, "pinned_core": pin_core,
+            "startup_s": startup_s, "load_average": os.getloadavg(), "cpu_model": _cpu_model(),
+            "min_rate_hz": min(r["rate_hz"] for r in rows), "max_late_pct": max(r["late_pct"] for r in rows),
+            "total_cpu_pct": sum(per_proc_cpu), "twins_detail": rows}
+
+
+def _cpu_model():
+    try:
+        with open("/proc/cpuinfo") as f:
+            return next(line.split(":", 1)[1].strip() for line in f if line.startswith("model name"))
+    except (OSError, StopIteration):
+        return "unknown"
 
 
 def main(argv=None):
@@ -129,8 +195,17 @@ def main(argv=None):
     ap.add_argument("--duration", type=float, default=60.0, help="measured window [s] (default 60)")
     ap.add_argument("--dt", type=float, default=5e-4, help="integration step [s] (default 0.0005)")
     ap.add_argument("--rate", type=float, default=100.0, help="tick / publish rate [Hz] (default 100)")
-    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--speed-rpm", type=float, default=8.6,
+                    help="mean shaft speed fed to the twins [rpm] (default 8.6; 0: at rest)")
+    ap.add_argument("--method", default="sde", help="reduction method (default sde)")
+    ap.add_argument("--twins", type=int, default=1, help="number of twins, each in its own namespace (default 1)")
+    ap.add_argument("--one-process", action="store_true", help="host the twins in one twin_farm process")
+    ap.add_argument("--busy", action="store_true", help="keep one core busy with another process meanwhile")
+    ap.add_argument("--pin-core", type=int, default=None,
+                    help="run the twins on this core only (this process on the others): what one core sustains")
+    ap.add_argument("--json", action="store_true", help="JSON only (no progress)")
     a = ap.parse_args(argv)
-    out = run_bench(a.duration, a.dt, a.rate, progress=not a.json)
+    out = run_bench(a.duration, a.dt, a.rate, a.method, 0, a.speed_rpm, a.twins, a.one_process, a.busy, a.pin_core,
+                    progress=not a.json)
     print(json.dumps(out, indent=1))
     return 0

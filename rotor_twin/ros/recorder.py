@@ -70,13 +70,18 @@ class Recorder:
     # -- the twin's side -------------------------------------------------------------------
     def write(self, topic, msg, t_ns, qos=None):
         """Queue one message; never raises, never blocks (a full queue drops and counts it)."""
+        if self.error is None:
+            self.write_serialized(topic, type_name(msg), self.serialize(msg), t_ns, qos)
+
+    def write_serialized(self, topic, msg_type, data, t_ns, qos=None):
+        """Queue one serialized message (CDR bytes) of type ``msg_type`` ('pkg/msg/Type'), as :meth:`write`."""
         if self.error is not None:
             return
         kind = self._types.get(topic)
         if kind is None:
-            kind = self._types[topic] = (type_name(msg), qos_dict(qos) if qos is not None else None)
+            kind = self._types[topic] = (msg_type, qos_dict(qos) if qos is not None else None)
         try:
-            self._queue.put_nowait((topic, kind, self.serialize(msg), int(t_ns)))
+            self._queue.put_nowait((topic, kind, data, int(t_ns)))
         except queue.Full:
             self.dropped += 1
 

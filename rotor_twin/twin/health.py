@@ -5,7 +5,7 @@ returns diagnostics as (name, level, message, values) tuples, which the node tur
 diagnostic_msgs/DiagnosticStatus.  Per tick it costs about 30 us (envelope, alarm, forecast);
 the per-bearing summaries are built only at the diagnostics rate.
 """
-import time
+import math
 
 import numpy as np
 
@@ -105,12 +105,18 @@ class TwinHealth:
         verdict = self.inputs[key].offer(t_s, value)
         return verdict.value_used if verdict.accepted else None
 
-    def clock_action(self, sim_s, core_t_s):
+    def wind_ok(self, value):
+        """Whether a wind sample [m/s] lies in the wind input's accepted range (plant mode)."""
+        inp = self.inputs.get("wind")
+        return inp is not None and math.isfinite(value) and inp.spec.lo <= value <= inp.spec.hi
+
+    def clock_action(self, sim_s, core_t_s, wall_s):
         """What a tick should do with the node's sim time: 'run', 'skip' (a stamp out of order) or
-        'restart' (the clock restarted, e.g. a looped bag: the caller resets the model there)."""
+        'restart' (the clock restarted, e.g. a looped bag: the caller resets the model there).
+        ``wall_s``: the steady wall clock [s] (the clock's staleness is measured on it)."""
         if not self.sim_time:
             return "run"
-        v = self.clock.offer(time.monotonic(), sim_s)
+        v = self.clock.offer(wall_s, sim_s)
         if v.accepted:
             return "restart" if v.code == "restart" or sim_s < core_t_s - 1e-9 else "run"
         return "run" if v.code == "repeat" else "skip"
@@ -124,13 +130,19 @@ class TwinHealth:
         del self.faults[:-20]
 
     # -- per tick ---------------------------------------------------------------------------
-    def after_tick(self, out):
-        """Feed one tick's outputs; returns the moving-window peak |force| per channel (never NaN)."""
+    def after_tick(self, out, forecast=True):
+        """Feed one output instant; returns the moving-window peak |force| per channel (never NaN).
+
+        The envelope and the alarm see every instant; the speed-trend forecast only those with
+        ``forecast`` (the live loop: at the peaks' rate, plenty for trends over seconds).
+        """
         self.t_s, self.omega = out.t_s, out.omega_rad_s
         self.envelope.update(out.t_s, out.peak_abs_n)
-        env = np.nan_to_num(self.envelope.value(), nan=0.0, posinf=0.0)
-        self.alarm.update(out.t_s, env)
-        if self.forecast is not None:
+        env = self.envelope.value()
+        if not np.isfinite(env).all():            # an empty window
+            env = np.nan_to_num(env, nan=0.0, posinf=0.0)
+        self.alarm.observe(out.t_s, env)
+        if forecast and self.forecast is not None:
             self.forecast_result = self.forecast.update(out.t_s, out.omega_rad_s)
         return env
 
@@ -138,8 +150,12 @@ class TwinHealth:
         self.loop.tick(wall_s, sim_s, work_s, steps, late)
 
     # -- diagnostics ------------------------------------------------------------------------
-    def statuses(self, t_s):
-        """All diagnostics now: list of (name, level, message, values)."""
+    def statuses(self, t_s, wall_s, ros_time_s):
+        """All diagnostics now: list of (name, level, message, values).
+
+        ``t_s``: the twin's time since its epoch [s]; ``wall_s``: the steady wall clock [s];
+        ``ros_time_s``: the ROS time of the twin's state [s], reported as ``sim_time_s`` as on
+        ``twin/status``."""
         out = [(f"{PREFIX}exceedance {b}", st.level, st.message, st.values)
                for b, st in zip(self.names, self.alarm.summary(list(self.names)))]
         if self.forecast is not None:
@@ -148,7 +164,7 @@ class TwinHealth:
                 out.append((PREFIX + "forecast", OK, "no speed trend yet", {}))
             else:
                 out.append((PREFIX + "forecast", f.level, f.message, f.values))
-        ls = self.loop.status(time.monotonic())
+        ls = self.loop.status(wall_s)
         out.append((PREFIX + "loop", ls.level, ls.message, ls.values))
         for key, inp in self.inputs.items():
             if key == "speed" and self.settings.mode == "plant":
@@ -156,11 +172,11 @@ class TwinHealth:
             st = inp.status(t_s)
             out.append((f"{PREFIX}input {self.topics[key]}", st.level, st.message, st.values))
         if self.sim_time:
-            st = self.clock.status(time.monotonic())
+            st = self.clock.status(wall_s)
             out.append((PREFIX + "sim clock", st.level, st.message, st.values))
         recent = [(t, m) for t, m in self.faults if t_s - t < 10.0]
         out.append((PREFIX + "model", ERROR if recent else OK,
                      recent[-1][1] if recent else "model state finite",
                      {"faults": str(len(self.faults)), "speed_rad_s": f"{self.omega:.6g}",
-                      "sim_time_s": f"{self.t_s:.6g}"}))
+                      "sim_time_s": f"{ros_time_s:.9f}"}))
         return out

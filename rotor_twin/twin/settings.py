@@ -77,6 +77,8 @@ PARAMS = (
     ParamDef("predict.horizon_s", "double", 30.0, "look-ahead of the forecast [s]", 0.1, 3600.0, read_only=False),
     ParamDef("predict.trend_window_s", "double", 2.0, "speed-trend fit window [s]", 0.05, 600.0, read_only=False),
     ParamDef("diagnostics_rate_hz", "double", 2.0, "/diagnostics publish rate [Hz]", 0.1, 100.0),
+    ParamDef("peaks_rate_hz", "double", 10.0, "bearing_force_peaks publish rate [Hz] (at most publish_rate_hz; "
+             "wall time: twin/status too)", 0.1, 1000.0),
     ParamDef("record_file", "string", "",
              "record inputs and outputs to this rosbag2 bag directory (MCAP; *.mcap: one file; empty: none)"),
     ParamDef("record_flush_period_s", "double", 0.5, "recording: flush to disk at least this often [s]", 0.01, 60.0),
@@ -146,6 +148,7 @@ class TwinSettings:
     fatigue_error_remaining_life_h: float = 8766.0
     fatigue_state_file: str = ""
     fatigue_save_period_s: float = 10.0
+    peaks_rate_hz: float = 10.0
 
     @property
     def steps_per_tick(self):
