@@ -284,4 +284,5 @@ def test_rosbags_reads_every_message_the_mcap_summary_counts(runs):
         for conn in bag.connections:
             assert conn.ext.offered_qos_profiles, conn.topic                  # QoS recorded per topic
     read = sum(read.values())
-    assert read == stats.message_count > 12 * (DURATION_S * PUBLISH_HZ + 1)
+    # per output instant: 4 forces, modal states and 4 plant topics; the 4 peaks at peaks_rate_hz (10 Hz)
+    assert read == stats.message_count > 9 * (DURATION_S * PUBLISH_HZ + 1) + 4 * DURATION_S * 10

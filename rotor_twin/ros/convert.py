@@ -1,13 +1,12 @@
-"""Numbers to messages: the twin's outputs as standard ROS 2 messages (SI units, REP-103)."""
-import array
+"""Numbers to messages: stamps, diagnostics and the layouts of the twin's outputs (SI units, REP-103).
+
+The per-tick outputs are serialized once (:mod:`rotor_twin.ros.twin_io`, :mod:`rotor_twin.ros.cdr`).
+"""
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import WrenchStamped
-from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
 
-__all__ = ["stamp", "WrenchOut", "modal_states_msg", "status_msg", "float64", "diagnostic_array", "STATUS_FIELDS",
-           "MODAL_LAYOUT"]
+__all__ = ["stamp", "diagnostic_array", "STATUS_FIELDS", "MODAL_LAYOUT"]
 
 STATUS_FIELDS = ("sim_time_s", "ticks", "late_ticks", "inputs_received", "sim_time_sec", "sim_time_nanosec",
                  "matched_inputs", "outputs")
@@ -23,53 +22,6 @@ def stamp(t_ns):
     """builtin_interfaces/Time of an integer time in ns."""
     t_ns = int(t_ns)
     return Time(sec=t_ns // 1_000_000_000, nanosec=t_ns % 1_000_000_000)
-
-
-class WrenchOut:
-    """One reusable WrenchStamped per bearing (frame ``bearing_<k>``); only force x, y are set [N]."""
-
-    def __init__(self, names):
-        self.msgs = []
-        for name in names:
-            m = WrenchStamped()
-            m.header.frame_id = name
-            self.msgs.append(m)
-
-    def fill(self, t_ns, values):
-        """Set each bearing's force (fx, fy) from ``values`` (b1 fx, b1 fy, b2 fx, ...)."""
-        st = stamp(t_ns)
-        for b, m in enumerate(self.msgs):
-            m.header.stamp = st
-            m.wrench.force.x = float(values[2 * b])
-            m.wrench.force.y = float(values[2 * b + 1])
-        return self.msgs
-
-
-def modal_states_msg(q, qdot, msg=None):
-    """Float64MultiArray of shape (2, n): row 0 = q, row 1 = qdot (dims labelled q_qdot, mode)."""
-    n = len(q)
-    if msg is None:
-        msg = Float64MultiArray()
-        msg.layout.dim = [MultiArrayDimension(label=MODAL_LAYOUT, size=2, stride=2 * n),
-                          MultiArrayDimension(label="mode", size=n, stride=n)]
-    buf = array.array("d", bytes(q.tobytes()) + bytes(qdot.tobytes()))
-    msg.data = buf
-    return msg
-
-
-def status_msg(values, msg=None):
-    """Float64MultiArray with STATUS_FIELDS (the label of dim 0 lists them, comma-separated)."""
-    if msg is None:
-        msg = Float64MultiArray()
-        msg.layout.dim = [MultiArrayDimension(label=",".join(STATUS_FIELDS), size=len(STATUS_FIELDS), stride=1)]
-    msg.data = array.array("d", [float(v) for v in values])
-    return msg
-
-
-def float64(value, msg=None):
-    msg = msg or Float64()
-    msg.data = float(value)
-    return msg
 
 
 def diagnostic_array(t_ns, statuses, hardware_id="rotor_twin"):

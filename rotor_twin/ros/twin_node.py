@@ -103,7 +103,7 @@ class TwinNode(Node):
             self.tick_period_ns = self.loop.period_ns if external_ticks else None
             if not external_ticks:
                 self.create_timer(1.0 / s.publish_rate_hz, self.on_tick, clock=steady)
-        self.create_timer(1.0 / s.diagnostics_rate_hz, self._publish_diagnostics, clock=steady)
+        self.create_timer(1.0 / s.diagnostics_rate_hz, self._publish_diagnostics)   # on ROS time (sim time: /clock)
         self.add_on_set_parameters_callback(self._on_parameters)
         self.get_logger().info(
             f"ready in {time.perf_counter() - t_start:.2f} s: {s.mode} mode, {twin.model.method} model with "
