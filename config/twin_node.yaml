@@ -1,6 +1,6 @@
 # Parameters of twin_node (ros2 run rotor_twin twin_node --ros-args --params-file config/twin_node.yaml).
-# SI units (rad/s, N, m, s); rpm only where a name says so.  Generated from rotor_twin/twin/settings.py;
-# test/test_twin_settings.py checks that this file and the declared parameters agree.
+# SI units (rad/s, N, m, s); rpm only where a name says so.  Every parameter of rotor_twin/twin/settings.py
+# (TwinSettings) is here with its default; test/test_twin_settings.py checks that they agree.
 twin_node:
   ros__parameters:
     model_file: ""                                    # model file (YAML); empty: the packaged 10 MW model
@@ -8,6 +8,7 @@ twin_node:
     dof: 0                                            # DOF as the paper counts them (0: the model file's default)
     dt_s: 0.0005                                      # integration step [s]
     publish_rate_hz: 100.0                            # tick and publish rate [Hz]
+    peaks_rate_hz: 10.0                               # bearing_force_peaks publish rate [Hz] (at most publish_rate_hz)
     mode: follow                                      # follow: shaft speed comes in on a topic; plant: the twin integrates the driveline itself and publishes the speed
     controller: builtin                               # plant mode: builtin controllers, external commands, or external with fallback to builtin when commands go stale
     command_timeout_s: 0.5                            # external commands older than this are stale [s]

@@ -100,7 +100,7 @@ def test_csv_loader(tmp_path):
     ("time_s,wind_m_s\n0,1\n1,nan\n", "line 3, column 2 (wind_m_s): nan is not a finite number"),
     ("time_s,wind_m_s\n0,1\nx,2\n", "line 3, column 1 (time_s): 'x' is not a number"),
     ("time_s,wind_m_s\n0,1\n1\n", "line 3: expected 2 columns as in the header, got 1"),
-    ("time_s,wind_m_s\n0,-2\n", "line 2, column 2 (wind_m_s): -2 is outside the allowed range [0, 100] m/s"),
+    ("time_s,wind_m_s\n0,-2\n", "line 2, column 2 (wind_m_s): -2 is outside the allowed range [0, 80] m/s"),
     ("time_s,wind_m_s\n", "no data rows after the header"),
     ("", "line 1: expected a header row"),
 ])
@@ -134,7 +134,7 @@ def test_scenario_yaml_with_csv(tmp_path):
     ({"t_end_s": 10, "wind": {"time_s": [0, 2, 1], "wind_m_s": [1, 1, 1]}}, "wind.time_s: values must be strictly"),
     ({"t_end_s": -1, "wind": {"time_s": [0], "wind_m_s": [1]}}, "t_end_s: -1 is outside the allowed range (0, 1e+07]"),
     ({"t_end_s": 10, "wind": {"time_s": [0], "wind_m_s": [120]}},
-     "wind.wind_m_s[0]: 120 is outside the allowed range [0, 100]"),
+     "wind.wind_m_s[0]: 120 is outside the allowed range [0, 80]"),
     ({"t_end_s": 10, "wind": {"time_s": [0], "wind_m_s": [1], "filter_time_constant_s": -5}},
      "wind.filter_time_constant_s: -5 is outside the allowed range [0, 3600]"),
     ({"t_end_s": 10, "wind": {"time_s": [0], "wind_m_s": [1], "csv": "a.csv"}}, "wind.csv: give either csv"),

@@ -20,13 +20,17 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..monitor.inputs import MAX_WIND_SPEED_M_S
 from . import read_yaml
 from ._checks import ConfigError, Node
 
-__all__ = ["ScenarioSpec", "parse_scenario", "load_scenario", "read_wind_csv", "MAX_WIND_M_S"]
+__all__ = ["ScenarioSpec", "parse_scenario", "load_scenario", "read_wind_csv", "MAX_WIND_M_S",
+           "WIND_FILTER_TIME_CONSTANT_S"]
 
-MAX_WIND_M_S = 100.0
-"""Largest wind speed accepted in a scenario [m/s]."""
+MAX_WIND_M_S = MAX_WIND_SPEED_M_S
+"""Largest wind speed accepted in a scenario [m/s]: the live twin's input limit."""
+WIND_FILTER_TIME_CONSTANT_S = 5.0
+"""The paper's rotor-effective wind filter 1/(tau s + 1): the default tau of every run [s]."""
 
 WIND_COLUMNS = ("time_s", "wind_m_s")
 

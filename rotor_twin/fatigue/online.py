@@ -26,37 +26,12 @@ import numpy as np
 from ..monitor.levels import ERROR, OK, WARN, fmt_num
 from .damage import damage_equivalent_load
 from .rainflow import StreamingRainflow
+from .settings import FatigueSettings
 from .state import FatigueStateFile
 
 __all__ = ["FatigueSettings", "FatigueReport", "FatigueMonitor", "QUANTITIES"]
 
 QUANTITIES = ("del_window_n", "del_run_n", "damage", "damage_rate_1_h", "remaining_life_h")
-
-
-@dataclass(frozen=True)
-class FatigueSettings:
-    """Live fatigue settings (twin_node parameters ``fatigue.*``).
-
-    Attributes
-    ----------
-    window_s : float
-        Moving window of the DEL and the damage rate [s].
-    blocks : int
-        The window is counted in this many consecutive blocks.
-    warn_remaining_life_h, error_remaining_life_h : float
-        WARN / ERROR when the remaining life at the current rate falls below these [h].
-    state_file : str
-        Where accumulated damage persists ('' : not persisted).
-    save_period_s : float
-        Save at least this often [s of the caller's time].
-    """
-
-    window_s: float = 600.0
-    blocks: int = 10
-    warn_remaining_life_h: float = 43830.0
-    error_remaining_life_h: float = 8766.0
-    state_file: str = ""
-    save_period_s: float = 10.0
 
 
 @dataclass(frozen=True, eq=False)

@@ -13,11 +13,35 @@ from collections import Counter, deque
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from ..units import RAD_S_TO_RPM, RAD_TO_DEG
+from ..units import DEG_TO_RAD, RAD_S_TO_RPM, RAD_TO_DEG
 from .levels import OK, STALE, WARN, Status, fmt_num, fmt_value
 
 __all__ = ["Verdict", "ScalarInputSpec", "ScalarInput", "SpeedInput", "ClockInput", "wind_input",
-           "torque_command_input", "pitch_command_input"]
+           "torque_command_input", "pitch_command_input", "sim_clock_input", "MAX_WIND_SPEED_M_S",
+           "MIN_WIND_TIMEOUT_S", "MAX_TORQUE_COMMAND_N_M", "MIN_PITCH_COMMAND_RAD", "MAX_PITCH_COMMAND_RAD",
+           "ABSURD_SPEED_RAD_S", "RECENT_S", "CLOCK_MAX_JUMP_S", "CLOCK_TIMEOUT_S", "CLOCK_TIMEOUT_TICKS"]
+
+# The input limits, named once (the twin, controller_node and the scenario files use these).
+MAX_WIND_SPEED_M_S = 80.0
+"""Largest believable wind speed [m/s]: above the IEC 61400-1 class I 50-year extreme gust (70 m/s)."""
+MIN_WIND_TIMEOUT_S = 5.0
+"""The wind input is STALE after at least this long without a value [s] (wind topics are slow)."""
+MAX_TORQUE_COMMAND_N_M = 5e7
+"""Largest believable generator torque command [N m] (about 4 x the 10 MW turbine's rated 11.8 MN m)."""
+MIN_PITCH_COMMAND_RAD = -5.0 * DEG_TO_RAD
+"""Smallest believable collective pitch command [rad] (-5 deg)."""
+MAX_PITCH_COMMAND_RAD = 95.0 * DEG_TO_RAD
+"""Largest believable collective pitch command [rad] (95 deg: past feather)."""
+ABSURD_SPEED_RAD_S = 1e3
+"""A shaft speed this large (about 9500 rpm) is garbage or a unit error, whatever the turbine [rad/s]."""
+RECENT_S = 5.0
+"""An input reports WARN while it rejected something within this window [s]."""
+CLOCK_MAX_JUMP_S = 1.0
+"""A forward step of the sim-time stamps larger than this is reported [s]."""
+CLOCK_TIMEOUT_S = 5.0
+"""The sim clock is STALE after no stamp for this long [s] ..."""
+CLOCK_TIMEOUT_TICKS = 10
+"""... or for this many tick periods, whichever is longer."""
 
 
 class Verdict(NamedTuple):
@@ -95,7 +119,7 @@ class ScalarInputSpec:
     lo: float
     hi: float
     timeout_s: float
-    recent_s: float = 5.0
+    recent_s: float = RECENT_S
     alt_unit: object = None
     alt_scale: float = 1.0
 
@@ -122,7 +146,7 @@ class ScalarInput:
         See :class:`ScalarInputSpec`.
     """
 
-    def __init__(self, name, unit, lo, hi, timeout_s, recent_s=5.0, alt_unit=None, alt_scale=1.0):
+    def __init__(self, name, unit, lo, hi, timeout_s, recent_s=RECENT_S, alt_unit=None, alt_scale=1.0):
         self.spec = ScalarInputSpec(name, unit, float(lo), float(hi), float(timeout_s), float(recent_s), alt_unit,
                                     float(alt_scale))
         self.log = _EventLog(self.spec.recent_s)
@@ -205,23 +229,30 @@ class SpeedInput(ScalarInput):
         WARN while a speed was rejected within this many seconds [s].
     """
 
-    def __init__(self, max_speed_rad_s, timeout_s, recent_s=5.0):
+    def __init__(self, max_speed_rad_s, timeout_s, recent_s=RECENT_S):
         super().__init__("speed", "rad/s", 0.0, max_speed_rad_s, timeout_s, recent_s, "rpm", RAD_S_TO_RPM)
 
 
-def wind_input(timeout_s, max_m_s=80.0, recent_s=5.0):
+def wind_input(timeout_s, max_m_s=MAX_WIND_SPEED_M_S, recent_s=RECENT_S):
     """The wind speed [m/s], accepted in [0, max_m_s]."""
     return ScalarInput("wind speed", "m/s", 0.0, max_m_s, timeout_s, recent_s)
 
 
-def torque_command_input(max_n_m, timeout_s, min_n_m=0.0, recent_s=5.0):
+def torque_command_input(max_n_m, timeout_s, min_n_m=0.0, recent_s=RECENT_S):
     """The generator torque command [N m], accepted in [min_n_m, max_n_m], with kN m in the messages."""
     return ScalarInput("generator torque command", "N m", min_n_m, max_n_m, timeout_s, recent_s, "kN m", 1e-3)
 
 
-def pitch_command_input(min_rad, max_rad, timeout_s, recent_s=5.0):
+def pitch_command_input(min_rad, max_rad, timeout_s, recent_s=RECENT_S):
     """The blade pitch command [rad], accepted in [min_rad, max_rad], with degrees in the messages."""
     return ScalarInput("pitch command", "rad", min_rad, max_rad, timeout_s, recent_s, "deg", RAD_TO_DEG)
+
+
+def sim_clock_input(tick_rate_hz):
+    """The sim-clock check of a twin ticking at ``tick_rate_hz`` [Hz]: jumps over
+    :data:`CLOCK_MAX_JUMP_S` reported, STALE after :data:`CLOCK_TIMEOUT_S` or
+    :data:`CLOCK_TIMEOUT_TICKS` periods, whichever is longer."""
+    return ClockInput(max_jump_s=CLOCK_MAX_JUMP_S, timeout_s=max(CLOCK_TIMEOUT_S, CLOCK_TIMEOUT_TICKS / tick_rate_hz))
 
 
 class ClockInput:
@@ -244,7 +275,7 @@ class ClockInput:
         Successive increasing backward stamps that mean a restart; None never accepts one.
     """
 
-    def __init__(self, max_jump_s, timeout_s, recent_s=5.0, resync_after=10):
+    def __init__(self, max_jump_s, timeout_s, recent_s=RECENT_S, resync_after=10):
         for key, x in (("max_jump_s", max_jump_s), ("timeout_s", timeout_s), ("recent_s", recent_s)):
             if not (math.isfinite(x) and x > 0.0):
                 raise ValueError(f"clock: {key} {x} s must be finite and > 0")

@@ -20,7 +20,11 @@ import numpy as np
 
 from .levels import ERROR, OK, STALE, WARN, Status, fmt_num, fmt_value
 
-__all__ = ["LoopHealthSpec", "LoopHealth"]
+__all__ = ["LoopHealthSpec", "LoopHealth", "LOOP_WINDOW_S"]
+
+
+LOOP_WINDOW_S = 5.0
+"""Default wall-time window of the loop statistics [s]."""
 
 
 @dataclass(frozen=True)
@@ -43,7 +47,7 @@ class LoopHealthSpec:
         ERROR when :meth:`LoopHealth.status` is asked this many periods after the last tick.
     """
     rate_hz: float
-    window_s: float
+    window_s: float = LOOP_WINDOW_S
     real_time_factor: object = 1.0
     late_warn_pct: float = 1.0
     lag_error_periods: float = 10.0
@@ -75,7 +79,7 @@ class LoopHealth:
         See :class:`LoopHealthSpec`.
     """
 
-    def __init__(self, rate_hz, window_s, real_time_factor=1.0, **kwargs):
+    def __init__(self, rate_hz, window_s=LOOP_WINDOW_S, real_time_factor=1.0, **kwargs):
         self.spec = LoopHealthSpec(float(rate_hz), float(window_s), real_time_factor, **kwargs)
         self.reset()
 

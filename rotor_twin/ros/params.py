@@ -1,25 +1,39 @@
-"""Declare the twin's parameters from the one table in :mod:`rotor_twin.twin.settings`."""
+"""Declare a node's parameters from its table (generated from a settings dataclass, :mod:`rotor_twin.twin.settings`).
+
+Every node (twin_node, replay_node, controller_node) declares through :func:`declare_checked`:
+the start-up overrides are checked first (one line naming the parameter and the allowed range),
+then each parameter is declared with a descriptor that states its type, range, choices and
+unit, and whether it is read-only after start-up.
+"""
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 
 from ..config import ConfigError
 from ..twin.settings import PARAMS, TwinSettings, check_overrides, check_paths, validate
 
-__all__ = ["declare_twin_parameters", "read_twin_parameters", "descriptor", "node_overrides", "declare_checked"]
+__all__ = ["declare_twin_parameters", "read_twin_parameters", "descriptor", "node_overrides", "declare_checked",
+           "START_UP_ONLY"]
 
 _TYPES = {"double": ParameterType.PARAMETER_DOUBLE, "int": ParameterType.PARAMETER_INTEGER,
           "bool": ParameterType.PARAMETER_BOOL, "string": ParameterType.PARAMETER_STRING,
           "double_array": ParameterType.PARAMETER_DOUBLE_ARRAY, "string_array": ParameterType.PARAMETER_STRING_ARRAY}
 
 
+START_UP_ONLY = "; read-only: takes effect at start-up (restart the node to change it)"
+"""Ends the description of every parameter that cannot change while the node runs."""
+
+
 def descriptor(p, ros_read_only=False):
     """ParameterDescriptor with description, type, range and read-only flag of a ParamDef.
 
-    ``ros_read_only``: mark start-up parameters read-only for rclpy too (a node without a
-    parameter callback of its own, such as replay_node, has nothing else that refuses a change).
+    Every start-up parameter says so in its description (:data:`START_UP_ONLY`).
+    ``ros_read_only``: also set ``read_only`` for rclpy, which then refuses a change itself
+    ("Trying to set a read-only parameter"); a node without a parameter callback of its own
+    (replay_node, controller_node) has nothing else that refuses one.  twin_node refuses in its
+    callback, with a message that says to restart.
     """
     d = ParameterDescriptor(name=p.name, type=_TYPES[p.kind], read_only=bool(ros_read_only and p.read_only))
     extra = f" (one of: {', '.join(p.choices)})" if p.choices else ""
-    d.description = p.description + extra + ("" if not p.read_only else "; takes effect at start-up")
+    d.description = p.description + extra + (START_UP_ONLY if p.read_only else "; may change while running")
     if not p.read_only:
         # A live parameter's range is checked by our validation, not by rclpy's descriptor check
         # (which runs first and has its own wording), so a change is refused with the same message
@@ -67,9 +81,13 @@ def declare_checked(node, params, ros_read_only=False):
     return values
 
 
-def declare_twin_parameters(node):
-    """Declare every twin parameter on ``node`` with its descriptor and default (overrides checked first)."""
-    declare_checked(node, PARAMS)
+def declare_twin_parameters(node, ros_read_only=False):
+    """Declare every twin parameter on ``node`` with its descriptor and default (overrides checked first).
+
+    ``ros_read_only``: see :func:`descriptor` (False: the node's own parameter callback refuses
+    a change of a start-up parameter).
+    """
+    return declare_checked(node, PARAMS, ros_read_only)
 
 
 def _value(param):

@@ -1,23 +1,64 @@
 """Settings of the live twin: one table of parameters shared by the ROS node, its YAML file and tests.
 
-Each :class:`ParamDef` carries the name (dots group them: ``alarm.warn_force_n``), type, default,
-a description with units, and the allowed range or choices.  :func:`validate` turns a mapping of
-values into frozen :class:`TwinSettings`, raising ConfigError that names the parameter and its
-allowed range; the node uses the same table to declare ROS parameters with descriptors and to
-check changes in its parameter callback.
+Every parameter is written once, as a field of the frozen dataclass :class:`TwinSettings` made by
+:func:`param`: its default, and in the field's metadata its ROS type, a description ending in its
+unit (``[s]``), the allowed range or choices and whether it may change while the node runs.
+:data:`PARAMS`, the ROS parameter table, is generated from those fields
+(:meth:`ParamDef.from_field`); dots group names (``alarm.warn_force_n`` is the field
+``alarm_warn_force_n``).  :func:`validate` turns a mapping of values into TwinSettings, raising
+ConfigError that names the parameter and its allowed range; the node uses the same table to
+declare ROS parameters with descriptors and to check changes in its parameter callback.
+:func:`param_table` does the same for any other node's settings dataclass (replay_node,
+controller_node).
 """
-from dataclasses import dataclass
+import dataclasses
+import re
+from dataclasses import dataclass, field, fields
 
 from ..config import ConfigError
 from ..config._checks import check_number
+from ..config.scenario import WIND_FILTER_TIME_CONSTANT_S
+from ..fatigue.settings import FatigueSettings
 from ..methods import METHOD_HELP, METHODS
 
-__all__ = ["ParamDef", "PARAMS", "TwinSettings", "validate", "defaults", "load_params_yaml", "check_overrides",
-           "check_type", "check_paths", "unknown_message", "ROS_BUILTIN"]
+__all__ = ["ParamDef", "PARAMS", "TwinSettings", "param", "param_table", "validate", "defaults", "load_params_yaml",
+           "check_overrides", "check_type", "check_paths", "unknown_message", "ROS_BUILTIN", "KINDS"]
+
+KINDS = {float: "double", int: "int", bool: "bool", str: "string", tuple[float, ...]: "double_array",
+         tuple[str, ...]: "string_array"}
+"""ROS parameter type of a settings field, from its annotation."""
+
+
+def param(default, description, lo=None, hi=None, *, choices=(), live=False, group=None, kind=None):
+    """A settings field that is also a ROS parameter (all of it written here, once).
+
+    Parameters
+    ----------
+    default
+        The default value (a tuple for an array).
+    description : str
+        What it is, ending in its unit in brackets where it has one (``"integration step [s]"``).
+    lo, hi : float, optional
+        Allowed range, inclusive [the unit].
+    choices : tuple of str
+        Allowed values of a string.
+    live : bool
+        May change while the node runs; False: read-only after start-up.
+    group : str, optional
+        Prefix of a dotted name: field ``alarm_hysteresis`` with group ``"alarm"`` is the
+        parameter ``alarm.hysteresis``.
+    kind : str, optional
+        ROS type; by default from the field's annotation (:data:`KINDS`).
+    """
+    meta = {"description": description, "lo": lo, "hi": hi, "choices": tuple(choices), "read_only": not live,
+            "group": group, "kind": kind}
+    return field(default=default, metadata=meta)
 
 
 @dataclass(frozen=True)
 class ParamDef:
+    """One ROS parameter: name, ROS type, default, description with unit, range or choices, read-only."""
+
     name: str
     kind: str                  # 'double', 'int', 'bool', 'string', 'double_array', 'string_array'
     default: object
@@ -29,123 +70,111 @@ class ParamDef:
 
     @property
     def attr(self):
+        """The settings field: the name with dots as underscores."""
         return self.name.replace(".", "_")
 
+    @classmethod
+    def from_field(cls, f: dataclasses.Field) -> "ParamDef":
+        """The parameter of a settings field made by :func:`param`."""
+        m = f.metadata
+        if "description" not in m:
+            raise TypeError(f"{f.name}: not made by param() (no description)")
+        group = m.get("group")
+        if group is not None and not f.name.startswith(group + "_"):
+            raise TypeError(f"{f.name}: does not start with its group {group!r}")
+        name = f"{group}.{f.name[len(group) + 1:]}" if group else f.name
+        kind = m.get("kind") or KINDS.get(f.type)
+        if kind is None:
+            raise TypeError(f"{f.name}: no ROS type for the annotation {f.type!r}")
+        return cls(name, kind, f.default, m["description"], m["lo"], m["hi"], m["choices"], m["read_only"])
 
-PARAMS = (
-    ParamDef("model_file", "string", "", "model file (YAML); empty: the packaged 10 MW model"),
-    ParamDef("method", "string", "sde", METHOD_HELP, choices=METHODS),
-    ParamDef("dof", "int", 0, "DOF as the paper counts them, first-order states for cm (0: the model file's default)",
-             0, 2000),
-    ParamDef("dt_s", "double", 5e-4, "integration step [s]", 1e-5, 1e-2),
-    ParamDef("publish_rate_hz", "double", 100.0, "tick and publish rate [Hz]", 1.0, 1000.0),
-    ParamDef("mode", "string", "follow", "follow: shaft speed comes in on a topic; plant: the twin integrates the "
-             "driveline itself and publishes the speed", choices=("follow", "plant")),
-    ParamDef("controller", "string", "builtin", "plant mode: builtin controllers, external commands, or external with "
-             "fallback to builtin when commands go stale", choices=("builtin", "external", "external_with_fallback")),
-    ParamDef("command_timeout_s", "double", 0.5, "external commands older than this are stale [s]", 0.01, 60.0),
-    ParamDef("shaft_speed_topic", "string", "shaft_speed", "shaft speed, std_msgs/Float64 [rad/s]"),
-    ParamDef("wind_speed_topic", "string", "wind_speed", "wind speed, std_msgs/Float64 [m/s]"),
-    ParamDef("generator_torque_cmd_topic", "string", "generator_torque_cmd", "plant mode: torque command [N m]"),
-    ParamDef("pitch_cmd_topic", "string", "pitch_cmd", "plant mode: collective pitch command [rad]"),
-    ParamDef("bearing_forces_topic", "string", "bearing_forces",
-             "prefix: WrenchStamped per bearing at <prefix>/<bearing>"),
-    ParamDef("bearing_peaks_topic", "string", "bearing_force_peaks",
-             "prefix: moving-window peak |force| per bearing and axis, WrenchStamped at <prefix>/<bearing>"),
-    ParamDef("modal_states_topic", "string", "modal_states", "Float64MultiArray, 2 x n: q then qdot"),
-    ParamDef("status_topic", "string", "twin/status", "Float64MultiArray [sim_time_s, ticks, late_ticks, "
-             "inputs_received] after every tick (replay_node's lock-step acknowledgement)"),
-    ParamDef("initial_speed_rpm", "double", 0.0, "plant mode: initial rotor speed [rpm]", 0.0, 100.0),
-    ParamDef("wind_filter_time_constant_s", "double", 5.0, "plant mode: rotor-effective wind filter 1/(tau s + 1) "
-             "[s] (the paper's 5 s)", 0.0, 600.0),
-    ParamDef("max_speed_rpm", "double", 25.7, "speeds above this are rejected as absurd [rpm] (3 x rated)",
-             0.1, 1000.0),
-    ParamDef("speed_timeout_s", "double", 0.5, "no accepted speed for this long: STALE [s]", 0.01, 3600.0),
-    ParamDef("envelope_window_s", "double", 1.0, "moving window of the published peak forces [s]", 0.01, 600.0),
-    ParamDef("alarm.warn_force_n", "double_array", [30000.0], "WARN limit per bearing [N] (one value: all bearings)",
-             0.0, 1e9, read_only=False),
-    ParamDef("alarm.error_force_n", "double_array", [40000.0], "ERROR limit per bearing [N] (one value: all)",
-             0.0, 1e9, read_only=False),
-    ParamDef("alarm.hysteresis", "double", 0.1, "a level clears below limit x (1 - hysteresis) [-]", 0.0, 0.9,
-             read_only=False),
-    ParamDef("alarm.on_delay_s", "double", 0.2, "above a limit this long before the level rises [s]", 0.0, 600.0,
-             read_only=False),
-    ParamDef("alarm.off_delay_s", "double", 1.0, "below the clear level this long before it falls [s]", 0.0, 600.0,
-             read_only=False),
-    ParamDef("predict.enabled", "bool", True, "forecast exceedances from the steady-state response and speed trend",
-             read_only=False),
-    ParamDef("predict.horizon_s", "double", 30.0, "look-ahead of the forecast [s]", 0.1, 3600.0, read_only=False),
-    ParamDef("predict.trend_window_s", "double", 2.0, "speed-trend fit window [s]", 0.05, 600.0, read_only=False),
-    ParamDef("diagnostics_rate_hz", "double", 2.0, "/diagnostics publish rate [Hz]", 0.1, 100.0),
-    ParamDef("record_file", "string", "",
-             "record inputs and outputs to this rosbag2 bag directory (MCAP; *.mcap: one file; empty: none)"),
-    ParamDef("record_flush_period_s", "double", 0.5, "recording: flush to disk at least this often [s]", 0.01, 60.0),
-    ParamDef("cache_dir", "string", "", "cache of built models keyed by model-file content (empty: ~/.cache/"
-             "rotor_twin/models; 'off': no cache)"),
-    ParamDef("fatigue.enabled", "bool", True, "count rainflow cycles of every bearing force online and publish "
-             "bearing_damage"),
-    ParamDef("fatigue.topic", "string", "bearing_damage", "Float64MultiArray 5 x channels: DEL over the window, DEL "
-             "over the run [N], damage [-], damage rate [1/h], remaining life [h]"),
-    ParamDef("fatigue.publish_rate_hz", "double", 1.0, "bearing_damage publish rate [Hz]", 0.01, 100.0),
-    ParamDef("fatigue.window_s", "double", 600.0, "moving window of the DEL and the damage rate [s]", 1.0, 86400.0),
-    ParamDef("fatigue.window_blocks", "int", 10, "the window is counted in this many consecutive blocks", 1, 1000),
-    ParamDef("fatigue.warn_remaining_life_h", "double", 43830.0, "WARN when the remaining life at the current "
-             "damage rate falls below this [h] (5 years)", 0.0, 1e9, read_only=False),
-    ParamDef("fatigue.error_remaining_life_h", "double", 8766.0, "ERROR below this remaining life [h] (1 year)",
-             0.0, 1e9, read_only=False),
-    ParamDef("fatigue.state_file", "string", "", "accumulated damage persists here (JSON, written atomically; "
-             "empty: not persisted)"),
-    ParamDef("fatigue.save_period_s", "double", 10.0, "write the state file at least this often [s]", 0.1, 86400.0),
-)
-_BY_NAME = {p.name: p for p in PARAMS}
+
+def param_table(settings_cls) -> tuple:
+    """The ROS parameter table of a settings dataclass: one :class:`ParamDef` per field, in order."""
+    return tuple(ParamDef.from_field(f) for f in fields(settings_cls))
+
+
+_FAT = FatigueSettings        # the fatigue defaults are FatigueSettings' own
 
 
 @dataclass(frozen=True)
 class TwinSettings:
-    """Validated twin parameters; attribute names are the parameter names with dots as underscores."""
+    """Validated twin parameters; attribute names are the parameter names with dots as underscores.
 
-    model_file: str
-    method: str
-    dof: int
-    dt_s: float
-    publish_rate_hz: float
-    mode: str
-    controller: str
-    command_timeout_s: float
-    shaft_speed_topic: str
-    wind_speed_topic: str
-    generator_torque_cmd_topic: str
-    pitch_cmd_topic: str
-    bearing_forces_topic: str
-    bearing_peaks_topic: str
-    modal_states_topic: str
-    status_topic: str
-    initial_speed_rpm: float
-    wind_filter_time_constant_s: float
-    max_speed_rpm: float
-    speed_timeout_s: float
-    envelope_window_s: float
-    alarm_warn_force_n: tuple
-    alarm_error_force_n: tuple
-    alarm_hysteresis: float
-    alarm_on_delay_s: float
-    alarm_off_delay_s: float
-    predict_enabled: bool
-    predict_horizon_s: float
-    predict_trend_window_s: float
-    diagnostics_rate_hz: float
-    record_file: str
-    record_flush_period_s: float
-    cache_dir: str
-    fatigue_enabled: bool = True
-    fatigue_topic: str = "bearing_damage"
-    fatigue_publish_rate_hz: float = 1.0
-    fatigue_window_s: float = 600.0
-    fatigue_window_blocks: int = 10
-    fatigue_warn_remaining_life_h: float = 43830.0
-    fatigue_error_remaining_life_h: float = 8766.0
-    fatigue_state_file: str = ""
-    fatigue_save_period_s: float = 10.0
+    Each field's default, unit, range and live-changeability are in its :func:`param` metadata;
+    :data:`PARAMS` is generated from them.
+    """
+
+    model_file: str = param("", "model file (YAML); empty: the packaged 10 MW model")
+    method: str = param("sde", METHOD_HELP, choices=METHODS)
+    dof: int = param(0, "DOF as the paper counts them, first-order states for cm (0: the model file's default)",
+                     0, 2000)
+    dt_s: float = param(5e-4, "integration step [s]", 1e-5, 1e-2)
+    publish_rate_hz: float = param(100.0, "tick and publish rate [Hz]", 1.0, 1000.0)
+    peaks_rate_hz: float = param(10.0, "bearing_force_peaks publish rate [Hz] (at most publish_rate_hz)",
+                                 0.1, 1000.0)
+    mode: str = param("follow", "follow: shaft speed comes in on a topic; plant: the twin integrates the driveline "
+                      "itself and publishes the speed", choices=("follow", "plant"))
+    controller: str = param("builtin", "plant mode: builtin controllers, external commands, or external with "
+                            "fallback to builtin when commands go stale",
+                            choices=("builtin", "external", "external_with_fallback"))
+    command_timeout_s: float = param(0.5, "external commands older than this are stale [s]", 0.01, 60.0)
+    shaft_speed_topic: str = param("shaft_speed", "shaft speed, std_msgs/Float64 [rad/s]")
+    wind_speed_topic: str = param("wind_speed", "wind speed, std_msgs/Float64 [m/s]")
+    generator_torque_cmd_topic: str = param("generator_torque_cmd", "plant mode: torque command [N m]")
+    pitch_cmd_topic: str = param("pitch_cmd", "plant mode: collective pitch command [rad]")
+    bearing_forces_topic: str = param("bearing_forces", "prefix: WrenchStamped per bearing at <prefix>/<bearing>")
+    bearing_peaks_topic: str = param("bearing_force_peaks", "prefix: moving-window peak |force| per bearing and "
+                                     "axis, WrenchStamped at <prefix>/<bearing>")
+    modal_states_topic: str = param("modal_states", "Float64MultiArray, 2 x n: q then qdot")
+    status_topic: str = param("twin/status", "Float64MultiArray [sim_time_s, ticks, late_ticks, inputs_received] "
+                              "after every tick (replay_node's lock-step acknowledgement)")
+    initial_speed_rpm: float = param(0.0, "plant mode: initial rotor speed [rpm]", 0.0, 100.0)
+    wind_filter_time_constant_s: float = param(WIND_FILTER_TIME_CONSTANT_S, "plant mode: rotor-effective wind "
+                                               "filter 1/(tau s + 1) [s] (the paper's 5 s)", 0.0, 600.0)
+    max_speed_rpm: float = param(25.7, "speeds above this are rejected as absurd [rpm] (3 x rated)", 0.1, 1000.0)
+    speed_timeout_s: float = param(0.5, "no accepted speed for this long: STALE [s]", 0.01, 3600.0)
+    envelope_window_s: float = param(1.0, "moving window of the published peak forces [s]", 0.01, 600.0)
+    alarm_warn_force_n: tuple[float, ...] = param((30000.0,), "WARN limit per bearing [N] (one value: all "
+                                                  "bearings)", 0.0, 1e9, live=True, group="alarm")
+    alarm_error_force_n: tuple[float, ...] = param((40000.0,), "ERROR limit per bearing [N] (one value: all)",
+                                                   0.0, 1e9, live=True, group="alarm")
+    alarm_hysteresis: float = param(0.1, "a level clears below limit x (1 - hysteresis) [-]", 0.0, 0.9, live=True,
+                                    group="alarm")
+    alarm_on_delay_s: float = param(0.2, "above a limit this long before the level rises [s]", 0.0, 600.0,
+                                    live=True, group="alarm")
+    alarm_off_delay_s: float = param(1.0, "below the clear level this long before it falls [s]", 0.0, 600.0,
+                                     live=True, group="alarm")
+    predict_enabled: bool = param(True, "forecast exceedances from the steady-state response and speed trend",
+                                  live=True, group="predict")
+    predict_horizon_s: float = param(30.0, "look-ahead of the forecast [s]", 0.1, 3600.0, live=True,
+                                     group="predict")
+    predict_trend_window_s: float = param(2.0, "speed-trend fit window [s]", 0.05, 600.0, live=True,
+                                          group="predict")
+    diagnostics_rate_hz: float = param(2.0, "/diagnostics publish rate [Hz]", 0.1, 100.0)
+    record_file: str = param("", "record inputs and outputs to this rosbag2 bag directory (MCAP; *.mcap: one "
+                             "file; empty: none)")
+    record_flush_period_s: float = param(0.5, "recording: flush to disk at least this often [s]", 0.01, 60.0)
+    cache_dir: str = param("", "cache of built models keyed by model-file content (empty: ~/.cache/rotor_twin/"
+                           "models; 'off': no cache)")
+    fatigue_enabled: bool = param(True, "count rainflow cycles of every bearing force online and publish "
+                                  "bearing_damage", group="fatigue")
+    fatigue_topic: str = param("bearing_damage", "Float64MultiArray 5 x channels: DEL over the window, DEL over "
+                               "the run [N], damage [-], damage rate [1/h], remaining life [h]", group="fatigue")
+    fatigue_publish_rate_hz: float = param(1.0, "bearing_damage publish rate [Hz]", 0.01, 100.0, group="fatigue")
+    fatigue_window_s: float = param(_FAT.window_s, "moving window of the DEL and the damage rate [s]",
+                                    1.0, 86400.0, group="fatigue")
+    fatigue_window_blocks: int = param(_FAT.blocks, "the window is counted in this many consecutive blocks",
+                                       1, 1000, group="fatigue")
+    fatigue_warn_remaining_life_h: float = param(_FAT.warn_remaining_life_h, "WARN when the remaining life at "
+                                                 "the current damage rate falls below this [h] (5 years)",
+                                                 0.0, 1e9, live=True, group="fatigue")
+    fatigue_error_remaining_life_h: float = param(_FAT.error_remaining_life_h, "ERROR below this remaining life "
+                                                  "[h] (1 year)", 0.0, 1e9, live=True, group="fatigue")
+    fatigue_state_file: str = param(_FAT.state_file, "accumulated damage persists here (JSON, written "
+                                    "atomically; empty: not persisted)", group="fatigue")
+    fatigue_save_period_s: float = param(_FAT.save_period_s, "write the state file at least this often [s]",
+                                         0.1, 86400.0, group="fatigue")
 
     @property
     def steps_per_tick(self):
@@ -153,10 +182,15 @@ class TwinSettings:
         return max(int(round(1.0 / (self.publish_rate_hz * self.dt_s))), 1)
 
 
+PARAMS = param_table(TwinSettings)
+"""twin_node's ROS parameter table, generated from :class:`TwinSettings`'s fields."""
+_BY_NAME = {p.name: p for p in PARAMS}
+
+
 def _unit(p: ParamDef):
-    """The unit in a description's trailing brackets ('integration step [s]' -> ' s'), or ''."""
-    d = p.description
-    return f" {d[d.rindex('[') + 1:-1]}" if d.endswith("]") and "[" in d else ""
+    """The unit in a description's last brackets ('integration step [s]' -> ' s', '[h] (1 year)' -> ' h'), or ''."""
+    units = re.findall(r"\[([^\[\]]+)\]", p.description)
+    return f" {units[-1]}" if units and p.kind != "string" else ""
 
 
 _KIND_TEXT = {"double": "a floating-point number", "int": "an integer", "bool": "true or false",
@@ -228,9 +262,9 @@ def _check(p: ParamDef, value):
         raise ConfigError(f"{exc}{_unit(p)}") from None
 
 
-def defaults():
-    """{name: default} for every parameter."""
-    return {p.name: p.default for p in PARAMS}
+def defaults(params=PARAMS):
+    """{name: default} for every parameter (arrays as lists, as ROS and YAML give them)."""
+    return {p.name: list(p.default) if p.kind.endswith("_array") else p.default for p in params}
 
 
 def validate(values=None, base: TwinSettings = None) -> TwinSettings:
