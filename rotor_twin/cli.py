@@ -340,8 +340,8 @@ def build_parser():
 
 
 def _default_model():
-    from .resources import config_path
-    return str(config_path("turbine_10mw.yaml"))
+    from .resources import default_model_path
+    return str(default_model_path())
 
 
 def _check_int(value, key, lo, hi):

@@ -18,8 +18,8 @@ def add_run_dels(summary_bearings, spec, forces_n, duration_s, wohler_m=None):
 
 def cmd_fatigue(args):
     from .fatigue.offline import load_force_run, run_fatigue_of_series
-    from .resources import config_path
-    spec = load_model(args.model or config_path("turbine_10mw.yaml"))
+    from .resources import default_model_path
+    spec = load_model(args.model or default_model_path())
     t, forces, names = load_force_run(args.run)
     if forces.shape[1] != 2 * len(spec.bearings):
         raise ConfigError(f"{args.run}: {forces.shape[1] // 2} bearings, but the model file "

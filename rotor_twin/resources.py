@@ -7,14 +7,17 @@ ament_index_python when it is available).
 import sys
 from pathlib import Path
 
-__all__ = ["share_dir", "config_path", "example_path"]
+__all__ = ["share_dir", "config_path", "example_path", "default_model_path", "DEFAULT_MODEL_FILE"]
 
 _SRC = Path(__file__).resolve().parent.parent
+
+DEFAULT_MODEL_FILE = "turbine_10mw.yaml"
+"""The packaged model every command and node uses when none is given (the published 10 MW case study)."""
 
 
 def share_dir() -> Path:
     """The directory holding ``config/`` and ``msg_examples/``."""
-    if (_SRC / "config" / "turbine_10mw.yaml").is_file():
+    if (_SRC / "config" / DEFAULT_MODEL_FILE).is_file():
         return _SRC
     try:
         from ament_index_python.packages import get_package_share_directory
@@ -36,3 +39,8 @@ def config_path(name) -> Path:
 def example_path(name) -> Path:
     """Path of a shipped example in ``msg_examples/``."""
     return share_dir() / "msg_examples" / name
+
+
+def default_model_path() -> Path:
+    """Path of the packaged default model, ``config/turbine_10mw.yaml``."""
+    return config_path(DEFAULT_MODEL_FILE)

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..units import RPM_TO_RAD_S
 from ._checks import ConfigError, Node
 
 __all__ = [
@@ -153,7 +154,7 @@ class ExcitationSpec:
         """Force amplitude [N] at shaft speed ``omega_rad_s`` [rad/s] (scalar or array)."""
         if self.law == "constant":
             return self.amplitude_n + 0.0 * np.asarray(omega_rad_s, dtype=float)
-        ref = self.reference_speed_rpm * np.pi / 30.0
+        ref = self.reference_speed_rpm * RPM_TO_RAD_S
         return self.amplitude_n * (np.asarray(omega_rad_s, dtype=float) / ref) ** 2
 
 

@@ -7,6 +7,7 @@ controller-in-the-loop runs against ``twin_node`` in plant mode.
 """
 import numpy as np
 
+from ..config.scenario import WIND_FILTER_TIME_CONSTANT_S
 from .filters import lowpass_output, lowpass_step
 from .generator import generator_step
 from .layout import P_OMEGA_RATED, P_SPEED_TAU, P_WIND_TAU, T_GEN_SPEED, T_GEN_TORQUE, T_GK_FACTOR, T_GK_PITCH
@@ -26,7 +27,7 @@ class BuiltinController:
         The rotor-effective wind filter the controllers see (the plant's, 5 s in the paper).
     """
 
-    def __init__(self, spec, wind_filter_time_constant_s=5.0):
+    def __init__(self, spec, wind_filter_time_constant_s=WIND_FILTER_TIME_CONSTANT_S):
         spec = getattr(spec, "driveline", spec)
         self.params = DrivelineParams.from_spec(spec, wind_filter_time_constant_s)
         self.reset()

@@ -20,12 +20,11 @@ limits 0..90 deg, rate 8 deg/s.  NREL integrates the error and multiplies by the
 here, as the published model's reset-to-current-pitch implies, the integrator accumulates the
 scheduled term GK Ki0 e (identical at constant GK).
 """
-import math
 
 import numpy as np
 
 from .._jit import njit
-from ..units import DEG_TO_RAD
+from ..units import DEG_TO_RAD, RPM_TO_RAD_S
 from .filters import lowpass_gain, lowpass_output
 from .layout import (
     P_CUT_OUT_WIND,
@@ -42,7 +41,7 @@ from .lookup import interp_clamped
 
 __all__ = ["pitch_gains", "gain_correction_arrays", "gain_correction", "pitch_step", "DEG_PER_RPM_TO_SI"]
 
-DEG_PER_RPM_TO_SI = DEG_TO_RAD / (math.pi / 30.0)
+DEG_PER_RPM_TO_SI = DEG_TO_RAD / RPM_TO_RAD_S
 """1 deg/rpm expressed in rad per rad/s (= 1/6)."""
 
 

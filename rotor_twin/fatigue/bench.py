@@ -19,13 +19,13 @@ __all__ = ["main"]
 def main(argv=None):
     from ..config import load_model
     from ..reduction import build_reduced
-    from ..resources import config_path
+    from ..resources import default_model_path
     from ..twin.core import TwinCore
     from ..units import RPM_TO_RAD_S
     from .online import FatigueMonitor, FatigueSettings
     from .rainflow import StreamingRainflow
     ticks = int(argv[0]) if argv else 20000
-    spec = load_model(config_path("turbine_10mw.yaml"))
+    spec = load_model(default_model_path())
     model = build_reduced(spec, "sde", 20)
     core = TwinCore(model, 5e-4, 25.7 * RPM_TO_RAD_S)
     core.record_steps = True

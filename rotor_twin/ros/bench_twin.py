@@ -20,8 +20,10 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64, Float64MultiArray
+
+from ..units import RPM_TO_RAD_S
+from .qos import PROBE_QOS
 
 __all__ = ["run_bench"]
 
@@ -41,7 +43,7 @@ def run_bench(duration_s=60.0, dt_s=5e-4, rate_hz=100.0, method="sde", dof=0, pr
     os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")})
     rclpy.init()
     node = rclpy.create_node("bench_twin")
-    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    qos = PROBE_QOS
     lock = threading.Lock()
     first = {}
     status, diag = [], []
@@ -84,7 +86,7 @@ def run_bench(duration_s=60.0, dt_s=5e-4, rate_hz=100.0, method="sde", dof=0, pr
         k = 0
         while time.monotonic() - t0 < duration_s:
             t = time.monotonic() - t0
-            pub.publish(Float64(data=(8.6 + 2.0 * math.sin(2 * math.pi * t / 20.0)) * math.pi / 30))
+            pub.publish(Float64(data=(8.6 + 2.0 * math.sin(2 * math.pi * t / 20.0)) * RPM_TO_RAD_S))
             k += 1
             time.sleep(max(0.0, t0 + k / 100.0 - time.monotonic()))
             if progress and k % 500 == 0:

@@ -64,8 +64,8 @@ def main(argv=None):
     ap.add_argument("--keep", action="store_true", help="keep the output files")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
-    from ..resources import config_path
-    model = args.model or str(config_path("turbine_10mw.yaml"))
+    from ..resources import default_model_path
+    model = args.model or str(default_model_path())
     work = Path(args.work)
     work.mkdir(parents=True, exist_ok=True)
     durations = [float(d) for d in args.durations.split(",")]

@@ -27,6 +27,7 @@ from ..driveline.layout import X_TIME, Y_GEN_TORQUE, Y_OMEGA, Y_PITCH, Y_POWER, 
 from ..driveline.params import DrivelineParams
 from ..driveline.plant import run_driveline
 from ..reduction import ReducedModel, build_reduced
+from ..units import RAD_S_TO_RPM
 from .discrete import discretize
 from .transient import run_shaft, warm_up
 
@@ -107,7 +108,7 @@ class RunStats:
         return {"method": self.method, "dof": self.dof, "dt_s": self.dt_s, "sim_s": t["sim_s"],
                 "build_s": t["build_s"], "wall_s": t["wall_s"], "driveline_wall_s": t["driveline_s"],
                 "shaft_wall_s": t["shaft_s"], "speed_range_pass_s": t["speed_range_s"],
-                "run_sim_ratio": self.run_sim_ratio, "peak_speed_rpm": float(self.peak_speed_rad_s * 30 / np.pi),
+                "run_sim_ratio": self.run_sim_ratio, "peak_speed_rpm": float(self.peak_speed_rad_s * RAD_S_TO_RPM),
                 "bearings": self.bearing_peaks()}
 
 

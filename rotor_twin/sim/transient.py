@@ -19,6 +19,7 @@ import numpy as np
 from ..config import ModelSpec
 from ..driveline import WindSeries
 from ..reduction import ReducedModel
+from ..units import RAD_S_TO_RPM
 from .discrete import DiscreteShaft
 from .kernel import shaft_steps
 
@@ -157,7 +158,7 @@ class TransientResult:
         return {"method": self.method, "dof": self.dof, "dt_s": self.dt_s, "sim_s": self.timing["sim_s"],
                 "build_s": self.timing["build_s"], "wall_s": self.timing["wall_s"],
                 "driveline_wall_s": self.timing["driveline_s"], "shaft_wall_s": self.timing["shaft_s"],
-                "run_sim_ratio": self.run_sim_ratio, "peak_speed_rpm": float(self.omega_rad_s.max() * 30 / np.pi),
+                "run_sim_ratio": self.run_sim_ratio, "peak_speed_rpm": float(self.omega_rad_s.max() * RAD_S_TO_RPM),
                 "bearings": self.bearing_peaks()}
 
 

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..config import ModelSpec
 from ..config.fatigue import default_fatigue
+from ..config.scenario import WIND_FILTER_TIME_CONSTANT_S
 from ..driveline import DrivelineParams
 from ..driveline.layout import FLAG_SHUTDOWN, Y_FLAGS, Y_OMEGA, Y_POWER, Y_THETA
 from ..driveline.plant import run_driveline
@@ -69,7 +70,7 @@ class SweepSettings:
     turbulence_class: str = "A"
     hub_height_m: float = 119.0
     wind_dt_s: float = 0.05
-    wind_filter_s: float = 5.0
+    wind_filter_s: float = WIND_FILTER_TIME_CONSTANT_S
     max_speed_rpm: float = 20.0
     cache_dir: str = ""
 

@@ -5,6 +5,7 @@ import sys
 import numpy as np
 
 from ..config import ConfigError, load_model
+from ..methods import METHOD_HELP, METHODS
 
 __all__ = ["register_sweep", "parse_wind_speeds", "cmd_sweep"]
 
@@ -91,7 +92,7 @@ def register_sweep(sub):
                    help="IEC wind class for the Rayleigh distribution (V_ave 10, 8.5, 7.5 m/s; default I)")
     p.add_argument("--hub-height", type=float, default=119.0, help="hub height [m] (default 119)")
     p.add_argument("--years", type=float, default=20.0, help="design life for the lifetime DEL and damage (default 20)")
-    p.add_argument("--method", default="sde", choices=("lumped", "static", "sde", "cb"))
+    p.add_argument("--method", default="sde", choices=METHODS, help=METHOD_HELP)
     p.add_argument("--dof", type=int, default=20, help="DOF as the paper counts them (default 20)")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--workers", type=int, default=None,
