@@ -221,14 +221,16 @@ class Pacer:
 class AckTracker:
     """The latest sim time [ns] a lock-step partner reported; thread-safe.
 
-    The subscription callback calls :meth:`update`; the replay calls :meth:`wait_for`.  The latest
+    The subscription callback calls :meth:`update`; the replay calls :meth:`wait_for`, which
+    measures its timeout on ``clock`` [s] (default :func:`time.monotonic`).  The latest
     report counts, not the largest, so :meth:`reset` (at a loop restart) forgets stale acks.
     Times are integer nanoseconds: at wall-clock stamps (1.7e18 ns) a float in seconds cannot tell
     one 0.5 ms step from the next to within a nanosecond.
     """
 
-    def __init__(self):
+    def __init__(self, clock: Callable[[], float] = time.monotonic):
         self._cond = threading.Condition()
+        self._clock = clock
         self.latest_ns: int | None = None
         self.reports = 0
 
@@ -252,11 +254,11 @@ class AckTracker:
 
         ``poke`` is called every ``poke_period_s`` while waiting (the replay re-sends /clock).
         """
-        end = time.monotonic() + timeout_s
-        next_poke = time.monotonic() + poke_period_s
+        end = self._clock() + timeout_s
+        next_poke = self._clock() + poke_period_s
         with self._cond:
             while not self.acked(t_ns):
-                now = time.monotonic()
+                now = self._clock()
                 if now >= end or not alive():
                     return False
                 if poke is not None and now >= next_poke:
