@@ -19,6 +19,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from .playback import AckTracker, Pacer, ReplayPlan, describe_plan
+from .settings import ReplaySettings
 
 __all__ = ["Player", "ReplayStats", "ReplayStopped", "StatusReader", "Progress", "poll", "sliced_sleep",
            "CLOCK_RESEND_S", "PROGRESS_STEP_PCT", "SLEEP_SLICE_S"]
@@ -185,8 +186,8 @@ class Player:
     """
 
     def __init__(self, plan: ReplayPlan, publish, publish_clock, *, rate=1.0, loop=False, acks: AckTracker = None,
-                 lockstep_timeout_s=10.0, status_topic="", clock=time.monotonic, sleep=time.sleep,
-                 alive=lambda: True, info=print, warning=print):
+                 lockstep_timeout_s=ReplaySettings.lockstep_timeout_s, status_topic="", clock=time.monotonic,
+                 sleep=time.sleep, alive=lambda: True, info=print, warning=print):
         self.lockstep = rate == 0.0
         if self.lockstep and publish_clock is None:
             raise ValueError("lock-step (rate 0) needs the clock: the partner steps on it")
