@@ -28,7 +28,7 @@ from rclpy.executors import SingleThreadedExecutor
 from std_msgs.msg import Float64, Float64MultiArray
 
 from ..units import RPM_TO_RAD_S
-from .qos import DIAGNOSTICS_QOS, INPUT_QOS, OUTPUT_QOS, STATUS_QOS
+from .qos import INPUT_QOS, PROBE_QOS
 
 __all__ = ["run_bench", "cpu_seconds"]
 
@@ -46,8 +46,8 @@ class _Twin:
     def __init__(self, node, ns, lock):
         self.ns, self.lock = ns, lock
         self.forces, self.status, self.loop = [], [], None
-        node.create_subscription(WrenchStamped, f"{ns}/bearing_forces/bearing_2", self._on_force, OUTPUT_QOS)
-        node.create_subscription(Float64MultiArray, f"{ns}/twin/status", self._on_status, STATUS_QOS)
+        node.create_subscription(WrenchStamped, f"{ns}/bearing_forces/bearing_2", self._on_force, PROBE_QOS)
+        node.create_subscription(Float64MultiArray, f"{ns}/twin/status", self._on_status, PROBE_QOS)
         self.pub = node.create_publisher(Float64, f"{ns}/shaft_speed", INPUT_QOS)
 
     def _on_force(self, m):
@@ -89,7 +89,7 @@ def run_bench(duration_s=60.0, dt_s=5e-4, rate_hz=100.0, method="sde", dof=0, sp
                 with lock:
                     by_id[s.hardware_id].loop = ({kv.key: kv.value for kv in s.values}, s.message)
 
-    node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, DIAGNOSTICS_QOS)
+    node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, PROBE_QOS)
     ex = SingleThreadedExecutor()
     ex.add_node(node)
     spin = threading.Thread(target=ex.spin, daemon=True)

@@ -28,7 +28,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64
 
 from ..config import ConfigError, load_model
-from ..resources import config_path
+from ..resources import default_model_path
 from ..twin.assemble import assemble_twin
 from ..twin.loop import LiveLoop
 from ..twin.settings import PARAMS, validate
@@ -57,7 +57,7 @@ class TwinNode(Node):
         self.sim_time = bool(self.get_parameter("use_sim_time").value)
         self.tick_period_ns = None                    # wall time with external_ticks: the tick period [ns]
         self.needs_message_info = self.sim_time      # source timestamps (see rotor_twin.ros.spin)
-        spec = load_model(s.model_file or config_path("turbine_10mw.yaml"))
+        spec = load_model(s.model_file or default_model_path())
         twin = assemble_twin(spec, s, log=self.get_logger().info, sim_time=self.sim_time)
         fatigue = None
         if s.fatigue_enabled:                       # online rainflow of every step (rotor_twin.fatigue)

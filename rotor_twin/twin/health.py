@@ -12,8 +12,12 @@ import numpy as np
 from ..config import ConfigError
 from ..monitor import (
     ERROR,
+    LOOP_WINDOW_S,
+    MAX_PITCH_COMMAND_RAD,
+    MAX_TORQUE_COMMAND_N_M,
+    MIN_PITCH_COMMAND_RAD,
+    MIN_WIND_TIMEOUT_S,
     OK,
-    ClockInput,
     ExceedanceAlarm,
     ExceedanceForecast,
     ExceedanceSettings,
@@ -21,16 +25,19 @@ from ..monitor import (
     PeakEnvelope,
     SpeedInput,
     pitch_command_input,
+    sim_clock_input,
     torque_command_input,
     wind_input,
 )
-from ..units import DEG_TO_RAD, RPM_TO_RAD_S
+from ..units import RPM_TO_RAD_S
 from .settings import TwinSettings
 
 __all__ = ["TwinHealth", "channel_limits"]
 
 PREFIX = "rotor_twin: "
 MIN_FORECAST_RATE_RAD_S2 = 0.01 * RPM_TO_RAD_S      # slower trends than 0.01 rpm/s are "steady"
+FAULTS_KEPT = 20              # model faults remembered (the latest is reported)
+FAULT_RECENT_S = 10.0         # the model diagnostic stays ERROR this long after a fault [s]
 
 
 def channel_limits(values, n_bearings, name):
@@ -66,14 +73,15 @@ class TwinHealth:
         s = settings
         self.inputs = {"speed": SpeedInput(s.max_speed_rpm * RPM_TO_RAD_S, s.speed_timeout_s)}
         if s.mode == "plant":
-            self.inputs["wind"] = wind_input(max(s.speed_timeout_s, 5.0))
+            self.inputs["wind"] = wind_input(max(s.speed_timeout_s, MIN_WIND_TIMEOUT_S))
             if s.controller != "builtin":
-                self.inputs["torque"] = torque_command_input(5e7, s.command_timeout_s)
-                self.inputs["pitch"] = pitch_command_input(-5 * DEG_TO_RAD, 95 * DEG_TO_RAD, s.command_timeout_s)
+                self.inputs["torque"] = torque_command_input(MAX_TORQUE_COMMAND_N_M, s.command_timeout_s)
+                self.inputs["pitch"] = pitch_command_input(MIN_PITCH_COMMAND_RAD, MAX_PITCH_COMMAND_RAD,
+                                                           s.command_timeout_s)
         self.topics = {"speed": s.shaft_speed_topic, "wind": s.wind_speed_topic,
                        "torque": s.generator_torque_cmd_topic, "pitch": s.pitch_cmd_topic}
-        self.clock = ClockInput(max_jump_s=1.0, timeout_s=max(5.0, 10.0 / s.publish_rate_hz))
-        self.loop = LoopHealth(s.publish_rate_hz, 5.0, real_time_factor=None if sim_time else 1.0)
+        self.clock = sim_clock_input(s.publish_rate_hz)
+        self.loop = LoopHealth(s.publish_rate_hz, LOOP_WINDOW_S, real_time_factor=None if sim_time else 1.0)
         self.faults = []
         self.t_s = 0.0
         self.omega = 0.0
@@ -127,7 +135,7 @@ class TwinHealth:
 
     def report_fault(self, t_s, message):
         self.faults.append((t_s, message))
-        del self.faults[:-20]
+        del self.faults[:-FAULTS_KEPT]
 
     # -- per tick ---------------------------------------------------------------------------
     def after_tick(self, out, forecast=True):
@@ -174,7 +182,7 @@ class TwinHealth:
         if self.sim_time:
             st = self.clock.status(wall_s)
             out.append((PREFIX + "sim clock", st.level, st.message, st.values))
-        recent = [(t, m) for t, m in self.faults if t_s - t < 10.0]
+        recent = [(t, m) for t, m in self.faults if t_s - t < FAULT_RECENT_S]
         out.append((PREFIX + "model", ERROR if recent else OK,
                      recent[-1][1] if recent else "model state finite",
                      {"faults": str(len(self.faults)), "speed_rad_s": f"{self.omega:.6g}",
