@@ -11,7 +11,7 @@ from ..config import ConfigError
 from ..twin.settings import PARAMS, TwinSettings, check_overrides, check_paths, validate
 
 __all__ = ["declare_twin_parameters", "read_twin_parameters", "descriptor", "node_overrides", "declare_checked",
-           "START_UP_ONLY"]
+           "START_UP_ONLY", "live_changes"]
 
 _TYPES = {"double": ParameterType.PARAMETER_DOUBLE, "int": ParameterType.PARAMETER_INTEGER,
           "bool": ParameterType.PARAMETER_BOOL, "string": ParameterType.PARAMETER_STRING,
@@ -110,3 +110,29 @@ def read_twin_parameters(node) -> TwinSettings:
     return settings
 
 
+def live_changes(params, settings, apply):
+    """Check a set-parameters request against the twin's table; returns a SetParametersResult.
+
+    A start-up parameter is refused (restart to change it); the live ones are validated together
+    over ``settings`` and, if valid, passed to ``apply(new_settings)``.  Unknown names are left to
+    rclpy (they are not ours).
+    """
+    from rcl_interfaces.msg import SetParametersResult
+    changes = {}
+    for p in params:
+        d = _BY_NAME.get(p.name)
+        if d is None:
+            continue
+        if d.read_only:
+            return SetParametersResult(successful=False, reason=f"{p.name} takes effect at start-up: restart "
+                                                                "the node to change it")
+        changes[p.name] = list(p.value) if d.kind == "double_array" else p.value
+    if changes:
+        try:
+            apply(validate(changes, base=settings))
+        except ConfigError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+    return SetParametersResult(successful=True)
+
+
+_BY_NAME = {p.name: p for p in PARAMS}

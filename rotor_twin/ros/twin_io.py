@@ -14,11 +14,27 @@ from .cdr import RawMessage
 from .convert import MODAL_LAYOUT, STATUS_FIELDS
 from .qos import CLOCK_QOS, DIAGNOSTICS_QOS, INPUT_QOS, OUTPUT_QOS, STATUS_QOS
 
-__all__ = ["TwinPublishers", "PLANT_TOPICS", "wrench_raw", "modal_raw", "status_raw"]
+__all__ = ["TwinPublishers", "PLANT_TOPICS", "wrench_raw", "modal_raw", "status_raw", "drain"]
 
 PLANT_TOPICS = (("speed", None), ("pitch", "driveline/pitch"), ("torque", "driveline/generator_torque"),
                 ("power", "driveline/power"))
 """Plant mode's Float64 outputs: key and topic (the speed goes out on ``shaft_speed_topic``)."""
+
+
+def drain(subscriptions):
+    """Deliver the messages the subscriptions' readers already hold, now (sim time, before a /clock).
+
+    A replay publishes a time's data, then its /clock; both can be waiting when the executor
+    wakes, and it may hand over the /clock first.  Taking what the input readers hold makes
+    every input belong to its own /clock, so a lock-step run is the same on every try.
+    """
+    for sub in subscriptions:
+        try:
+            with sub.handle:
+                while (taken := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
+                    sub.callback(*taken)
+        except Exception:  # noqa: BLE001 - rclpy internals moved: the executor delivers them instead
+            return
 
 
 def wrench_raw(frame_id):

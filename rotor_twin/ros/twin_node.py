@@ -3,8 +3,10 @@
 The node subscribes, converts messages to numbers, passes them with the time to the live loop, and
 publishes what the loop hands to its sink (:class:`rotor_twin.ros.twin_io.TwinPublishers`); every
 policy (input checks, command fallback, clock restarts, recovery, lateness, output instants) is in
-the loop.  With wall time a fixed-rate timer ticks, and the twin's time is a steady clock started
-with the node (a wall-clock adjustment never stalls or rewinds the twin; stamps are ROS time).  With
+the loop.  With wall time the node ticks at a fixed rate of the steady clock (``run_nodes``'
+deadlines, or an rclpy timer when the node is spun by someone else's executor), and the twin's
+time is that steady clock since start (a wall-clock adjustment never stalls or rewinds the twin;
+stamps are ROS time).  With
 ``use_sim_time`` every /clock message is a tick up to its stamp, with an output at every
 ``publish_rate_hz`` instant of sim time on the way, and the stamp acknowledged on ``twin/status``
 (replay_node's lock-step).  Time is integer nanoseconds.
@@ -27,21 +29,18 @@ from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64
 
-from ..config import ConfigError, load_model
+from ..config import load_model
 from ..resources import default_model_path
 from ..twin.assemble import assemble_twin
 from ..twin.loop import LiveLoop
-from ..twin.settings import PARAMS, validate
 from ..twin.sim_inputs import NEVER_NS
 from .convert import diagnostic_array
-from .params import declare_twin_parameters, read_twin_parameters
+from .params import declare_twin_parameters, live_changes, read_twin_parameters
 from .qos import CLOCK_QOS, DIAGNOSTICS_QOS, INPUT_QOS
 from .spin import run_nodes
-from .twin_io import TwinPublishers
+from .twin_io import TwinPublishers, drain
 
 __all__ = ["TwinNode", "main"]
-
-_BY_NAME = {p.name: p for p in PARAMS}
 
 
 class TwinNode(Node):
@@ -124,28 +123,13 @@ class TwinNode(Node):
     def _on_clock(self, msg, info):
         """Sim time: every /clock message is a tick up to its stamp."""
         wall = time.monotonic_ns()
-        self._drain_inputs()
+        drain(self.pubs.input_subs)       # the inputs already received belong before this /clock
         if self.idle_timer is not None:           # the first /clock: no more idle status
             self.idle_timer.cancel()
             self.idle_timer = None
         self.pubs.clock_msg = msg
         self.loop.tick(msg.clock.sec * 1_000_000_000 + msg.clock.nanosec, wall, _source_ns(info, NEVER_NS))
         self.loop.finish(time.monotonic_ns())
-
-    def _drain_inputs(self):
-        """Take the input messages already received before this /clock is processed.
-
-        A replay publishes a time's data, then its /clock; both can be waiting when the executor
-        wakes, and it may hand over the /clock first.  Taking what the input readers hold makes
-        every input belong to its own /clock, so a lock-step run is the same on every try.
-        """
-        for sub in self.pubs.input_subs:
-            try:
-                with sub.handle:
-                    while (taken := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
-                        sub.callback(*taken)
-            except Exception:  # noqa: BLE001 - rclpy internals moved: the executor delivers them instead
-                return
 
     def _idle_status(self):
         """Before the first /clock: status with sim time -1 s, so a replay sees which inputs are matched."""
@@ -162,24 +146,11 @@ class TwinNode(Node):
         self.pubs.record("/diagnostics", arr, t_ns, DIAGNOSTICS_QOS)
 
     def _on_parameters(self, params):
-        from rcl_interfaces.msg import SetParametersResult
-        changes = {}
-        for p in params:
-            d = _BY_NAME.get(p.name)
-            if d is None:
-                continue
-            if d.read_only:
-                return SetParametersResult(successful=False, reason=f"{p.name} takes effect at start-up: restart "
-                                                                    "the node to change it")
-            changes[p.name] = list(p.value) if d.kind == "double_array" else p.value
-        if changes:
-            try:
-                new = validate(changes, base=self.settings)
-                self.loop.update_settings(new)
-            except ConfigError as exc:
-                return SetParametersResult(successful=False, reason=str(exc))
-            self.settings = new
-        return SetParametersResult(successful=True)
+        return live_changes(params, self.settings, self._apply_settings)
+
+    def _apply_settings(self, new):
+        self.loop.update_settings(new)
+        self.settings = new
 
     def close(self):
         """Save the fatigue state and close the recording (on shutdown)."""
