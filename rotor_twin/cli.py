@@ -267,6 +267,7 @@ def cmd_bench_twin(args):
     rest = ["--duration", str(args.duration), "--dt", str(args.dt), "--rate", str(args.rate),
             "--speed-rpm", str(args.speed_rpm), "--twins", str(args.twins), "--method", args.method]
     rest += ["--one-process"] * args.one_process + ["--busy"] * args.busy + ["--json"] * args.json
+    rest += ["--with-floor"] * args.with_floor
     if args.pin_core is not None:
         rest += ["--pin-core", str(args.pin_core)]
     return bench_main(rest)
@@ -350,6 +351,8 @@ def build_parser():
     p.add_argument("--busy", action="store_true", help="keep one core busy with another process meanwhile")
     p.add_argument("--pin-core", type=int, default=None, help="run the twins on this core only (what one core "
                    "sustains); the feeder runs on the others")
+    p.add_argument("--with-floor", action="store_true", help="run the minimal same-work process beside the twin "
+                   "(the limit): CPU as a ratio to it, in the same run")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_bench_twin)
     return ap

@@ -18,6 +18,7 @@ import math
 import os
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 
@@ -43,11 +44,12 @@ def cpu_seconds(pid):
 class _Twin:
     """What the bench sees of one twin."""
 
-    def __init__(self, node, ns, lock):
+    def __init__(self, node, ns, lock, status=True):
         self.ns, self.lock = ns, lock
         self.forces, self.status, self.loop = [], [], None
         node.create_subscription(WrenchStamped, f"{ns}/bearing_forces/bearing_2", self._on_force, PROBE_QOS)
-        node.create_subscription(Float64MultiArray, f"{ns}/twin/status", self._on_status, PROBE_QOS)
+        if status:
+            node.create_subscription(Float64MultiArray, f"{ns}/twin/status", self._on_status, PROBE_QOS)
         self.pub = node.create_publisher(Float64, f"{ns}/shaft_speed", INPUT_QOS)
 
     def _on_force(self, m):
@@ -65,7 +67,7 @@ def _busy_loop():
 
 
 def run_bench(duration_s=60.0, dt_s=5e-4, rate_hz=100.0, method="sde", dof=0, speed_rpm=8.6, twins=1,
-              one_process=False, busy=False, pin_core=None, progress=True):
+              one_process=False, busy=False, pin_core=None, with_floor=False, progress=True):
     env = dict(os.environ)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env.setdefault("ROS_DOMAIN_ID", str(40 + os.getpid() % 50))
@@ -102,17 +104,25 @@ def run_bench(duration_s=60.0, dt_s=5e-4, rate_hz=100.0, method="sde", dof=0, sp
         cmds = [[*entry, "twin_farm", "--count", str(twins), "--ros-args", *params]]
     else:
         cmds = [[*entry, "twin_node", "--ros-args", *(["-r", f"__ns:={ns}"] if ns else []), *params] for ns in names]
+    floor = None
+    if with_floor:                  # the limit: the same model and publishing, nothing else (bench_floor.py)
+        floor = _Twin(node, "/floor", lock, status=False)
+        cmds.append([sys.executable, "-m", "rotor_twin.ros.bench_floor", "--namespace", "/floor", "--dt", repr(dt_s),
+                     "--rate", repr(float(rate_hz)), "--method", method])
     t_launch = time.monotonic()
-    procs = [subprocess.Popen(c, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                              preexec_fn=pin) for c in cmds]
+    logs = [tempfile.TemporaryFile("w+") for _ in cmds]     # not a pipe: a full pipe would block a twin
+    procs = [subprocess.Popen(c, env=env, stdout=subprocess.DEVNULL, stderr=log, text=True, preexec_fn=pin)
+             for c, log in zip(cmds, logs)]
+    fed = seen + ([floor] if floor is not None else [])
     load = None
     try:
-        while not all(t.forces for t in seen):
-            for p in procs:
+        while not all(t.forces for t in fed):
+            for p, log in zip(procs, logs):
                 if p.poll() is not None or time.monotonic() - t_launch > 120 + 10 * twins:
-                    raise RuntimeError("twin_node did not start: " + (p.stderr.read() if p.poll() is not None else
-                                                                      "no output within the time allowed"))
-            for t in seen:
+                    log.seek(0)
+                    raise RuntimeError(f"{' '.join(p.args[2:4])} did not start: "
+                                       + (log.read()[-2000:] if p.poll() is not None else "no output in time"))
+            for t in fed:
                 t.pub.publish(Float64(data=speed_rpm * RPM_TO_RAD_S))
             time.sleep(0.01)
         startup_s = max(t.forces[0] for t in seen) - t_launch
@@ -127,7 +137,7 @@ def run_bench(duration_s=60.0, dt_s=5e-4, rate_hz=100.0, method="sde", dof=0, sp
             t = time.monotonic() - t0
             w = (speed_rpm + (2.0 * math.sin(2 * math.pi * t / 20.0) if speed_rpm > 0 else 0.0)) * RPM_TO_RAD_S
             msg = Float64(data=w)
-            for tw in seen:
+            for tw in fed:
                 tw.pub.publish(msg)
             k += 1
             time.sleep(max(0.0, t0 + k / 100.0 - time.monotonic()))
@@ -150,12 +160,18 @@ def run_bench(duration_s=60.0, dt_s=5e-4, rate_hz=100.0, method="sde", dof=0, sp
             except subprocess.TimeoutExpired:
                 p.kill()
         ex.shutdown()
+        spin.join(5.0)
         node.destroy_node()
         rclpy.shutdown()
     if progress:
         sys.stderr.write("\n")
     window = t1 - t0
     per_proc_cpu = [100.0 * (b - a) / window for a, b in zip(cpu0, cpu1)]
+    floor_row = None
+    if floor is not None:
+        with lock:
+            n = sum(1 for x in floor.forces if t0 <= x < t1)
+        floor_row = {"rate_hz": n / window, "cpu_pct_of_one_core": per_proc_cpu.pop()}
     cpu = per_proc_cpu * twins if one_process else per_proc_cpu
     rows = []
     for i, tw in enumerate(seen):
@@ -174,6 +190,16 @@ def run_bench(duration_s=60.0, dt_s=5e-4, rate_hz=100.0, method="sde", dof=0, sp
             row["tick_work_us"] = {q: float(v.get(f"work_{q}_us", "nan")) for q in ("p50", "p99", "max")}
             row["loop_message"] = loop[1]
         rows.append(row)
+    out = _summary(duration_s, dt_s, rate_hz, speed_rpm, method, twins, one_process, busy, pin_core, startup_s, rows,
+                   per_proc_cpu)
+    if floor_row is not None:
+        out["floor"] = floor_row
+        out["cpu_ratio_to_floor"] = rows[0]["cpu_pct_of_one_core"] / max(floor_row["cpu_pct_of_one_core"], 1e-9)
+    return out
+
+
+def _summary(duration_s, dt_s, rate_hz, speed_rpm, method, twins, one_process, busy, pin_core, startup_s, rows,
+             per_proc_cpu):
     return {"duration_s": duration_s, "dt_s": dt_s, "publish_rate_hz": rate_hz, "speed_rpm": speed_rpm,
             "method": method, "twins": twins, "one_process": one_process, "busy_core": busy, "pinned_core": pin_core,
             "startup_s": startup_s, "load_average": os.getloadavg(), "cpu_model": _cpu_model(),
@@ -203,9 +229,11 @@ def main(argv=None):
     ap.add_argument("--busy", action="store_true", help="keep one core busy with another process meanwhile")
     ap.add_argument("--pin-core", type=int, default=None,
                     help="run the twins on this core only (this process on the others): what one core sustains")
+    ap.add_argument("--with-floor", action="store_true",
+                    help="run the minimal same-work process (bench_floor) beside the twin: CPU as a ratio to it")
     ap.add_argument("--json", action="store_true", help="JSON only (no progress)")
     a = ap.parse_args(argv)
     out = run_bench(a.duration, a.dt, a.rate, a.method, 0, a.speed_rpm, a.twins, a.one_process, a.busy, a.pin_core,
-                    progress=not a.json)
+                    a.with_floor, progress=not a.json)
     print(json.dumps(out, indent=1))
     return 0

@@ -1,0 +1,81 @@
+"""The limit for bench-twin: a minimal ROS process doing only the live twin's unavoidable work.
+
+Per 10 ms tick (by default) it integrates the same shaft model over the steps due
+(``TwinCore.advance``) and publishes the bearing forces (one WrenchStamped per bearing) and the
+modal states, serialized once, with the speed from a subscription: no input checks, monitors,
+alarm, forecast, fatigue, status, diagnostics or recording.  ``rotor-twin bench-twin --with-floor``
+runs it beside the twin, fed the same speed, so the twin's CPU is quoted as a ratio to this one,
+measured in the same run.
+"""
+import signal
+import sys
+import threading
+import time
+
+import rclpy
+from geometry_msgs.msg import WrenchStamped
+from std_msgs.msg import Float64, Float64MultiArray
+
+from ..config import load_model
+from ..resources import default_model_path
+from ..twin.assemble import assemble_twin
+from ..twin.settings import validate
+from .qos import INPUT_QOS, OUTPUT_QOS
+from .spin import make_executor
+from .twin_io import modal_raw, wrench_raw
+
+__all__ = ["main"]
+
+
+def main(argv=None):
+    import argparse
+    ap = argparse.ArgumentParser(prog="bench_floor", description=__doc__.splitlines()[0])
+    ap.add_argument("--namespace", default="/floor")
+    ap.add_argument("--dt", type=float, default=5e-4)
+    ap.add_argument("--rate", type=float, default=100.0)
+    ap.add_argument("--method", default="sde")
+    a = ap.parse_args(argv)
+    settings = validate({"method": a.method, "dt_s": a.dt, "publish_rate_hz": a.rate})
+    core = assemble_twin(load_model(default_model_path()), settings).core    # the twin's model (cached)
+    core.advance(3 * core.dt_ns, omega_rad_s=1.0)                  # compile
+    core.anchor(0, 0.0)
+    rclpy.init()
+    node = rclpy.create_node("floor", namespace=a.namespace)
+    names = [f"bearing_{k + 1}" for k in range(core.m // 2)]
+    pubs = [(node.create_publisher(WrenchStamped, f"bearing_forces/{b}", OUTPUT_QOS), wrench_raw(b)) for b in names]
+    modal_pub, modal = node.create_publisher(Float64MultiArray, "modal_states", OUTPUT_QOS), modal_raw(core.n)
+    speed = [0.0]
+    node.create_subscription(Float64, "shaft_speed", lambda m: speed.__setitem__(0, m.data), INPUT_QOS)
+    ex = make_executor()
+    ex.add_node(node)
+    stop = threading.Event()
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda *_: stop.set())
+    period = int(round(1e9 / a.rate))
+    t0 = time.monotonic_ns()
+    due = t0 + period
+    n = core.n
+    while not stop.is_set():
+        now = time.monotonic_ns()
+        if now >= due:
+            out = core.advance(now - t0, omega_rad_s=speed[0])
+            stamp = time.time_ns()
+            for b, (pub, m) in enumerate(pubs):
+                m.stamp(stamp)
+                m.values[0], m.values[1] = out.forces_n[2 * b], out.forces_n[2 * b + 1]
+                pub.publish(m.data())
+            modal.values[:n], modal.values[n:] = out.q, out.qdot
+            modal_pub.publish(modal.data())
+            due += period
+            if due <= now:
+                due += ((now - due) // period + 1) * period
+            continue
+        ex.spin_once(timeout_sec=min((due - now) * 1e-9, 0.1))
+    ex.shutdown(timeout_sec=1.0)
+    node.destroy_node()
+    rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
