@@ -11,7 +11,6 @@ import threading
 
 import pytest
 from ros_util import Peer, fresh_domain_id, ros_args, ros_env, wait_until
-
 from twin_util import stop
 
 RPM = 3.141592653589793 / 30
