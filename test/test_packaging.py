@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 
 import pytest
-from ros_util import Peer, fresh_domain_id, ros_env, start_replay
+from ros_util import Peer, fresh_domain_id, ros_env, start_replay, wait_until
 
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGE = "rotor_twin"
@@ -90,7 +90,7 @@ def test_ros2_run_lookup_starts_the_installed_replay_node(colcon_install, monkey
                                         "topics": ["/wind_speed"]}, exe=exe, env=env)
         _, err = proc.communicate(timeout=60)
         assert proc.returncode == 0, err
-        time.sleep(0.05)
+        wait_until(lambda: len(got) >= 201, 10.0, "the replayed messages")
     assert got == [20.0] * 201
     assert f"replaying {bag}: /wind_speed, 201 messages" in err    # the installed default bag
 

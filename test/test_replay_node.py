@@ -54,6 +54,16 @@ class Recorder:
         with self.lock:
             self.clock.append((time.monotonic(), msg.clock.sec + msg.clock.nanosec * 1e-9))
 
+    def wait_for(self, clock=0, timeout_s=10.0, **topics):
+        """Until ``clock`` /clock messages and ``<topic>=count`` (topic without its slash) have come.
+
+        The replay's process has ended when this is called: what it published is still on its way
+        to this process's executor (a loaded machine delays the callbacks, never a fixed time)."""
+        def done():
+            with self.lock:
+                return len(self.clock) >= clock and all(len(self.got["/" + t]) >= n for t, n in topics.items())
+        wait_until(done, timeout_s, f"{clock} clocks and {topics} received")
+
 
 def _finish(proc, timeout_s=30.0):
     out, err = proc.communicate(timeout=timeout_s)
@@ -69,7 +79,7 @@ def test_replays_a_slice_at_rate_with_clock(domain_id):
         proc = start_replay(domain_id, {"rate": 10.0, "start_offset_s": 10.0, "duration_s": 2.0})
         rc, _, err = _finish(proc)
         assert rc == 0, err
-        time.sleep(0.05)   # callbacks of the last acknowledged samples
+        rec.wait_for(clock=201, wind_speed=201, shaft_speed=201)
         with rec.lock:
             wind, speed, clock = list(rec.got["/wind_speed"]), list(rec.got["/shaft_speed"]), list(rec.clock)
     t_s = 10.0 + np.arange(201) / 100.0
@@ -90,7 +100,7 @@ def test_whole_bag_at_high_rate_keeps_count_and_order(domain_id):
         rc, _, err = _finish(start_replay(domain_id, {"rate": 25.0, "start_offset_s": 40.0, "duration_s": 20.0,
                                                       "topics": ["/wind_speed"]}))
         assert rc == 0, err
-        time.sleep(0.05)
+        rec.wait_for(clock=2001, wind_speed=2001)
         with rec.lock:
             values = [v for _, v in rec.got["/wind_speed"]]
             stamps = [c for _, c in rec.clock]
@@ -124,7 +134,7 @@ def test_remapping_moves_a_topic(domain_id):
                             remaps={"/wind_speed": "/other_wind"})
         rc, _, err = _finish(proc)
         assert rc == 0, err
-        time.sleep(0.05)
+        rec.wait_for(other_wind=101)
         assert [v for _, v in rec.got["/other_wind"]] == [20.0] * 101
         assert peer.node.count_publishers("/wind_speed") == 0
 
@@ -168,7 +178,8 @@ def test_lockstep_waits_for_each_acknowledgement(domain_id):
                                                           "topics": ["/wind_speed"]}))
         wall = time.monotonic() - t0
         assert rc == 0, err
-        time.sleep(0.05)
+        rec.wait_for(wind_speed=n)
+        wait_until(lambda: len(twin.events) >= 2 * n, 10.0, "every clock and ack")
         with twin.lock:
             events = list(twin.events)
         wind = [v for _, v in rec.got["/wind_speed"]]
@@ -192,7 +203,7 @@ def test_lockstep_timeout_warns_once_and_continues(domain_id):
         rc, _, err = _finish(start_replay(domain_id, {"rate": 0.0, "lockstep_timeout_s": 0.1, "duration_s": 0.04,
                                                       "topics": ["/wind_speed"]}))
         assert rc == 0, err
-        time.sleep(0.05)
+        wait_until(lambda: len(twin.events) >= 5, 10.0, "five clocks")
         with twin.lock:
             clocks = [t for _, kind, t in twin.events if kind == "clock"]
     assert clocks == pytest.approx([0.0, 0.01, 0.02, 0.03, 0.04], abs=1e-9)
@@ -279,7 +290,7 @@ def test_truncated_bag_replays_with_recover(tmp_path, domain_id):
                                                       "topics": ["/wind_speed"], "start_offset_s": 40.0,
                                                       "duration_s": 5.0, "rate": 5.0}))
         assert rc == 0, err
-        time.sleep(0.05)
+        rec.wait_for(wind_speed=501)
         n = len(rec.got["/wind_speed"])
     assert n == 501 and f"published {n} messages" in err
     assert "WARN" in err and "recovered" in err
