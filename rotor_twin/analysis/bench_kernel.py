@@ -22,6 +22,7 @@ from ..driveline import simulate_driveline
 from ..reduction import build_reduced
 from ..sim.discrete import discretize
 from ..sim.kernel import band_arrays, minimal_steps, shaft_steps_c
+from ..sim.stepper import excitation_phase
 
 __all__ = ["bench_kernel", "DEFAULT_CASES"]
 
@@ -79,7 +80,7 @@ def bench_kernel(spec, wind, t_end_s, cases=DEFAULT_CASES, dt_s=1e-3, repeats=5,
         model = build_reduced(spec, method, dof)
         disc = discretize(model, dt_s, float(om.max()), float(om.min()), elastic=elastic)
         e = model.excitation
-        ph = np.ascontiguousarray(np.mod(e.pole_multiple * dl.theta_rad + e.phase_rad, 2 * np.pi))
+        ph = np.ascontiguousarray(excitation_phase(e.pole_multiple, dl.theta_rad, e.phase_rad))
         amp = np.ascontiguousarray(model.excitation_amplitude(om), dtype=float)
         lo, hi = band_arrays(disc.band, disc.n_state)
         Wc = disc.Wc

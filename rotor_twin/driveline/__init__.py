@@ -12,7 +12,7 @@ package's top level is the Python layer:
 """
 from .params import DrivelineParams
 from .scenario import WindSeries, load_wind_scenario
-from .simulate import DrivelinePlant, DrivelineResult, DrivelineSample, simulate_driveline
+from .simulate import DrivelineBatch, DrivelinePlant, DrivelineResult, DrivelineSample, simulate_driveline
 
-__all__ = ["DrivelineParams", "WindSeries", "load_wind_scenario", "DrivelinePlant", "DrivelineResult",
-           "DrivelineSample", "simulate_driveline"]
+__all__ = ["DrivelineParams", "WindSeries", "load_wind_scenario", "DrivelineBatch", "DrivelinePlant",
+           "DrivelineResult", "DrivelineSample", "simulate_driveline"]

@@ -1,7 +1,13 @@
-"""Friendly layer over the kernels: whole runs (:func:`simulate_driveline`) and a live stepper.
+"""Friendly layer over the kernels: named results instead of the kernels' array layout.
 
-Both use the same jitted :func:`~rotor_twin.driveline.plant.plant_step`, so a run and a
-step-by-step live twin produce the same numbers.
+:class:`DrivelineBatch` runs the plant a batch of steps at a time from the state it keeps and
+returns a :class:`DrivelineResult`; it is the one way the driveline is run: whole runs
+(:func:`simulate_driveline`), the chunks of a transient run
+(:func:`rotor_twin.sim.stream.run_transient`) and the live twin's ticks
+(:class:`rotor_twin.twin.core.TwinCore`).  :class:`DrivelinePlant` steps it one step at a time
+(a caller that needs the outputs of each step as they happen; the tests check it against the
+batch run).  All use the same jitted :func:`~rotor_twin.driveline.plant.plant_step`, so they
+produce the same numbers.
 """
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -36,7 +42,7 @@ from .layout import (
 from .params import DrivelineParams
 from .plant import filter_gains, plant_step, run_driveline
 
-__all__ = ["DrivelineResult", "DrivelineSample", "DrivelinePlant", "simulate_driveline"]
+__all__ = ["DrivelineResult", "DrivelineSample", "DrivelineBatch", "DrivelinePlant", "simulate_driveline"]
 
 _FIELDS = (("t_s", Y_TIME), ("omega_rad_s", Y_OMEGA), ("theta_rad", Y_THETA), ("omega_dot_rad_s2", Y_OMEGA_DOT),
            ("omega_filtered_rad_s", Y_OMEGA_F), ("pitch_rad", Y_PITCH), ("gen_torque_n_m", Y_GEN_TORQUE),
@@ -175,11 +181,68 @@ def simulate_driveline(spec, wind, dt_s, t_end_s, *, t0_s=0.0, initial_speed_rad
     params = _params(spec, wind.filter_time_constant_s)
     t = wind.sample_times(dt_s, t_end_s, t0_s)
     raw = np.ascontiguousarray(wind.at(t), dtype=float).reshape(-1)
-    x0 = params.initial_state(initial_speed_rad_s, raw[0], initial_pitch_rad, t0_s)
-    g = _commands(gen_torque_cmd_n_m, t.size, "gen_torque_cmd_n_m")
-    b = _commands(pitch_cmd_rad, t.size, "pitch_cmd_rad")
-    out, x = run_driveline(x0, raw, float(dt_s), params.p, params.tables, g, b)
-    return DrivelineResult.from_kernel(out, x, dt_s)
+    batch = DrivelineBatch(params, dt_s)
+    batch.reset(initial_speed_rad_s, raw[0], initial_pitch_rad, t0_s)
+    return batch.run(raw, _commands(gen_torque_cmd_n_m, t.size, "gen_torque_cmd_n_m"),
+                     _commands(pitch_cmd_rad, t.size, "pitch_cmd_rad"))
+
+
+class DrivelineBatch:
+    """The driveline run a batch of steps at a time from the state it keeps.
+
+    Parameters
+    ----------
+    params : DrivelineParams
+        The turbine and the wind filter.
+    dt_s : float
+        Fixed step [s].
+    """
+
+    def __init__(self, params: DrivelineParams, dt_s):
+        self.params = params
+        self.dt_s = float(dt_s)
+        self._none = np.empty(0)
+        self.reset()
+
+    def warm_up(self):
+        """Compile (or load from cache) the kernel; the state is left alone."""
+        run_driveline(self.params.initial_state(0.0, 0.0, 0.0, 0.0), np.zeros(2), self.dt_s, self.params.p,
+                      self.params.tables, self._none, self._none)
+
+    def reset(self, initial_speed_rad_s=0.0, initial_wind_m_s=0.0, initial_pitch_rad=0.0, t_s=0.0):
+        """A steady state at the given speed [rad/s], wind [m/s], pitch [rad] and time [s]."""
+        self.state = self.params.initial_state(initial_speed_rad_s, initial_wind_m_s, initial_pitch_rad, t_s)
+
+    @property
+    def time_s(self):
+        """Time of the current state [s]."""
+        return float(self.state[X_TIME])
+
+    @time_s.setter
+    def time_s(self, t_s):
+        self.state[X_TIME] = t_s
+
+    @property
+    def omega_rad_s(self):
+        """Current rotor speed [rad/s]."""
+        return float(self.state[X_OMEGA])
+
+    @property
+    def theta_rad(self):
+        """Current shaft angle [rad] (not wrapped)."""
+        return float(self.state[X_THETA])
+
+    def run(self, wind_m_s, gen_torque_cmd_n_m=None, pitch_cmd_rad=None) -> DrivelineResult:
+        """Run ``n = len(wind_m_s)`` steps from the current state, which then moves to ``time_s + n dt``.
+
+        ``wind_m_s`` (n,) is the raw wind at each step [m/s]; the commands (n,) [N m], [rad] replace
+        the internal controllers where given (None, or NaN entries: the controller).  Returns the
+        outputs of the steps (views of one kernel array; ``final_state`` is the new state).
+        """
+        out, self.state = run_driveline(self.state, wind_m_s, self.dt_s, self.params.p, self.params.tables,
+                                        self._none if gen_torque_cmd_n_m is None else gen_torque_cmd_n_m,
+                                        self._none if pitch_cmd_rad is None else pitch_cmd_rad)
+        return DrivelineResult.from_kernel(out, self.state, self.dt_s)
 
 
 class DrivelinePlant:

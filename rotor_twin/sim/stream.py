@@ -22,12 +22,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..config import ConfigError, ModelSpec
-from ..driveline import WindSeries, simulate_driveline
-from ..driveline.layout import X_TIME, Y_GEN_TORQUE, Y_OMEGA, Y_PITCH, Y_POWER, Y_THETA, Y_WIND
+from ..driveline import DrivelineBatch, WindSeries, simulate_driveline
 from ..driveline.params import DrivelineParams
-from ..driveline.plant import run_driveline
 from ..reduction import ReducedModel, build_reduced
 from .discrete import discretize
+from .stepper import ShaftStepper
 from .transient import run_shaft, warm_up
 
 __all__ = ["Chunk", "RunStats", "run_transient", "check_end_time", "CHUNK_STEPS", "MAX_T_END_S"]
@@ -128,17 +127,17 @@ def _chunk_length(chunk_steps, decimate, decimate_states):
 
 
 def _driveline_chunks(params, wind, dt_s, t0_s, n, length):
-    """Yield (a, b, out) for consecutive chunks [a, b) of the driveline run (out: (N_OUT, b - a))."""
-    x = params.initial_state(0.0, wind.at(t0_s), 0.0, t0_s)
-    none = np.empty(0)
+    """Yield (a, b, run) for consecutive chunks [a, b) of the driveline run (run: a DrivelineResult)."""
+    batch = DrivelineBatch(params, dt_s)
+    batch.reset(0.0, wind.at(t0_s), 0.0, t0_s)
     for a in range(0, n, length):
         b = min(a + length, n)
         t = t0_s + dt_s * np.arange(a, b)
         raw = np.ascontiguousarray(wind.at(t), dtype=float).reshape(-1)
-        x[X_TIME] = t0_s + a * dt_s
-        out, x = run_driveline(x, raw, float(dt_s), params.p, params.tables, none, none)
-        out[0] = t                                  # the grid's own times, as one whole run has them
-        yield a, b, out
+        batch.time_s = t0_s + a * dt_s
+        run = batch.run(raw)
+        run.t_s[:] = t                              # the grid's own times, as one whole run has them
+        yield a, b, run
 
 
 def run_transient(spec: ModelSpec, method: str, dof=None, wind: WindSeries = None, t_end_s=None, dt_s=1e-3,
@@ -183,7 +182,7 @@ def run_transient(spec: ModelSpec, method: str, dof=None, wind: WindSeries = Non
     t_pass = time.perf_counter()
     lo, hi, only = math.inf, -math.inf, None
     for a, b, out in _driveline_chunks(params, wind, dt_s, t0_s, n, length):
-        lo, hi = min(lo, float(out[Y_OMEGA].min())), max(hi, float(out[Y_OMEGA].max()))
+        lo, hi = min(lo, float(out.omega_rad_s.min())), max(hi, float(out.omega_rad_s.max()))
         only = out if (a == 0 and b == n) else None
     range_s = time.perf_counter() - t_pass
     model = model if model is not None else build_reduced(spec, method, dof)
@@ -199,7 +198,7 @@ def run_transient(spec: ModelSpec, method: str, dof=None, wind: WindSeries = Non
         start = getattr(consume, "start", None)
         if start is not None:
             start(stats)
-    x = None
+    stepper = ShaftStepper(disc)
     driveline_s = shaft_s = 0.0
     single = only is not None
     chunks = iter([(0, n, only)]) if single else _driveline_chunks(params, wind, dt_s, t0_s, n, length)
@@ -211,10 +210,9 @@ def run_transient(spec: ModelSpec, method: str, dof=None, wind: WindSeries = Non
             break
         a, b, out = item
         every = bool(step_force_consumers)
-        run = run_shaft(disc, out[Y_OMEGA], out[Y_THETA], x0=x, decimate=1 if every else dy, decimate_states=dq,
-                        progress=progress if single else None)
+        run = run_shaft(disc, out.omega_rad_s, out.theta_rad, decimate=1 if every else dy, decimate_states=dq,
+                        progress=progress if single else None, stepper=stepper)
         shaft_s += run.wall_s
-        x = run.final_state
         np.maximum(stats.peak_max_n, run.peak_max_n, out=stats.peak_max_n)
         np.minimum(stats.peak_min_n, run.peak_min_n, out=stats.peak_min_n)
         forces = run.forces_n[:, :nb2]
@@ -225,10 +223,10 @@ def run_transient(spec: ModelSpec, method: str, dof=None, wind: WindSeries = Non
         if consumers:
             sel = slice(None, None, dy) if dy else slice(0, 0)
             qsel = slice(None, None, dq) if dq else slice(0, 0)
-            chunk = Chunk(t_s=out[0, sel], omega_rad_s=out[Y_OMEGA, sel], theta_rad=out[Y_THETA, sel],
-                          pitch_rad=out[Y_PITCH, sel], gen_torque_n_m=out[Y_GEN_TORQUE, sel],
-                          power_w=out[Y_POWER, sel], wind_m_s=out[Y_WIND, sel], forces_n=forces,
-                          states_t_s=out[0, qsel], states=run.states, first_step=a)
+            chunk = Chunk(t_s=out.t_s[sel], omega_rad_s=out.omega_rad_s[sel], theta_rad=out.theta_rad[sel],
+                          pitch_rad=out.pitch_rad[sel], gen_torque_n_m=out.gen_torque_n_m[sel],
+                          power_w=out.power_w[sel], wind_m_s=out.wind_m_s[sel], forces_n=forces,
+                          states_t_s=out.t_s[qsel], states=run.states, first_step=a)
             for consume in consumers:
                 consume(chunk)
         if progress is not None and not single:

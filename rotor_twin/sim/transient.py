@@ -20,7 +20,7 @@ from ..config import ModelSpec
 from ..driveline import WindSeries
 from ..reduction import ReducedModel
 from .discrete import DiscreteShaft
-from .kernel import shaft_steps
+from .stepper import ShaftStepper, excitation_phase
 
 __all__ = ["TransientResult", "ShaftRun", "run_shaft", "simulate", "warm_up"]
 
@@ -50,42 +50,43 @@ class ShaftRun:
     wall_s: float
 
 
-def _phase(disc: DiscreteShaft, theta_rad):
-    e = disc.model.excitation
-    return np.mod(e.pole_multiple * theta_rad + e.phase_rad, 2 * np.pi)
-
-
 def run_shaft(disc: DiscreteShaft, omega_rad_s, theta_rad, x0=None, decimate=1, decimate_states=0,
-              levels=128, progress=None) -> ShaftRun:
+              levels=128, progress=None, stepper: ShaftStepper = None) -> ShaftRun:
     """Integrate a discretised shaft model along (omega_k, theta_k) samples on its time step.
 
-    ``progress`` (a :class:`~rotor_twin.progress.Progress` over 100) runs the kernel in 50 chunks
-    and reports between them; the result is the same (the chunks hand over the state).
+    ``theta_rad`` is the absolute shaft angle (the excitation phase is p theta + xi,
+    :func:`~rotor_twin.sim.stepper.excitation_phase`).  ``progress`` (a
+    :class:`~rotor_twin.progress.Progress` over 100) runs the kernel in 50 chunks and reports
+    between them; the result is the same (the chunks hand over the state).  A ``stepper``
+    continues from its state (give no ``x0``) and keeps its running peaks, so a run in
+    chunks hands it from one to the next.
     """
     om = np.ascontiguousarray(omega_rad_s, dtype=float)
-    ph = np.ascontiguousarray(_phase(disc, np.asarray(theta_rad, dtype=float)))
-    amp = np.ascontiguousarray(disc.model.excitation_amplitude(om), dtype=float)
+    e = disc.model.excitation
+    ph = np.ascontiguousarray(excitation_phase(e.pole_multiple, np.asarray(theta_rad, dtype=float), e.phase_rad))
     k = om.shape[0]
-    x = np.zeros(2 * disc.n) if x0 is None else np.array(x0, dtype=float)
+    if stepper is None:
+        stepper = ShaftStepper(disc)
+        if x0 is not None:
+            stepper.reset(np.array(x0, dtype=float))
+    elif x0 is not None:
+        raise ValueError("run_shaft: give x0 or a stepper, not both")
     y = np.zeros(((k + decimate - 1) // decimate if decimate else 0, disc.m))
     q = np.zeros(((k + decimate_states - 1) // decimate_states, 2 * disc.n) if decimate_states else (0, 2 * disc.n))
-    mx, mn, ab = np.full(disc.m, -np.inf), np.full(disc.m, np.inf), np.zeros(disc.m)
     dy, dq = max(decimate, 1), max(decimate_states, 1)
     t0 = time.perf_counter()
     if progress is None:
-        shaft_steps(disc.W, disc.grid_start_rad_s, disc.grid_step_rad_s, x, om, ph, amp, y, q, dy, dq, mx, mn, ab,
-                    int(levels), disc.band)
+        stepper.integrate(om, ph, y, q, dy, dq, levels)
     else:
         step = -(-k // 50)
         step = -(-step // (dy * dq)) * dy * dq          # chunk boundaries on both output grids
         for a in range(0, k, step):
             b = min(a + step, k)
-            shaft_steps(disc.W, disc.grid_start_rad_s, disc.grid_step_rad_s, x, om[a:b], ph[a:b], amp[a:b],
-                        y[a // dy:] if y.shape[0] else y, q[a // dq:] if q.shape[0] else q, dy, dq, mx, mn, ab,
-                        int(levels), disc.band)
+            stepper.integrate(om[a:b], ph[a:b], y[a // dy:] if y.shape[0] else y, q[a // dq:] if q.shape[0] else q,
+                              dy, dq, levels)
             progress.update(int(100 * b / k))
     wall = time.perf_counter() - t0
-    return ShaftRun(y, q, mx, mn, ab, x, wall)
+    return ShaftRun(y, q, stepper.peak_max_n, stepper.peak_min_n, stepper.peak_abs_n, stepper.x, wall)
 
 
 def warm_up(disc: DiscreteShaft):

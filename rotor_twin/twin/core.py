@@ -16,12 +16,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..driveline import DrivelineParams
-from ..driveline.layout import X_OMEGA, X_THETA, X_TIME, Y_GEN_TORQUE, Y_OMEGA, Y_PITCH, Y_POWER, Y_THETA, Y_WIND_F
-from ..driveline.plant import run_driveline
+from ..driveline import DrivelineBatch, DrivelineParams
 from ..reduction import ReducedModel
 from ..sim.discrete import discretize
-from ..sim.kernel import locate, shaft_steps
+from ..sim.stepper import TWO_PI, ShaftStepper
 from ..sim.transient import warm_up
 
 __all__ = ["TickOutput", "TwinCore"]
@@ -46,7 +44,8 @@ class TickOutput:
     peak_abs_n : ndarray, shape (m,)
         Largest |force| of each output over the tick's steps.
     q, qdot : ndarray, shape (n,)
-        Model coordinates and their rates.
+        Model coordinates and their rates: views of the state, valid until the next tick (copy
+        them to keep them).
     plant : dict or None
         Plant mode: pitch_rad, gen_torque_n_m, power_w, wind_filtered_m_s.
     step_forces_n : ndarray, shape (steps, m), or None
@@ -100,20 +99,19 @@ class TwinCore:
         self.n = self.disc.n
         self.m = self.disc.m
         self.max_steps = max(int(np.ceil(max_catch_up_s / self.dt_s)), 1)
-        self._p = model.excitation.pole_multiple
-        self._buf = {k: np.empty(self.max_steps) for k in ("omega", "phase", "amp")}
-        self._none = np.empty(0)
-        self._y0 = np.zeros((0, self.m))
-        self._q0 = np.zeros((0, 2 * self.n))
+        self.shaft = ShaftStepper(self.disc, self.max_steps)
+        self._q = self.shaft.x[:self.n]           # views of the state (TickOutput.q, qdot)
+        self._qdot = self.shaft.x[self.n:]
         self.params = None
+        self.plant = None
         if mode == "plant":
             if driveline is None:
                 raise ValueError("plant mode needs the model file's driveline section")
             spec = getattr(driveline, "driveline", driveline)
             self.params = DrivelineParams.from_spec(spec, wind_filter_time_constant_s)
+            self.plant = DrivelineBatch(self.params, self.dt_s)
+            self.plant.warm_up()
             self._cmd = {k: np.empty(self.max_steps) for k in ("torque", "pitch", "wind")}
-            run_driveline(self.params.initial_state(0.0, 0.0, 0.0, 0.0), np.zeros(2), self.dt_s, self.params.p,
-                          self.params.tables, self._none, self._none)            # compile
         self.resets = 0
         self.epoch_ns = 0
         self.record_steps = False           # keep every step's forces (fatigue counting)
@@ -130,23 +128,16 @@ class TwinCore:
         """Rest state at time ``t_ns`` [ns] (and, in plant mode, a steady driveline at that speed)."""
         self.t0_ns = int(t_ns)          # time of step 0; the state is at t0 + k dt exactly
         self.k = 0
-        self.x = np.zeros(2 * self.n)
-        self.phase = 0.0
+        self.shaft.reset()
         self.omega_rad_s = float(omega_rad_s)
         self.theta_rad = 0.0
         self.plant_out = None
         if self.mode == "plant":
-            self.xd = self.params.initial_state(self.omega_rad_s, wind_m_s, 0.0, self.t_s)
+            self.plant.reset(self.omega_rad_s, wind_m_s, 0.0, self.t_s)
 
     def outputs(self):
         """Bearing forces [N] of the current state, shape (m,)."""
-        d = self.disc
-        i, t = locate(self.omega_rad_s, d.grid_start_rad_s, d.grid_step_rad_s, d.n_grid)
-        n2 = 2 * self.n
-        a = float(self.model.excitation_amplitude(self.omega_rad_s))
-        z = np.concatenate([self.x, [a * np.cos(self.phase), a * np.sin(self.phase)]])   # D u: cm's residual
-        ya = d.W[i, n2:, :] @ z
-        return ya if t == 0.0 else (1.0 - t) * ya + t * (d.W[i + 1, n2:, :] @ z)
+        return self.shaft.outputs(self.omega_rad_s).copy()
 
     @property
     def t_ns(self):
@@ -183,36 +174,28 @@ class TwinCore:
             self.t0_ns += (n - self.max_steps) * self.dt_ns      # skip ahead on the same grid
             n = self.max_steps
             if self.mode == "plant":
-                self.xd[X_TIME] = self.t_s
-        peak = np.zeros(self.m)
+                self.plant.time_s = self.t_s
+        shaft = self.shaft
+        shaft.peak_abs_n.fill(0.0)
         if n > 0:
-            om, ph, amp = self._buf["omega"][:n], self._buf["phase"][:n], self._buf["amp"][:n]
+            ys = self._ysteps[:n] if self.record_steps else None
             if self.mode == "plant":
-                om[:] = self._run_plant(n, wind_m_s, gen_torque_cmd_n_m, pitch_cmd_rad, ph)
+                self._run_plant(n, wind_m_s, gen_torque_cmd_n_m, pitch_cmd_rad, ys)
             else:
                 w = float(omega_rad_s if omega_rad_s is not None else self.omega_rad_s)
-                om[:] = w
-                ph[:] = self.phase + (self._p * w * self.dt_s) * np.arange(n)
-                self.phase = (self.phase + self._p * w * self.dt_s * n) % (2 * np.pi)
-                self.theta_rad = (self.theta_rad + w * self.dt_s * n) % (2 * np.pi)
+                shaft.advance_held(w, n, ys)
+                self.theta_rad = (self.theta_rad + w * self.dt_s * n) % TWO_PI
                 self.omega_rad_s = w
-            np.remainder(ph, 2 * np.pi, out=ph)
-            amp[:] = self.model.excitation_amplitude(om)
-            ymax = np.full(self.m, -np.inf)
-            ymin = np.full(self.m, np.inf)
-            ys = self._ysteps[:n] if self.record_steps else self._y0
-            shaft_steps(self.disc.W, self.disc.grid_start_rad_s, self.disc.grid_step_rad_s, self.x, om, ph, amp,
-                        ys, self._q0, 1, 1, ymax, ymin, peak)
             self.k += n
-        forces = self.outputs()
-        np.maximum(peak, np.abs(forces), out=peak)
+        y = shaft.outputs(self.omega_rad_s)
+        peak = np.abs(y)
+        np.maximum(peak, shaft.peak_abs_n, out=peak)
         return TickOutput(t_ns=self.t_ns, t_s=self.t_s, steps=n, omega_rad_s=self.omega_rad_s,
-                          theta_rad=self.theta_rad,
-                          forces_n=forces, peak_abs_n=peak, q=self.x[:self.n].copy(), qdot=self.x[self.n:].copy(),
+                          theta_rad=self.theta_rad, forces_n=y.copy(), peak_abs_n=peak, q=self._q, qdot=self._qdot,
                           plant=self.plant_out,
                           step_forces_n=self._ysteps[:max(n, 0)] if self.record_steps else None)
 
-    def _run_plant(self, n, wind, torque, pitch, phase_out):
+    def _run_plant(self, n, wind, torque, pitch, ys):
         c = self._cmd
         if isinstance(wind, tuple):
             w0, w1 = wind
@@ -220,21 +203,17 @@ class TwinCore:
             c["wind"][:n] += w0
         else:
             c["wind"][:n] = wind
-        g = self._none
+        g = None
         if torque is not None:
             c["torque"][:n] = torque
             g = c["torque"][:n]
-        b = self._none
+        b = None
         if pitch is not None:
             c["pitch"][:n] = pitch
             b = c["pitch"][:n]
-        out, xd = run_driveline(self.xd, c["wind"][:n], self.dt_s, self.params.p, self.params.tables, g, b)
-        theta0 = out[Y_THETA, 0]
-        phase_out[:] = self.phase + self._p * (out[Y_THETA] - theta0)
-        self.phase = (self.phase + self._p * (xd[X_THETA] - theta0)) % (2 * np.pi)
-        self.xd = xd
-        self.omega_rad_s = float(xd[X_OMEGA])
-        self.theta_rad = float(xd[X_THETA]) % (2 * np.pi)
-        self.plant_out = {"pitch_rad": float(out[Y_PITCH, -1]), "gen_torque_n_m": float(out[Y_GEN_TORQUE, -1]),
-                          "power_w": float(out[Y_POWER, -1]), "wind_filtered_m_s": float(out[Y_WIND_F, -1])}
-        return out[Y_OMEGA]
+        run = self.plant.run(c["wind"][:n], g, b)
+        self.shaft.advance(run.omega_rad_s, run.theta_rad, self.plant.theta_rad, ys)
+        self.omega_rad_s = self.plant.omega_rad_s
+        self.theta_rad = self.plant.theta_rad % TWO_PI
+        self.plant_out = {"pitch_rad": float(run.pitch_rad[-1]), "gen_torque_n_m": float(run.gen_torque_n_m[-1]),
+                          "power_w": float(run.power_w[-1]), "wind_filtered_m_s": float(run.wind_filtered_m_s[-1])}

@@ -1,0 +1,194 @@
+"""One shaft stepper: a discretised shaft model, its state and its excitation phase.
+
+Every caller that integrates a shaft model goes through :class:`ShaftStepper`: the offline
+transient run (:func:`rotor_twin.sim.transient.run_shaft`, and through it
+:func:`rotor_twin.sim.stream.run_transient`) and the live core
+(:class:`rotor_twin.twin.core.TwinCore`).  It holds the tables (:mod:`.discrete`), the state
+x = [q, q'], the excitation phase of the current state and the working buffers, and calls the
+kernel (:func:`rotor_twin.sim.kernel.shaft_steps`) as it is.
+
+The excitation phase is phi = p theta + xi (p the pole multiple, xi the phase offset, paper eq.
+(10)), kept modulo 2 pi: :func:`excitation_phase` is the only place that formula is written.  An
+offline run applies it to the driveline's absolute shaft angle with xi; the live stepper carries
+phi from tick to tick and applies it to the angle travelled since the current state, which stays
+small however long the twin runs.
+"""
+import math
+
+import numpy as np
+
+from .discrete import DiscreteShaft
+from .kernel import locate, shaft_steps
+
+__all__ = ["ShaftStepper", "excitation_phase", "TWO_PI"]
+
+TWO_PI = 2.0 * math.pi
+
+
+def excitation_phase(pole_multiple, theta_rad, phase0_rad, out=None):
+    """Excitation phase p theta + phi_0 modulo 2 pi [rad] (array in, array out).
+
+    Parameters
+    ----------
+    pole_multiple : int or float
+        p, the excitation's multiple of the shaft speed (or p omega dt with ``theta_rad`` in steps,
+        for a held speed).
+    theta_rad : ndarray
+        Shaft angle [rad] measured from the angle where the phase is ``phase0_rad``.
+    phase0_rad : float
+        Phase at theta = 0 [rad] (the model's xi for an absolute angle).
+    out : ndarray, optional
+        Where to write the result (may be ``theta_rad`` itself).
+    """
+    if out is None:
+        return np.mod(pole_multiple * theta_rad + phase0_rad, TWO_PI)
+    np.multiply(theta_rad, pole_multiple, out=out)
+    out += phase0_rad
+    return np.mod(out, TWO_PI, out=out)
+
+
+class ShaftStepper:
+    """A discretised shaft model with its state, advanced any number of steps at a time.
+
+    Parameters
+    ----------
+    disc : DiscreteShaft
+        The tables (:func:`~rotor_twin.sim.discrete.discretize`).
+    max_steps : int
+        Most steps one :meth:`advance` / :meth:`advance_held` call takes (sizes the buffers);
+        :meth:`integrate` takes any number.
+
+    Attributes
+    ----------
+    x : ndarray, shape (2 n,)
+        The state [q, q'] (first-order modal states for ``cm``), advanced in place.
+    phase_rad : float
+        Excitation phase of the current state [rad], in [0, 2 pi).
+    peak_max_n, peak_min_n, peak_abs_n : ndarray, shape (m,)
+        Running maximum, minimum and largest magnitude of each output over the steps taken since
+        :meth:`reset_peaks`.
+    """
+
+    def __init__(self, disc: DiscreteShaft, max_steps=1):
+        self.disc = disc
+        self.model = disc.model
+        self.n = disc.n
+        self.m = disc.m
+        self.pole_multiple = self.model.excitation.pole_multiple
+        k = max(int(max_steps), 1)
+        self.max_steps = k
+        self._W = disc.W                        # (grid, rows, columns) view, fetched once
+        self._grid = (disc.grid_start_rad_s, disc.grid_step_rad_s, disc.n_grid)
+        self._omega = np.empty(k)
+        self._amp = np.empty(k)
+        self._theta = np.empty(k + 1)           # angles (phases) from the current state to each step and the end
+        self._ramp = np.arange(k + 1, dtype=float)
+        self._held = (None, 0.0)                # (speed, amplitude) of the last held-speed advance
+        self._y0 = np.zeros((0, self.m))
+        self._q0 = np.zeros((0, 2 * self.n))
+        self._z = np.zeros(2 * self.n + 2)
+        self._ya = np.empty(self.m)
+        self._yb = np.empty(self.m)
+        self.peak_max_n = np.empty(self.m)
+        self.peak_min_n = np.empty(self.m)
+        self.peak_abs_n = np.empty(self.m)
+        self.x = np.zeros(2 * self.n)
+        self.reset()
+
+    def reset(self, x0=None):
+        """State ``x0`` (default rest), phase xi at shaft angle 0, peaks cleared."""
+        if x0 is None:
+            self.x[:] = 0.0
+        else:
+            self.x[:] = x0
+        self.phase_rad = float(self.model.excitation.phase_rad)
+        self.reset_peaks()
+
+    def reset_peaks(self):
+        """Clear the running peaks (maximum -inf, minimum +inf, magnitude 0)."""
+        self.peak_max_n.fill(-np.inf)
+        self.peak_min_n.fill(np.inf)
+        self.peak_abs_n.fill(0.0)
+
+    def integrate(self, omega_rad_s, phase_rad, y_out=None, q_out=None, decimate=1, decimate_states=1, levels=128,
+                  amplitude_n=None):
+        """Take ``len(omega_rad_s)`` steps with the given speeds [rad/s] and excitation phases [rad].
+
+        ``y_out`` (k_out, m) receives the outputs of every ``decimate``-th step and ``q_out``
+        (k_q, 2 n) the states of every ``decimate_states``-th step (None: not kept); the peaks are
+        updated.  ``amplitude_n`` (k,) is the excitation amplitude at each step [N] (default: from
+        the speeds).  The phase attribute is left alone (the caller gave the phases).
+        """
+        d = self.disc
+        if amplitude_n is None:
+            amplitude_n = np.ascontiguousarray(self.model.excitation_amplitude(omega_rad_s), dtype=float)
+        shaft_steps(self._W, d.grid_start_rad_s, d.grid_step_rad_s, self.x, omega_rad_s, phase_rad, amplitude_n,
+                    self._y0 if y_out is None else y_out, self._q0 if q_out is None else q_out, decimate,
+                    decimate_states, self.peak_max_n, self.peak_min_n, self.peak_abs_n, int(levels), d.band)
+
+    def advance(self, omega_rad_s, theta_rad, theta_end_rad, y_out=None):
+        """Take ``k = len(omega_rad_s)`` steps along a speed and shaft-angle trajectory.
+
+        Parameters
+        ----------
+        omega_rad_s, theta_rad : ndarray, shape (k,)
+            Speed [rad/s] and shaft angle [rad] at each step; ``theta_rad[0]`` is the angle of
+            the current state (any origin: only differences are used).
+        theta_end_rad : float
+            Shaft angle after the last step [rad]; the phase is carried on to it.
+        y_out : ndarray, shape (k, m), optional
+            Receives the outputs of every step.
+        """
+        k = omega_rad_s.shape[0]
+        th = self._theta[:k + 1]
+        np.subtract(theta_rad, theta_rad[0], out=th[:k])
+        th[k] = theta_end_rad - theta_rad[0]
+        ph = excitation_phase(self.pole_multiple, th, self.phase_rad, out=th)
+        self.integrate(omega_rad_s, ph[:k], y_out)
+        self.phase_rad = float(ph[k])
+
+    def advance_held(self, omega_rad_s, k, y_out=None):
+        """Take ``k`` steps at the speed ``omega_rad_s`` [rad/s] (held), the angle advancing omega dt per step."""
+        om = self._omega[:k]
+        om.fill(omega_rad_s)
+        amp = self._amp[:k]
+        amp.fill(self._held_amplitude(omega_rad_s))
+        # theta_j = j omega dt, so p theta_j = j (p omega dt): the phase step is formed once
+        ph = excitation_phase(self.pole_multiple * omega_rad_s * self.disc.dt_s, self._ramp[:k + 1], self.phase_rad,
+                              out=self._theta[:k + 1])
+        self.integrate(om, ph[:k], y_out, amplitude_n=amp)
+        self.phase_rad = float(ph[k])
+
+    def _held_amplitude(self, omega_rad_s):
+        """F_amp at a held speed, evaluated once per speed (the same ufunc, so the same bits)."""
+        w, a = self._held
+        if w != omega_rad_s:
+            self._omega[0] = omega_rad_s
+            a = float(self.model.excitation_amplitude(self._omega[:1])[0])
+            self._held = (omega_rad_s, a)
+        return a
+
+    def outputs(self, omega_rad_s):
+        """Outputs (bearing forces, then elastic parts if tabulated) [N] of the current state at a speed.
+
+        Includes the feedthrough D u of the excitation (the ``cm`` model's residual).  Returns an
+        internal buffer, shape (m,): valid until the next call.
+        """
+        start, step, n_grid = self._grid
+        i, t = locate(omega_rad_s, start, step, n_grid)
+        n2 = 2 * self.n
+        a = self._held_amplitude(omega_rad_s)
+        z = self._z
+        z[:n2] = self.x
+        z[n2] = a * np.cos(self.phase_rad)
+        z[n2 + 1] = a * np.sin(self.phase_rad)
+        W = self._W
+        ya = self._ya
+        np.matmul(W[i, n2:, :], z, out=ya)
+        if t != 0.0:
+            yb = self._yb
+            np.matmul(W[i + 1, n2:, :], z, out=yb)
+            ya *= 1.0 - t
+            yb *= t
+            ya += yb
+        return ya

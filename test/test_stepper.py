@@ -1,0 +1,162 @@
+"""One shaft stepper and one driveline batch run (issue 9): the offline run and the live core.
+
+The references here are the kernels called by hand, with the excitation phase written out as it
+was before the stepper existed (offline: p theta + xi of the absolute angle; live: carried from tick
+to tick).  Equality is exact: the refactor must not change a bit.
+"""
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rotor_twin.driveline import DrivelineBatch, DrivelineParams, load_wind_scenario, simulate_driveline
+from rotor_twin.driveline.layout import X_THETA, Y_OMEGA, Y_THETA
+from rotor_twin.driveline.plant import run_driveline
+from rotor_twin.reduction import build_reduced
+from rotor_twin.sim.discrete import discretize
+from rotor_twin.sim.kernel import locate, shaft_steps
+from rotor_twin.sim.stepper import ShaftStepper, excitation_phase
+from rotor_twin.sim.transient import run_shaft, simulate
+from rotor_twin.twin.core import TwinCore
+
+RPM = np.pi / 30
+TWO_PI = 2 * np.pi
+
+
+@pytest.fixture(scope="module")
+def setup(spec):
+    _, wind = load_wind_scenario("config/scenarios/paper_ramp.yaml")
+    return wind, build_reduced(spec, "static", 8)
+
+
+def kernel_outputs(disc, x, omega, phase):
+    """Bearing forces of a state, as the live core computed them before the stepper."""
+    i, t = locate(omega, disc.grid_start_rad_s, disc.grid_step_rad_s, disc.n_grid)
+    a = float(disc.model.excitation_amplitude(omega))
+    z = np.concatenate([x, [a * np.cos(phase), a * np.sin(phase)]])
+    n2 = 2 * disc.n
+    ya = disc.W[i, n2:, :] @ z
+    return ya if t == 0.0 else (1.0 - t) * ya + t * (disc.W[i + 1, n2:, :] @ z)
+
+
+def test_simulate_is_the_kernels_along_the_driveline(spec, setup):
+    wind, model = setup
+    res = simulate(spec, "static", 8, wind, dt_s=1e-3, t_end_s=6.0, model=model, elastic=True, decimate_states=1)
+    params = DrivelineParams.from_spec(spec.driveline, wind.filter_time_constant_s)
+    t = np.arange(6001) * 1e-3
+    out, _ = run_driveline(params.initial_state(0.0, wind.at(0.0), 0.0, 0.0), wind.at(t), 1e-3, params.p,
+                           params.tables, np.empty(0), np.empty(0))
+    om = np.ascontiguousarray(out[Y_OMEGA])
+    disc = discretize(model, 1e-3, om.max(), om.min(), elastic=True)
+    e = model.excitation
+    ph = np.ascontiguousarray(np.mod(e.pole_multiple * out[Y_THETA] + e.phase_rad, TWO_PI))
+    x = np.zeros(2 * disc.n)
+    y, q = np.zeros((om.size, disc.m)), np.zeros((om.size, 2 * disc.n))
+    mx, mn, ab = np.full(disc.m, -np.inf), np.full(disc.m, np.inf), np.zeros(disc.m)
+    shaft_steps(disc.W, disc.grid_start_rad_s, disc.grid_step_rad_s, x, om, ph, model.excitation_amplitude(om), y, q,
+                1, 1, mx, mn, ab, 128, disc.band)
+    nb2 = model.n_outputs
+    np.testing.assert_array_equal(res.omega_rad_s, om)
+    np.testing.assert_array_equal(res.forces_n, y[:, :nb2])
+    np.testing.assert_array_equal(res.states, q)
+    np.testing.assert_array_equal(res.peak_max_n, mx[:nb2])
+    np.testing.assert_array_equal(res.elastic_peak_max_n, mx[nb2:])
+
+
+def test_live_core_follow_is_the_kernel_at_held_speed(setup):
+    _, model = setup
+    core = TwinCore(model, 5e-4, 20 * RPM)
+    disc, p, dt = core.disc, model.excitation.pole_multiple, core.dt_s
+    x, phase, target = np.zeros(2 * disc.n), 0.0, 0
+    for j in range(1, 400):
+        w = (2 + 5 * np.sin(j / 40) ** 2) * RPM
+        target += 10_000_000 + (j % 7 == 0) * 7_300_000          # late ticks: 20 or 34 steps
+        n = core.steps_due(target)
+        out = core.advance(target, omega_rad_s=w)
+        om = np.full(n, w)
+        ph = np.remainder(phase + (p * w * dt) * np.arange(n), TWO_PI)
+        peak = np.zeros(disc.m)
+        shaft_steps(disc.W, disc.grid_start_rad_s, disc.grid_step_rad_s, x, om, ph, model.excitation_amplitude(om),
+                    np.zeros((0, disc.m)), np.zeros((0, 2 * disc.n)), 1, 1, np.full(disc.m, -np.inf),
+                    np.full(disc.m, np.inf), peak)
+        phase = (phase + p * w * dt * n) % TWO_PI
+        forces = kernel_outputs(disc, x, w, phase)
+        np.testing.assert_array_equal(out.forces_n, forces)
+        np.testing.assert_array_equal(out.peak_abs_n, np.maximum(peak, np.abs(forces)))
+        np.testing.assert_array_equal(np.concatenate([out.q, out.qdot]), x)
+
+
+def test_live_core_plant_is_the_kernels_tick_by_tick(spec, setup):
+    wind, model = setup
+    core = TwinCore(model, 1e-3, 25.7 * RPM, driveline=spec, mode="plant", initial_speed_rad_s=4 * RPM)
+    core.record_steps = True
+    disc, p = core.disc, model.excitation.pole_multiple
+    params = DrivelineParams.from_spec(spec.driveline, 5.0)
+    xd = params.initial_state(4 * RPM, 0.0, 0.0, 0.0)
+    x, phase = np.zeros(2 * disc.n), 0.0
+    for j in range(1, 300):
+        v = float(wind.at(j * 0.01))
+        torque = 2e6 if 100 < j < 150 else None
+        out = core.advance(j * 10_000_000, wind_m_s=v, gen_torque_cmd_n_m=torque)
+        g = np.full(10, torque) if torque is not None else np.empty(0)
+        res, xd = run_driveline(xd, np.full(10, v), 1e-3, params.p, params.tables, g, np.empty(0))
+        theta0 = res[Y_THETA, 0]
+        ph = np.remainder(phase + p * (res[Y_THETA] - theta0), TWO_PI)
+        om = np.ascontiguousarray(res[Y_OMEGA])
+        y = np.zeros((10, disc.m))
+        shaft_steps(disc.W, disc.grid_start_rad_s, disc.grid_step_rad_s, x, om, ph, model.excitation_amplitude(om),
+                    y, np.zeros((0, 2 * disc.n)), 1, 1, np.full(disc.m, -np.inf), np.full(disc.m, np.inf),
+                    np.zeros(disc.m))
+        phase = (phase + p * (xd[X_THETA] - theta0)) % TWO_PI
+        assert out.omega_rad_s == xd[1]
+        np.testing.assert_array_equal(out.step_forces_n, y)
+        np.testing.assert_array_equal(out.forces_n, kernel_outputs(disc, x, float(xd[1]), phase))
+
+
+def test_live_core_starts_at_the_phase_offset(spec):
+    """The live twin applies the model's xi as the offline run does (before the stepper it started at 0)."""
+    model = build_reduced(replace(spec, excitation=replace(spec.excitation, phase_rad=0.7)), "static", 4)
+    core = TwinCore(model, 1e-3, 10 * RPM)
+    w = 6 * RPM
+    out = core.advance(200_000_000, omega_rad_s=w)
+    k = np.arange(201)
+    run = run_shaft(core.disc, np.full(200, w), w * 1e-3 * k[:200])
+    np.testing.assert_allclose(np.concatenate([out.q, out.qdot]), run.final_state, rtol=1e-9,
+                               atol=1e-12 * np.abs(run.final_state).max())
+    assert core.shaft.phase_rad == pytest.approx(float(excitation_phase(200, w * 0.2, 0.7)), abs=1e-9)
+
+
+def test_stepper_advance_carries_the_phase_over_any_split(setup):
+    """Two advances of k and l steps give the bits of one of k + l (the phase is carried, not re-derived)."""
+    _, model = setup
+    disc = discretize(model, 1e-3, 10 * RPM)
+    om = np.linspace(2, 9, 301) * RPM
+    theta = np.concatenate([[0.0], np.cumsum(om * 1e-3)])
+    one, two = ShaftStepper(disc, 300), ShaftStepper(disc, 300)
+    y1, y2 = np.zeros((300, disc.m)), np.zeros((300, disc.m))
+    one.advance(om[:300], theta[:300], theta[300], y1)
+    two.advance(om[:120], theta[:120], theta[120], y2[:120])
+    two.advance(om[120:300], theta[120:300], theta[300], y2[120:])
+    np.testing.assert_allclose(y2, y1, rtol=0, atol=1e-9 * np.abs(y1).max())
+    assert two.phase_rad == pytest.approx(one.phase_rad, abs=1e-9)
+    assert one.outputs(om[-1]) is one.outputs(om[-1])             # one buffer, no allocation per call
+
+
+def test_driveline_batch_in_chunks_is_one_run(spec, setup):
+    wind, _ = setup
+    whole = simulate_driveline(spec, wind, 1e-3, 3.0)
+    batch = DrivelineBatch(DrivelineParams.from_spec(spec.driveline, wind.filter_time_constant_s), 1e-3)
+    batch.reset(0.0, wind.at(0.0), 0.0, 0.0)
+    raw = wind.at(np.arange(3001) * 1e-3)
+    parts = [batch.run(raw[a:a + 700]) for a in range(0, 3001, 700)]
+    for name in ("omega_rad_s", "theta_rad", "pitch_rad", "gen_torque_n_m", "power_w", "wind_filtered_m_s", "flags"):
+        np.testing.assert_array_equal(np.concatenate([getattr(r, name) for r in parts]), getattr(whole, name))
+    np.testing.assert_array_equal(batch.state[1:], whole.final_state[1:])       # [0]: the time, summed per chunk
+
+
+def test_twin_does_not_know_the_kernels_array_layout():
+    src = Path(__file__).resolve().parent.parent / "rotor_twin" / "twin"
+    for f in src.glob("*.py"):
+        text = f.read_text()
+        assert "driveline.layout" not in text and "driveline.plant" not in text, f.name
