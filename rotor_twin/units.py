@@ -5,19 +5,10 @@ say so (``speed_rpm``) and in printed or plotted text.
 """
 import math
 
-__all__ = ["RPM_TO_RAD_S", "RAD_S_TO_RPM", "rpm_to_rad_s", "rad_s_to_rpm", "DEG_TO_RAD", "RAD_TO_DEG"]
+__all__ = ["RPM_TO_RAD_S", "RAD_S_TO_RPM", "DEG_TO_RAD", "RAD_TO_DEG"]
 
 RPM_TO_RAD_S = 2.0 * math.pi / 60.0
 RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
 DEG_TO_RAD = math.pi / 180.0
 RAD_TO_DEG = 180.0 / math.pi
 
-
-def rpm_to_rad_s(speed_rpm):
-    """Convert a speed in rpm (scalar or array) to rad/s."""
-    return speed_rpm * RPM_TO_RAD_S
-
-
-def rad_s_to_rpm(omega_rad_s):
-    """Convert a speed in rad/s (scalar or array) to rpm."""
-    return omega_rad_s * RAD_S_TO_RPM

@@ -98,3 +98,25 @@ def test_every_method_gives_the_same_interface(spec):
         assert s.F.shape == (n, 2) and s.Yq.shape == s.Yv.shape == (8, n)
         assert m.dof_count == dof
         assert len(m.bearing_labels) == 8 and m.bearing_z_m == (0.0, 5.0, 8.0, 10.0)
+
+
+def test_system_at_speed_is_built_by_name_and_keeps_k_and_g_apart(rotor):
+    """K and G have the same shape: the table at a speed must be K's and G's, not swapped."""
+    from rotor_twin.reduction import SystemAtSpeed
+    lm = lumped_model(rotor)
+    w = lm.speeds_rad_s[1]
+    s = lm.at(w)
+    np.testing.assert_array_equal(s.K, lm.K[1])
+    np.testing.assert_array_equal(s.G, lm.G[1])
+    assert not np.array_equal(s.K, s.G)
+    with pytest.raises(TypeError):
+        SystemAtSpeed(s.M, s.C, s.K, s.G, s.F, s.Yq, s.Yv)
+
+
+def test_from_rotor_fills_excitation_and_bearings_for_every_method(spec, rotor):
+    for method, dof in (("lumped", 40), ("static", 12), ("sde", 12), ("cb", 24)):
+        m = build_reduced(spec, method, dof)
+        assert m.excitation == spec.excitation
+        assert m.bearing_labels == tuple(rotor.bearing_labels())
+        assert m.bearing_z_m == tuple(b.z_m for b in rotor.bearings)
+        assert len(m.dof_labels) == m.n

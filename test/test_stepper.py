@@ -160,3 +160,18 @@ def test_twin_does_not_know_the_kernels_array_layout():
     for f in src.glob("*.py"):
         text = f.read_text()
         assert "driveline.layout" not in text and "driveline.plant" not in text, f.name
+
+
+@pytest.mark.parametrize("n_state, m", [(40, 16), (80, 16), (408, 16), (1608, 16), (808, 8)])
+def test_default_grid_keeps_the_tables_within_budget(n_state, m):
+    """The budget counts the real rows: N states + m outputs (16 for 4 bearings with the elastic part)."""
+    from rotor_twin.sim.discrete import GRID_STEP_RPM, TABLE_BUDGET_BYTES, default_grid_step
+    for span_rpm in (0.5, 5.0, 12.0, 25.7):
+        h = default_grid_step(n_state, n_state + m, span_rpm * RPM)
+        assert h / (GRID_STEP_RPM * RPM) == pytest.approx(round(h / (GRID_STEP_RPM * RPM)))   # whole multiple
+        points = span_rpm * RPM / h + 2
+        per_point = 8 * (n_state + m) * (n_state + 2)
+        if h > GRID_STEP_RPM * RPM * 1.5:       # coarsened: within budget, up to the two end points
+            assert (points - 2) * per_point <= TABLE_BUDGET_BYTES * (1 + 1e-9)
+        else:
+            assert points * per_point <= TABLE_BUDGET_BYTES

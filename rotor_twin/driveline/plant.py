@@ -25,14 +25,16 @@ compiled loop never tests for NaN.
 
 The filter gains 1 - exp(-dt / tau) are constant for a run: :func:`filter_gains` computes them
 once (three ``exp`` calls per run instead of five per step), and ``run_driveline_rows`` writes only
-the output rows a caller asks for (the live twin needs 6 of the 18).
+the output rows a caller asks for.  :class:`~rotor_twin.driveline.DrivelineBatch` wraps
+:func:`run_driveline` with named results, so its callers need not know the row layout.
 
 The controller, aero and brake functions are compiled inline (``inline="always"``) into
 :func:`plant_step`, and it into :func:`run_driveline`: passing the parameter and table arrays
 through real calls costs reference counting on every step and doubled the run time.  Numba's
-on-disk cache keys a kernel on its own source file only, so after editing any module of this
-package delete ``rotor_twin/driveline/__pycache__/*.nb[ic]`` (``test_driveline_plant`` compares
-the compiled and the pure-Python kernels and catches a stale cache).
+own cache would key a kernel on its source file only and miss an edit to an inlined helper; the
+cache directory is therefore named by a hash of all rotor_twin sources (:mod:`rotor_twin._jit`),
+so an edit anywhere starts a fresh cache and nothing needs deleting (``test_driveline_plant``
+still compares the compiled and the pure-Python kernels).
 """
 import numpy as np
 

@@ -33,14 +33,18 @@ from ..config import ExcitationSpec
 __all__ = ["ReducedModel", "SystemAtSpeed", "StateSpace", "interp_weights", "project"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class SystemAtSpeed:
-    """The reduced system at one speed (see module docstring for the equation)."""
+    """The reduced system at one speed (see module docstring for the equation).
+
+    Built by name only (K and G have the same shape, so a swap by position would pass silently);
+    the fields follow :class:`ReducedModel`'s order.
+    """
 
     M: np.ndarray
     C: np.ndarray
-    G: np.ndarray
     K: np.ndarray
+    G: np.ndarray
     F: np.ndarray
     Yq: np.ndarray
     Yv: np.ndarray
@@ -128,6 +132,40 @@ class ReducedModel:
     dof_count: int
     info: dict = field(default_factory=dict, compare=False)
 
+    @classmethod
+    def from_rotor(cls, rotor, **fields):
+        """A model of ``rotor`` (a RotorModel): its excitation and bearings filled in; see :meth:`build`."""
+        return cls.build(excitation=rotor.spec.excitation, bearings=[(b.name, b.z_m) for b in rotor.bearings],
+                         **fields)
+
+    @classmethod
+    def build(cls, *, method, excitation, bearings, dof_labels, dof_count=None, info=None, **tables):
+        """A model from its tables, by name, with the bearing labels and positions derived once.
+
+        Parameters
+        ----------
+        method : str
+            One of :data:`rotor_twin.reduction.METHODS`.
+        excitation : ExcitationSpec
+        bearings : sequence of (str, float)
+            (name, z [m]) of each bearing in output order; the output rows are labelled
+            ``name.fx``, ``name.fy``.
+        dof_labels : sequence of str
+            One label per coordinate (per first-order state for ``cm``).
+        dof_count : int, optional
+            DOF as the paper counts them (default: the number of labels).
+        info : dict, optional
+        **tables
+            ``speeds_rad_s``, ``M``, ``C``, ``K``, ``G``, ``F``, ``Yq``, ``Yv`` (and a subclass's
+            own fields).
+        """
+        labels = tuple(dof_labels)
+        return cls(method=method, excitation=excitation,
+                   bearing_labels=tuple(f"{name}.{a}" for name, _ in bearings for a in ("fx", "fy")),
+                   bearing_z_m=tuple(float(z) for _, z in bearings), dof_labels=labels,
+                   dof_count=len(labels) if dof_count is None else int(dof_count), info={} if info is None else info,
+                   **tables)
+
     @property
     def n(self):
         """Number of coordinates q."""
@@ -156,8 +194,8 @@ class ReducedModel:
                 return a[0]
             return a[i] if t == 0.0 else (1.0 - t) * a[i] + t * a[i + 1]
 
-        return SystemAtSpeed(self.M, lerp(self.C), lerp(self.G), lerp(self.K), lerp(self.F), lerp(self.Yq),
-                             lerp(self.Yv))
+        return SystemAtSpeed(M=self.M, C=lerp(self.C), K=lerp(self.K), G=lerp(self.G), F=lerp(self.F),
+                             Yq=lerp(self.Yq), Yv=lerp(self.Yv))
 
     @cached_property
     def M_inv(self):

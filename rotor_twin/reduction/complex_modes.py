@@ -207,11 +207,10 @@ def cm_model(rotor: RotorModel, n_states, reference_speeds_rad_s, mac_threshold=
     k = len(tab.speeds_rad_s)
     empty = np.zeros((k, 0, 0))
     m = Cz.shape[1]
-    return ComplexModesModel(
-        method="cm", speeds_rad_s=tab.speeds_rad_s, M=np.eye(N // 2), C=empty, K=empty, G=empty,
+    return ComplexModesModel.from_rotor(
+        rotor, method="cm", speeds_rad_s=tab.speeds_rad_s, M=np.eye(N // 2), C=empty, K=empty, G=empty,
         F=np.zeros((k, 0, 2)), Yq=np.zeros((k, m, 0)), Yv=np.zeros((k, m, 0)),
-        excitation=rotor.spec.excitation, bearing_labels=tuple(rotor.bearing_labels()),
-        bearing_z_m=tuple(b.z_m for b in rotor.bearings), dof_labels=tuple(f"state_{i + 1}" for i in range(N)),
-        dof_count=N, info={"eigenvalues": tab.lam, "mac_min": tab.mac_min, "clusters": tab.clusters,
-                           "cluster_sizes": [len(c) for c in tab.clusters]},
+        dof_labels=[f"state_{i + 1}" for i in range(N)],
+        info={"eigenvalues": tab.lam, "mac_min": tab.mac_min, "clusters": tab.clusters,
+              "cluster_sizes": [len(c) for c in tab.clusters]},
         Lam=Lam, Bz=Bz, Cz=Cz, Dz=Dz, Cez=Cez, Dez=Dez, blocks=tuple(blocks), eig_tables=tab)

@@ -53,7 +53,6 @@ def craig_bampton_model(rotor: RotorModel, n_dof) -> ReducedModel:
         raise ConfigError(f"craig_bampton: --dof must be at least the {n_static} static (interface) modes, got {n_dof}")
     T, labels = craig_bampton_basis(rotor, int(n_dof) - n_static)
     speeds, M, C, K, G, F, Yq, Yv = tabulate_physical(rotor, T)
-    return ReducedModel(
-        method="cb", speeds_rad_s=speeds, M=M, C=C, K=K, G=G, F=F, Yq=Yq, Yv=Yv, excitation=rotor.spec.excitation,
-        bearing_labels=tuple(rotor.bearing_labels()), bearing_z_m=tuple(b.z_m for b in rotor.bearings),
-        dof_labels=labels, dof_count=T.shape[1], info={"n_static": n_static, "n_inner": T.shape[1] - n_static, "T": T})
+    return ReducedModel.from_rotor(
+        rotor, method="cb", speeds_rad_s=speeds, M=M, C=C, K=K, G=G, F=F, Yq=Yq, Yv=Yv, dof_labels=labels,
+        info={"n_static": n_static, "n_inner": T.shape[1] - n_static, "T": T})

@@ -29,8 +29,6 @@ def lumped_model(rotor: RotorModel) -> ReducedModel:
     """The unreduced lumped-mass model through the ReducedModel interface."""
     speeds, M, C, K, G, F, Yq, Yv = tabulate_physical(rotor)
     labels = tuple(f"node_{i}.{d}" for i in range(len(rotor.z_m)) for d in ("x", "y", "theta", "phi"))
-    return ReducedModel(
-        method="lumped", speeds_rad_s=speeds, M=M, C=C, K=K, G=G, F=F, Yq=Yq, Yv=Yv,
-        excitation=rotor.spec.excitation, bearing_labels=tuple(rotor.bearing_labels()),
-        bearing_z_m=tuple(b.z_m for b in rotor.bearings), dof_labels=labels, dof_count=4 * rotor.n_elements,
-        info={"n_elements": rotor.n_elements, "n_physical_dof": rotor.n_dof})
+    return ReducedModel.from_rotor(
+        rotor, method="lumped", speeds_rad_s=speeds, M=M, C=C, K=K, G=G, F=F, Yq=Yq, Yv=Yv, dof_labels=labels,
+        dof_count=4 * rotor.n_elements, info={"n_elements": rotor.n_elements, "n_physical_dof": rotor.n_dof})

@@ -39,10 +39,8 @@ def sde_model(rotor: RotorModel, n_modes, reference_speeds_rad_s, mac_threshold=
     tabs = [project(rotor, w, m.R, m.L) for w, m in zip(tracked.speeds_rad_s, tracked.modes)]
     C, K, G, F, Yq, Yv = (np.array(t) for t in zip(*tabs))
     n = K.shape[1]
-    return ReducedModel(
-        method="sde", speeds_rad_s=tracked.speeds_rad_s, M=np.eye(n), C=C, K=K, G=G, F=F, Yq=Yq, Yv=Yv,
-        excitation=rotor.spec.excitation, bearing_labels=tuple(rotor.bearing_labels()),
-        bearing_z_m=tuple(b.z_m for b in rotor.bearings), dof_labels=tuple(f"mode_{i + 1}" for i in range(n)),
-        dof_count=n, info={"frequencies_hz": tracked.frequencies_hz, "mac_min": tracked.mac_min,
-                           "inserted_rad_s": tracked.inserted_rad_s,
-                           "R": np.array([m.R for m in tracked.modes])})
+    return ReducedModel.from_rotor(
+        rotor, method="sde", speeds_rad_s=tracked.speeds_rad_s, M=np.eye(n), C=C, K=K, G=G, F=F, Yq=Yq, Yv=Yv,
+        dof_labels=[f"mode_{i + 1}" for i in range(n)],
+        info={"frequencies_hz": tracked.frequencies_hz, "mac_min": tracked.mac_min,
+              "inserted_rad_s": tracked.inserted_rad_s, "R": np.array([m.R for m in tracked.modes])})

@@ -19,9 +19,7 @@ def static_modes_model(rotor: RotorModel, n_modes, nominal_speed_rad_s) -> Reduc
     modes = undamped_modes(rotor.stiffness(w), rotor.M, n_modes)
     n = modes.R.shape[1]
     C, K, G, F, Yq, Yv = project(rotor, w, modes.R, modes.L)
-    return ReducedModel(
-        method="static", speeds_rad_s=np.array([w]), M=np.eye(n), C=C[None], K=K[None], G=G[None], F=F[None],
-        Yq=Yq[None], Yv=Yv[None], excitation=rotor.spec.excitation, bearing_labels=tuple(rotor.bearing_labels()),
-        bearing_z_m=tuple(b.z_m for b in rotor.bearings), dof_labels=tuple(f"mode_{i + 1}" for i in range(n)),
-        dof_count=n, info={"nominal_speed_rad_s": w, "frequencies_hz": modes.frequencies_hz,
-                           "R": modes.R, "L": modes.L})
+    return ReducedModel.from_rotor(
+        rotor, method="static", speeds_rad_s=np.array([w]), M=np.eye(n), C=C[None], K=K[None], G=G[None],
+        F=F[None], Yq=Yq[None], Yv=Yv[None], dof_labels=[f"mode_{i + 1}" for i in range(n)],
+        info={"nominal_speed_rad_s": w, "frequencies_hz": modes.frequencies_hz, "R": modes.R, "L": modes.L})

@@ -49,7 +49,7 @@ from std_msgs.msg import Float64, Float64MultiArray
 from ..config import ConfigError, load_model
 from ..replay import BagError
 from ..resources import config_path
-from ..twin.assemble import assemble_twin
+from ..twin.build import build_twin as assemble_twin
 from ..twin.settings import PARAMS, validate
 from ..twin.sim_inputs import NEVER_NS, SimTimeInputs, wind_ramp
 from .convert import WrenchOut, diagnostic_array, float64, modal_states_msg, status_msg

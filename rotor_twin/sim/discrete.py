@@ -27,9 +27,17 @@ import scipy.linalg as sla
 from ..reduction import ReducedModel
 from ..units import RPM_TO_RAD_S
 
-__all__ = ["DiscreteShaft", "discretize", "default_grid_step", "without_elastic"]
+__all__ = ["DiscreteShaft", "discretize", "default_grid_step", "without_elastic", "GRID_STEP_RPM",
+           "TABLE_BUDGET_BYTES"]
 
 J = np.array([[0.0, -1.0], [1.0, 0.0]])
+
+GRID_STEP_RPM = 0.25
+"""Default (finest) step of the speed grid [rpm]; coarsened only to whole multiples of it, to keep the
+tables within :data:`TABLE_BUDGET_BYTES`."""
+
+TABLE_BUDGET_BYTES = 64e6
+"""Memory the default grid step keeps the tables within [bytes]."""
 
 
 @dataclass(frozen=True)
@@ -73,32 +81,31 @@ class DiscreteShaft:
         return 2 * self.n
 
     @property
-    def band_arrays(self):
-        """(lo, hi) int64 arrays, shape (N + 2,): column c of Phi/Gamma is nonzero in rows lo..hi-1 only."""
-        from .kernel import band_arrays
-        return band_arrays(self.band, self.n_state)
-
-    @property
     def n_grid(self):
         return self.Wc.shape[0]
-
-    @property
-    def max_speed_rad_s(self):
-        return self.grid_start_rad_s + (self.n_grid - 1) * self.grid_step_rad_s
 
     @property
     def nbytes(self):
         return self.Wc.nbytes
 
-    def excitation(self, omega_rad_s):
-        """(amplitude [N], pole multiple p, phase offset xi [rad])."""
-        e = self.model.excitation
-        return self.model.excitation_amplitude(omega_rad_s), e.pole_multiple, e.phase_rad
 
+def default_grid_step(n_state, n_rows, speed_span_rad_s, budget_bytes=TABLE_BUDGET_BYTES, finest_rpm=GRID_STEP_RPM):
+    """Grid step [rad/s]: :data:`GRID_STEP_RPM`, coarsened (to multiples of it) to keep the tables within budget.
 
-def default_grid_step(n_state, speed_span_rad_s, budget_bytes=64e6, finest_rpm=0.25):
-    """Grid step [rad/s]: 0.25 rpm, coarsened (to multiples of it) to keep the tables within budget."""
-    per_point = 8.0 * (n_state + 10) * (n_state + 2)
+    The coarsening divides the number of intervals; the two end points stay, so a coarsened grid
+    may pass the budget by up to two points' tables (a very large model, 800+ states).
+
+    Parameters
+    ----------
+    n_state : int
+        State size N (the tables have N + 2 columns).
+    n_rows : int
+        Table rows N + m: the state and the m output rows (2 per bearing, doubled with the elastic
+        part: 16 for 4 bearings with ``elastic``).
+    speed_span_rad_s : float
+        Speed range the grid covers [rad/s].
+    """
+    per_point = 8.0 * n_rows * (n_state + 2)
     h = finest_rpm * RPM_TO_RAD_S
     points = speed_span_rad_s / h + 2
     if points * per_point > budget_bytes:
@@ -122,8 +129,9 @@ def discretize(model: ReducedModel, dt_s, max_speed_rad_s, min_speed_rad_s=0.0, 
     """Tabulate the exact one-step maps of ``model`` for speeds in [min, max] [rad/s].
 
     The grid starts at a multiple of its step at or below ``min_speed_rad_s`` (so bearing-table
-    speeds that are multiples of the step, like 1, 2.5, 5, 10 rpm with the default 0.05 rpm, are
-    grid points) and ends at or above ``max_speed_rad_s``.
+    speeds that are multiples of the step, like 1, 2.5, 5, 10 rpm with the default
+    :data:`GRID_STEP_RPM` = 0.25 rpm, are grid points) and ends at or above ``max_speed_rad_s``.
+    ``grid_step_rad_s`` None: :func:`default_grid_step`.
     """
     if not dt_s > 0:
         raise ValueError("dt_s must be positive")
@@ -134,7 +142,7 @@ def discretize(model: ReducedModel, dt_s, max_speed_rad_s, min_speed_rad_s=0.0, 
     m = 2 * nb2 if elastic else nb2
     lo = max(float(min_speed_rad_s), 0.0)
     hi = max(float(max_speed_rad_s), lo)
-    h = grid_step_rad_s or default_grid_step(n2, hi - lo)
+    h = grid_step_rad_s or default_grid_step(n2, n2 + m, hi - lo)
     j0 = int(np.floor(lo / h + 1e-9))
     j1 = max(int(np.ceil(hi / h - 1e-9)), j0 + 1)
     speeds = h * np.arange(j0, j1 + 1)

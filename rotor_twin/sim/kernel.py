@@ -7,8 +7,8 @@ are x_{k+1}; the last m rows are the bearing forces of x_k.  Nothing is allocate
 The interpolation weight t in [0, 1] between grid speeds is quantised to 1/``levels`` and the
 blended matrix is rebuilt only when (interval, quantised weight) changes.  The speed moves slowly
 compared with the step (the rotor inertia is 1.5e8 kg m^2), so most steps cost one
-matrix-vector product instead of two; the speed resolution is grid_step / levels (0.5 rpm / 128
-= 0.004 rpm by default).  ``levels = 0`` blends exactly at every step.
+matrix-vector product instead of two; the speed resolution is grid_step / levels (0.25 rpm / 128
+= 0.002 rpm by default, :data:`~rotor_twin.sim.discrete.GRID_STEP_RPM`).  ``levels = 0`` blends exactly at every step.
 
 How the product is done, measured (``rotor-twin bench-kernel``): the tables are stored column by
 column and the product accumulates four columns at a time into the result (an axpy form).  The

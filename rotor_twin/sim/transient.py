@@ -138,7 +138,6 @@ class TransientResult:
     bearing_z_m: tuple
     dof_labels: tuple
     timing: dict = field(default_factory=dict)
-    peak_time_s: np.ndarray | None = None
 
     @property
     def run_sim_ratio(self):

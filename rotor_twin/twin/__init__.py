@@ -5,6 +5,6 @@
 | ``settings`` | the parameter table and its validation |
 | ``core`` | the fixed-step integration in integer-ns time (``TwinCore.advance``) |
 | ``sim_inputs`` | on sim time: which /clock an input belongs to, the wind ramp between samples |
-| ``assemble``, ``cache`` | building the model, forecast table, core and health once, with a disk cache |
+| ``build``, ``cache`` | building the model, forecast table, core and health once, with a disk cache |
 | ``health`` | the monitors (alarm, forecast, input, clock and loop health) behind one object |
 """

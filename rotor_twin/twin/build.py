@@ -1,4 +1,7 @@
-"""Build everything a live twin needs from a model spec and its settings (once, at start-up)."""
+"""Build everything a live twin needs from a model spec and its settings (once, at start-up).
+
+(Not to be confused with :mod:`rotor_twin.model.assembly`, which assembles the rotor's matrices.)
+"""
 import time
 from dataclasses import dataclass
 
@@ -12,12 +15,12 @@ from .cache import ModelCache
 from .core import TwinCore
 from .settings import TwinSettings
 
-__all__ = ["Twin", "assemble_twin", "forecast_table"]
+__all__ = ["Twin", "build_twin", "forecast_table"]
 
 
 @dataclass
 class Twin:
-    """The assembled twin: model, core, health monitor and what start-up cost."""
+    """The built twin: model, core, health monitor and what start-up cost."""
 
     spec: ModelSpec
     model: ReducedModel
@@ -36,7 +39,7 @@ def forecast_table(model: ReducedModel, max_speed_rad_s, step_rpm=0.05):
     return speeds, harmonic_response(model, speeds).amplitude_n
 
 
-def assemble_twin(spec: ModelSpec, settings: TwinSettings, log=None, sim_time=False) -> Twin:
+def build_twin(spec: ModelSpec, settings: TwinSettings, log=None, sim_time=False) -> Twin:
     """Model (from the cache when possible), forecast table, core and health monitor."""
     from .health import TwinHealth
     t0 = time.perf_counter()
