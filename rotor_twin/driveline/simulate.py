@@ -9,7 +9,6 @@ returns a :class:`DrivelineResult`; it is the one way the driveline is run: whol
 batch run).  All use the same jitted :func:`~rotor_twin.driveline.plant.plant_step`, so they
 produce the same numbers.
 """
-from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
@@ -52,7 +51,6 @@ _FIELDS = (("t_s", Y_TIME), ("omega_rad_s", Y_OMEGA), ("theta_rad", Y_THETA), ("
            ("region", Y_REGION), ("flags", Y_FLAGS))
 
 
-@dataclass(frozen=True, eq=False)
 class DrivelineResult:
     """A driveline run on the fixed grid t_k = t_0 + k dt, k = 0 .. n-1; every array has shape (n,).
 
@@ -71,36 +69,27 @@ class DrivelineResult:
     - ``region`` generator region code 1, 1.5, 2, 2.5, 3, 4 (cut-out); ``flags`` int bits
       FLAG_* of :mod:`rotor_twin.driveline.layout`.
 
-    ``final_state`` (N_STATE,) is the plant state at t_0 + n dt, to continue a run.
+    ``final_state`` (N_STATE,) is the plant state at t_0 + n dt, to continue a run.  The arrays
+    are rows of the kernel's output (views, made on access: wrapping a run costs nothing, which
+    the live twin's 100 Hz ticks need).
     """
 
-    t_s: np.ndarray
-    omega_rad_s: np.ndarray
-    theta_rad: np.ndarray
-    omega_dot_rad_s2: np.ndarray
-    omega_filtered_rad_s: np.ndarray
-    pitch_rad: np.ndarray
-    gen_torque_n_m: np.ndarray
-    aero_torque_n_m: np.ndarray
-    loss_torque_n_m: np.ndarray
-    brake_torque_n_m: np.ndarray
-    power_w: np.ndarray
-    gen_power_w: np.ndarray
-    wind_m_s: np.ndarray
-    wind_filtered_m_s: np.ndarray
-    tip_speed_ratio: np.ndarray
-    cp: np.ndarray
-    region: np.ndarray
-    flags: np.ndarray
-    final_state: np.ndarray
-    dt_s: float
+    __slots__ = ("_out", "final_state", "dt_s")
+
+    def __init__(self, out, final_state, dt_s):
+        self._out = out
+        self.final_state = final_state
+        self.dt_s = float(dt_s)
 
     @classmethod
     def from_kernel(cls, out, x, dt_s):
         """Wrap the (N_OUT, n) output of :func:`~rotor_twin.driveline.plant.run_driveline`."""
-        cols = {name: out[j] for name, j in _FIELDS}
-        cols["flags"] = out[Y_FLAGS].astype(np.int64)
-        return cls(**cols, final_state=x, dt_s=float(dt_s))
+        return cls(out, x, dt_s)
+
+    @property
+    def flags(self):
+        """FLAG_* bits of each step, int64, shape (n,)."""
+        return self._out[Y_FLAGS].astype(np.int64)
 
     @property
     def speed_rpm(self):
@@ -111,6 +100,11 @@ class DrivelineResult:
     def pitch_deg(self):
         """Blade pitch [deg], shape (n,)."""
         return self.pitch_rad * RAD_TO_DEG
+
+
+for _name, _row in _FIELDS[:-1]:                 # the named rows, read-only views of the kernel output
+    setattr(DrivelineResult, _name, property(lambda self, _row=_row: self._out[_row],
+                                             doc=f"``{_name}``, shape (n,): see :class:`DrivelineResult`."))
 
 
 class DrivelineSample(NamedTuple):
@@ -187,27 +181,8 @@ def simulate_driveline(spec, wind, dt_s, t_end_s, *, t0_s=0.0, initial_speed_rad
                      _commands(pitch_cmd_rad, t.size, "pitch_cmd_rad"))
 
 
-class DrivelineBatch:
-    """The driveline run a batch of steps at a time from the state it keeps.
-
-    Parameters
-    ----------
-    params : DrivelineParams
-        The turbine and the wind filter.
-    dt_s : float
-        Fixed step [s].
-    """
-
-    def __init__(self, params: DrivelineParams, dt_s):
-        self.params = params
-        self.dt_s = float(dt_s)
-        self._none = np.empty(0)
-        self.reset()
-
-    def warm_up(self):
-        """Compile (or load from cache) the kernel; the state is left alone."""
-        run_driveline(self.params.initial_state(0.0, 0.0, 0.0, 0.0), np.zeros(2), self.dt_s, self.params.p,
-                      self.params.tables, self._none, self._none)
+class _PlantState:
+    """The plant state (layout X_*) and what a caller reads of it; ``params`` is set by the subclass."""
 
     def reset(self, initial_speed_rad_s=0.0, initial_wind_m_s=0.0, initial_pitch_rad=0.0, t_s=0.0):
         """A steady state at the given speed [rad/s], wind [m/s], pitch [rad] and time [s]."""
@@ -232,6 +207,29 @@ class DrivelineBatch:
         """Current shaft angle [rad] (not wrapped)."""
         return float(self.state[X_THETA])
 
+
+class DrivelineBatch(_PlantState):
+    """The driveline run a batch of steps at a time from the state it keeps.
+
+    Parameters
+    ----------
+    params : DrivelineParams
+        The turbine and the wind filter.
+    dt_s : float
+        Fixed step [s].
+    """
+
+    def __init__(self, params: DrivelineParams, dt_s):
+        self.params = params
+        self.dt_s = float(dt_s)
+        self._none = np.empty(0)
+        self.reset()
+
+    def warm_up(self):
+        """Compile (or load from cache) the kernel; the state is left alone."""
+        run_driveline(self.params.initial_state(0.0, 0.0, 0.0, 0.0), np.zeros(2), self.dt_s, self.params.p,
+                      self.params.tables, self._none, self._none)
+
     def run(self, wind_m_s, gen_torque_cmd_n_m=None, pitch_cmd_rad=None) -> DrivelineResult:
         """Run ``n = len(wind_m_s)`` steps from the current state, which then moves to ``time_s + n dt``.
 
@@ -245,8 +243,11 @@ class DrivelineBatch:
         return DrivelineResult.from_kernel(out, self.state, self.dt_s)
 
 
-class DrivelinePlant:
-    """The driveline stepped one tick at a time (live twin, controller in the loop).
+class DrivelinePlant(_PlantState):
+    """The driveline stepped one step at a time, for a caller that needs each step's outputs as it happens.
+
+    (Whole runs, transient chunks and the live twin's ticks use :class:`DrivelineBatch`; the
+    tests check the two against each other.)
 
     Parameters
     ----------
@@ -260,25 +261,6 @@ class DrivelinePlant:
         self._y = np.empty(N_OUT)
         self._gains, self._gains_dt = None, None
         self.reset()
-
-    def reset(self, initial_speed_rad_s=0.0, initial_wind_m_s=0.0, initial_pitch_rad=0.0, t_s=0.0):
-        """Return to a steady state at the given speed [rad/s], wind [m/s], pitch [rad] and time [s]."""
-        self.state = self.params.initial_state(initial_speed_rad_s, initial_wind_m_s, initial_pitch_rad, t_s)
-
-    @property
-    def time_s(self):
-        """Time of the current state [s]."""
-        return float(self.state[X_TIME])
-
-    @property
-    def omega_rad_s(self):
-        """Current rotor speed [rad/s]."""
-        return float(self.state[X_OMEGA])
-
-    @property
-    def theta_rad(self):
-        """Current shaft angle [rad]."""
-        return float(self.state[X_THETA])
 
     def step(self, wind_m_s, dt_s, gen_torque_cmd_n_m=None, pitch_cmd_rad=None) -> DrivelineSample:
         """Advance by ``dt_s`` [s] with raw wind ``wind_m_s`` [m/s].

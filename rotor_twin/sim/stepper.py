@@ -78,6 +78,8 @@ class ShaftStepper:
         k = max(int(max_steps), 1)
         self.max_steps = k
         self._W = disc.W                        # (grid, rows, columns) view, fetched once
+        n2 = 2 * self.n
+        self._Wy = [self._W[g, n2:, :] for g in range(disc.n_grid)]    # output rows [C | D] per grid speed
         self._grid = (disc.grid_start_rad_s, disc.grid_step_rad_s, disc.n_grid)
         self._omega = np.empty(k)
         self._amp = np.empty(k)
@@ -182,12 +184,11 @@ class ShaftStepper:
         z[:n2] = self.x
         z[n2] = a * np.cos(self.phase_rad)
         z[n2 + 1] = a * np.sin(self.phase_rad)
-        W = self._W
         ya = self._ya
-        np.matmul(W[i, n2:, :], z, out=ya)
+        np.matmul(self._Wy[i], z, out=ya)
         if t != 0.0:
             yb = self._yb
-            np.matmul(W[i + 1, n2:, :], z, out=yb)
+            np.matmul(self._Wy[i + 1], z, out=yb)
             ya *= 1.0 - t
             yb *= t
             ya += yb
