@@ -39,7 +39,7 @@ from .layout import (
     Y_WIND_F,
 )
 from .params import DrivelineParams
-from .plant import filter_gains, plant_step, run_driveline
+from .plant import ALL_ROWS, command_flags, filter_gains, plant_step, run_driveline, run_driveline_rows
 
 __all__ = ["DrivelineResult", "DrivelineSample", "DrivelineBatch", "DrivelinePlant", "simulate_driveline"]
 
@@ -223,6 +223,7 @@ class DrivelineBatch(_PlantState):
         self.params = params
         self.dt_s = float(dt_s)
         self._none = np.empty(0)
+        self._no_cmd = command_flags(self._none)         # (values, given) of "no command": empty
         self.reset()
 
     def warm_up(self):
@@ -237,9 +238,10 @@ class DrivelineBatch(_PlantState):
         the internal controllers where given (None, or NaN entries: the controller).  Returns the
         outputs of the steps (views of one kernel array; ``final_state`` is the new state).
         """
-        out, self.state = run_driveline(self.state, wind_m_s, self.dt_s, self.params.p, self.params.tables,
-                                        self._none if gen_torque_cmd_n_m is None else gen_torque_cmd_n_m,
-                                        self._none if pitch_cmd_rad is None else pitch_cmd_rad)
+        g, g_on = self._no_cmd if gen_torque_cmd_n_m is None else command_flags(gen_torque_cmd_n_m)
+        b, b_on = self._no_cmd if pitch_cmd_rad is None else command_flags(pitch_cmd_rad)
+        out, self.state = run_driveline_rows(self.state, np.ascontiguousarray(wind_m_s, dtype=float), self.dt_s,
+                                             self.params.p, self.params.tables, g, g_on, b, b_on, ALL_ROWS)
         return DrivelineResult.from_kernel(out, self.state, self.dt_s)
 
 
