@@ -84,6 +84,13 @@ class TwinCore:
     max_catch_up_s : float
         A larger jump of the target time is not integrated step by step: the twin restarts its
         clock at the target (and reports it) instead of stalling.
+
+    Attributes
+    ----------
+    shaft : ShaftStepper
+        The shaft model's state and excitation phase (:mod:`rotor_twin.sim.stepper`).
+    driveline_batch : DrivelineBatch or None
+        Plant mode: the driveline state, run tick by tick (:class:`rotor_twin.driveline.DrivelineBatch`).
     """
 
     def __init__(self, model: ReducedModel, dt_s, max_speed_rad_s, driveline=None, mode="follow",
@@ -103,14 +110,14 @@ class TwinCore:
         self._q = self.shaft.x[:self.n]           # views of the state (TickOutput.q, qdot)
         self._qdot = self.shaft.x[self.n:]
         self.params = None
-        self.plant = None
+        self.driveline_batch = None
         if mode == "plant":
             if driveline is None:
                 raise ValueError("plant mode needs the model file's driveline section")
             spec = getattr(driveline, "driveline", driveline)
             self.params = DrivelineParams.from_spec(spec, wind_filter_time_constant_s)
-            self.plant = DrivelineBatch(self.params, self.dt_s)
-            self.plant.warm_up()
+            self.driveline_batch = DrivelineBatch(self.params, self.dt_s)
+            self.driveline_batch.warm_up()
             self._cmd = {k: np.empty(self.max_steps) for k in ("torque", "pitch", "wind")}
         self.resets = 0
         self.epoch_ns = 0
@@ -133,7 +140,7 @@ class TwinCore:
         self.theta_rad = 0.0
         self.plant_out = None
         if self.mode == "plant":
-            self.plant.reset(self.omega_rad_s, wind_m_s, 0.0, self.t_s)
+            self.driveline_batch.reset(self.omega_rad_s, wind_m_s, 0.0, self.t_s)
 
     def outputs(self):
         """Bearing forces [N] of the current state, shape (m,)."""
@@ -174,7 +181,7 @@ class TwinCore:
             self.t0_ns += (n - self.max_steps) * self.dt_ns      # skip ahead on the same grid
             n = self.max_steps
             if self.mode == "plant":
-                self.plant.time_s = self.t_s
+                self.driveline_batch.time_s = self.t_s
         shaft = self.shaft
         shaft.peak_abs_n.fill(0.0)
         if n > 0:
@@ -211,9 +218,9 @@ class TwinCore:
         if pitch is not None:
             c["pitch"][:n] = pitch
             b = c["pitch"][:n]
-        run = self.plant.run(c["wind"][:n], g, b)
-        self.shaft.advance(run.omega_rad_s, run.theta_rad, self.plant.theta_rad, ys)
-        self.omega_rad_s = self.plant.omega_rad_s
-        self.theta_rad = self.plant.theta_rad % TWO_PI
+        run = self.driveline_batch.run(c["wind"][:n], g, b)
+        self.shaft.advance(run.omega_rad_s, run.theta_rad, self.driveline_batch.theta_rad, ys)
+        self.omega_rad_s = self.driveline_batch.omega_rad_s
+        self.theta_rad = self.driveline_batch.theta_rad % TWO_PI
         self.plant_out = {"pitch_rad": float(run.pitch_rad[-1]), "gen_torque_n_m": float(run.gen_torque_n_m[-1]),
                           "power_w": float(run.power_w[-1]), "wind_filtered_m_s": float(run.wind_filtered_m_s[-1])}
