@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from rotor_twin.monitor.levels import OK, STALE, WARN
-from rotor_twin.twin.assemble import assemble_twin
+from rotor_twin.twin.build import build_twin
 from rotor_twin.twin.core import TwinCore
 from rotor_twin.twin.health import TwinHealth
 from rotor_twin.twin.loop import LiveLoop
@@ -49,7 +49,7 @@ class Sink:
 @pytest.fixture(scope="module")
 def twin(spec, tmp_path_factory):
     s = validate({**defaults(), "cache_dir": str(tmp_path_factory.mktemp("cache")), "fatigue.enabled": False})
-    return s, assemble_twin(spec, s)
+    return s, build_twin(spec, s)
 
 
 def follow(twin, sim_time=False, **changes):
@@ -160,13 +160,13 @@ def test_a_non_finite_state_restarts_the_twin_and_publishes_nothing(twin):
     loop, sink = follow(twin)
     loop.offer("speed", 8.6 * RPM, now_ns=0)
     wall_ticks(loop, 1, 11)
-    loop.core.x[0] = np.nan
+    loop.core.shaft.x[0] = np.nan
     wall_ticks(loop, 11, 12)
     assert len(sink.outputs) == 10                                   # the NaN tick emitted nothing
     name, level, message, _ = status(loop, "model", 111 * MS)
     assert level != OK and "non-finite" in message
     wall_ticks(loop, 12, 21)
-    assert len(sink.outputs) == 19 and np.isfinite(loop.core.x).all()
+    assert len(sink.outputs) == 19 and np.isfinite(loop.core.shaft.x).all()
 
 
 def sim_tick(loop, t_ns, source_ns, wall_ns=None):

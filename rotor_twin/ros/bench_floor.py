@@ -18,7 +18,7 @@ from std_msgs.msg import Float64, Float64MultiArray
 
 from ..config import load_model
 from ..resources import default_model_path
-from ..twin.assemble import assemble_twin
+from ..twin.build import build_twin
 from ..twin.settings import validate
 from .qos import INPUT_QOS, OUTPUT_QOS
 from .spin import make_executor
@@ -36,7 +36,7 @@ def main(argv=None):
     ap.add_argument("--method", default="sde")
     a = ap.parse_args(argv)
     settings = validate({"method": a.method, "dt_s": a.dt, "publish_rate_hz": a.rate})
-    core = assemble_twin(load_model(default_model_path()), settings).core    # the twin's model (cached)
+    core = build_twin(load_model(default_model_path()), settings).core    # the twin's model (cached)
     core.advance(3 * core.dt_ns, omega_rad_s=1.0)                  # compile
     core.anchor(0, 0.0)
     rclpy.init()

@@ -31,7 +31,7 @@ from std_msgs.msg import Float64
 
 from ..config import load_model
 from ..resources import default_model_path
-from ..twin.assemble import assemble_twin
+from ..twin.build import build_twin
 from ..twin.loop import LiveLoop
 from ..twin.sim_inputs import NEVER_NS
 from .convert import diagnostic_array
@@ -57,7 +57,7 @@ class TwinNode(Node):
         self.tick_period_ns = None                    # wall time with external_ticks: the tick period [ns]
         self.needs_message_info = self.sim_time      # source timestamps (see rotor_twin.ros.spin)
         spec = load_model(s.model_file or default_model_path())
-        twin = assemble_twin(spec, s, log=self.get_logger().info, sim_time=self.sim_time)
+        twin = build_twin(spec, s, log=self.get_logger().info, sim_time=self.sim_time)
         fatigue = None
         if s.fatigue_enabled:                       # online rainflow of every step (rotor_twin.fatigue)
             from ..twin.fatigue_hook import TwinFatigue
