@@ -41,6 +41,29 @@ def test_run_del_equals_the_offline_del_of_the_same_series():
     assert r.values.shape == (len(QUANTITIES), 4) and np.all(np.isfinite(r.values[:4]))
 
 
+def test_flat_ticks_are_skipped_without_changing_any_figure():
+    """A twin at rest (or holding a value) feeds ticks of identical samples; the monitor skips them,
+    and its run and window figures equal those of a counter fed every sample (here: plateaus of
+    whole ticks, at zero and at other values, with a window boundary inside a plateau)."""
+    t = np.arange(20000) * DT
+    y = signal(t)
+    y[4000:6000] = 0.0                                  # at rest across the 5 s block boundary
+    y[9000:12000] = y[8999]                             # holding a value across the 10 s boundary
+    y[15000:15003] = np.nan                             # a gap: skipped by the counter itself
+    mon = FatigueMonitor(NAMES, SPEC, FatigueSettings(window_s=5.0, blocks=5), DT)
+    flat, skipped = mon._flat, []
+    mon._flat = lambda steps: skipped.append(flat(steps)) or skipped[-1]
+    feed(mon, y)
+    assert sum(skipped) >= 450                          # the shortcut was taken (500 flat ticks of 2000)
+    r = mon.report()
+    ref = run_fatigue_of_series(SPEC, y, 20.0)
+    np.testing.assert_allclose(r.del_run_n.reshape(2, 2), [[b["del_fx_n"], b["del_fy_n"]] for b in ref], rtol=1e-12)
+    mon_all = FatigueMonitor(NAMES, SPEC, FatigueSettings(window_s=5.0, blocks=5), DT)
+    mon_all._flat = lambda steps: False                 # the same monitor feeding every sample
+    feed(mon_all, y)
+    np.testing.assert_array_equal(mon_all.report().values, r.values)
+
+
 def test_damage_persists_across_a_restart(tmp_path):
     t = np.arange(30000) * DT
     y = signal(t)

@@ -112,7 +112,7 @@ class FatigueMonitor:
             self.block_t0_s += shift
             self.last_save_s += shift
         self.t_s = t_s
-        if step_forces_n is not None and len(step_forces_n):
+        if step_forces_n is not None and len(step_forces_n) and not self._flat(step_forces_n):
             self.rf.feed(np.tile(step_forces_n, 3))
         if self.t_s - self.block_t0_s >= self.block_s - 1e-9:
             self.done_blocks.append((self.rf.finish_sums(self.block), self.t_s - self.block_t0_s))
@@ -120,6 +120,15 @@ class FatigueMonitor:
             self.block_t0_s = self.t_s
         if self.store is not None and self.t_s - self.last_save_s >= self.settings.save_period_s:
             self.save()
+
+    def _flat(self, step_forces_n):
+        """Whether feeding these samples would change nothing: every channel started and every sample
+        equal to its current value (a twin at rest), so the counter skips them anyway (rainflow:
+        a repeated value is no reversal)."""
+        rf = self.rf
+        c = step_forces_n.shape[1]
+        return bool(rf.started.all()) and bool((step_forces_n == rf.cand[:c]).all()) and bool(
+            (rf.cand[:c] == rf.cand[c:2 * c]).all() and (rf.cand[:c] == rf.cand[2 * c:]).all())
 
     def save(self):
         """Write the state file now (no-op without one); returns True when written."""
