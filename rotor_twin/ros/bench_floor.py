@@ -21,8 +21,8 @@ from ..resources import default_model_path
 from ..twin.build import build_twin
 from ..twin.settings import validate
 from .qos import INPUT_QOS, OUTPUT_QOS
-from .spin import make_executor
-from .twin_io import modal_raw, wrench_raw
+from .spin import make_executor, spin_until
+from .twin_io import fill_wrenches, modal_raw, wrench_raw
 
 __all__ = ["main"]
 
@@ -36,41 +36,37 @@ def main(argv=None):
     ap.add_argument("--method", default="sde")
     a = ap.parse_args(argv)
     settings = validate({"method": a.method, "dt_s": a.dt, "publish_rate_hz": a.rate})
-    core = build_twin(load_model(default_model_path()), settings).core    # the twin's model (cached)
+    twin = build_twin(load_model(default_model_path()), settings)         # the twin's model (cached)
+    core = twin.core
     core.advance(3 * core.dt_ns, omega_rad_s=1.0)                  # compile
     core.anchor(0, 0.0)
     rclpy.init()
     node = rclpy.create_node("floor", namespace=a.namespace)
-    names = [f"bearing_{k + 1}" for k in range(core.m // 2)]
-    pubs = [(node.create_publisher(WrenchStamped, f"bearing_forces/{b}", OUTPUT_QOS), wrench_raw(b)) for b in names]
+    pubs = [node.create_publisher(WrenchStamped, f"bearing_forces/{b}", OUTPUT_QOS) for b in twin.bearing_names]
+    msgs = [wrench_raw(b) for b in twin.bearing_names]
     modal_pub, modal = node.create_publisher(Float64MultiArray, "modal_states", OUTPUT_QOS), modal_raw(core.n)
     speed = [0.0]
     node.create_subscription(Float64, "shaft_speed", lambda m: speed.__setitem__(0, m.data), INPUT_QOS)
     ex = make_executor()
     ex.add_node(node)
-    stop = threading.Event()
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, lambda *_: stop.set())
-    period = int(round(1e9 / a.rate))
-    t0 = time.monotonic_ns()
-    due = t0 + period
     n = core.n
-    while not stop.is_set():
-        now = time.monotonic_ns()
-        if now >= due:
-            out = core.advance(now - t0, omega_rad_s=speed[0])
-            stamp = time.time_ns()
-            for b, (pub, m) in enumerate(pubs):
-                m.stamp(stamp)
-                m.values[0], m.values[1] = out.forces_n[2 * b], out.forces_n[2 * b + 1]
+
+    class Floor:                     # a ticker for run_nodes' deadline loop (rotor_twin.ros.spin)
+        tick_period_ns = int(round(1e9 / a.rate))
+        t0_ns = time.monotonic_ns()
+
+        def on_tick(self):
+            out = core.advance(time.monotonic_ns() - self.t0_ns, omega_rad_s=speed[0])
+            fill_wrenches(msgs, time.time_ns(), out.forces_n)
+            for pub, m in zip(pubs, msgs):
                 pub.publish(m.data())
             modal.values[:n], modal.values[n:] = out.q, out.qdot
             modal_pub.publish(modal.data())
-            due += period
-            if due <= now:
-                due += ((now - due) // period + 1) * period
-            continue
-        ex.spin_once(timeout_sec=min((due - now) * 1e-9, 0.1))
+
+    stop = threading.Event()
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda *_: stop.set())
+    spin_until(ex, [Floor()], stop)
     ex.shutdown(timeout_sec=1.0)
     node.destroy_node()
     rclpy.try_shutdown()

@@ -190,21 +190,15 @@ def run_bench(duration_s=60.0, dt_s=5e-4, rate_hz=100.0, method="sde", dof=0, sp
             row["tick_work_us"] = {q: float(v.get(f"work_{q}_us", "nan")) for q in ("p50", "p99", "max")}
             row["loop_message"] = loop[1]
         rows.append(row)
-    out = _summary(duration_s, dt_s, rate_hz, speed_rpm, method, twins, one_process, busy, pin_core, startup_s, rows,
-                   per_proc_cpu)
+    out = {"duration_s": duration_s, "dt_s": dt_s, "publish_rate_hz": rate_hz, "speed_rpm": speed_rpm,
+           "method": method, "twins": twins, "one_process": one_process, "busy_core": busy, "pinned_core": pin_core,
+           "startup_s": startup_s, "load_average": os.getloadavg(), "cpu_model": _cpu_model(),
+           "min_rate_hz": min(r["rate_hz"] for r in rows), "max_late_pct": max(r["late_pct"] for r in rows),
+           "total_cpu_pct": sum(per_proc_cpu), "twins_detail": rows}
     if floor_row is not None:
         out["floor"] = floor_row
         out["cpu_ratio_to_floor"] = rows[0]["cpu_pct_of_one_core"] / max(floor_row["cpu_pct_of_one_core"], 1e-9)
     return out
-
-
-def _summary(duration_s, dt_s, rate_hz, speed_rpm, method, twins, one_process, busy, pin_core, startup_s, rows,
-             per_proc_cpu):
-    return {"duration_s": duration_s, "dt_s": dt_s, "publish_rate_hz": rate_hz, "speed_rpm": speed_rpm,
-            "method": method, "twins": twins, "one_process": one_process, "busy_core": busy, "pinned_core": pin_core,
-            "startup_s": startup_s, "load_average": os.getloadavg(), "cpu_model": _cpu_model(),
-            "min_rate_hz": min(r["rate_hz"] for r in rows), "max_late_pct": max(r["late_pct"] for r in rows),
-            "total_cpu_pct": sum(per_proc_cpu), "twins_detail": rows}
 
 
 def _cpu_model():

@@ -13,8 +13,8 @@ STATUS_FIELDS = ("sim_time_s", "ticks", "late_ticks", "inputs_received", "sim_ti
 """twin/status: sim time [s] for people (the ROS time of the twin's state, as ``sim_time_s`` on
 /diagnostics), and exactly as ROS time (sec, nanosec) for the lock-step; ticks integrated, late
 ticks, inputs received, the number of input topics with a matched publisher, output instants
-published.  Before its first /clock the twin reports sim
-time -1 s every 0.1 s (wall time), so a replay can see that the twin has matched its publishers."""
+published.  Before its first /clock the twin reports sim time -1 s every 0.1 s (wall time), so a
+replay can see that the twin has matched its publishers."""
 MODAL_LAYOUT = "q_qdot"
 
 

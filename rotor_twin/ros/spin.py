@@ -26,7 +26,7 @@ from rclpy.signals import SignalHandlerOptions
 from ..config import ConfigError
 from ..replay import BagError
 
-__all__ = ["run_nodes", "make_executor"]
+__all__ = ["run_nodes", "make_executor", "spin_until"]
 
 EXECUTOR_ENV = "ROTOR_TWIN_EXECUTOR"
 
@@ -43,7 +43,7 @@ def make_executor(nodes=()):
     return SingleThreadedExecutor()
 
 
-def _spin(executor, tickers, stop):
+def spin_until(executor, tickers, stop):
     """Spin until ``stop``; call each ticker's ``on_tick()`` every ``tick_period_ns`` of the steady clock.
 
     The fixed-rate ticks of twins on wall time are kept here rather than in rclpy timers: the
@@ -96,7 +96,7 @@ def run_nodes(prog, make_nodes, args=None):
         executor = make_executor(nodes)
         for node in nodes:
             executor.add_node(node)
-        _spin(executor, [n for n in nodes if getattr(n, "tick_period_ns", None)], stop)
+        spin_until(executor, [n for n in nodes if getattr(n, "tick_period_ns", None)], stop)
     except (ConfigError, BagError, ValueError) as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         code = 2

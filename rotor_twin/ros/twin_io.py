@@ -14,7 +14,7 @@ from .cdr import RawMessage
 from .convert import MODAL_LAYOUT, STATUS_FIELDS
 from .qos import CLOCK_QOS, DIAGNOSTICS_QOS, INPUT_QOS, OUTPUT_QOS, STATUS_QOS
 
-__all__ = ["TwinPublishers", "PLANT_TOPICS", "wrench_raw", "modal_raw", "status_raw", "drain"]
+__all__ = ["TwinPublishers", "PLANT_TOPICS", "wrench_raw", "modal_raw", "status_raw", "drain", "fill_wrenches"]
 
 PLANT_TOPICS = (("speed", None), ("pitch", "driveline/pitch"), ("torque", "driveline/generator_torque"),
                 ("power", "driveline/power"))
@@ -35,6 +35,14 @@ def drain(subscriptions):
                     sub.callback(*taken)
         except Exception:  # noqa: BLE001 - rclpy internals moved: the executor delivers them instead
             return
+
+
+def fill_wrenches(msgs, t_ns, values):
+    """Stamp each bearing's serialized WrenchStamped and set its force x, y from ``values``
+    (b1 fx, b1 fy, b2 fx, ...) [N]."""
+    for b, m in enumerate(msgs):
+        m.stamp(t_ns)
+        m.values[0], m.values[1] = values[2 * b], values[2 * b + 1]
 
 
 def wrench_raw(frame_id):
@@ -114,17 +122,13 @@ class TwinPublishers:
         if self.recorder is not None:
             self.recorder.write_serialized(pub.topic_name, raw.type_name, data, t_ns, qos)
 
-    def _wrenches(self, pubs, msgs, t_ns, values):
-        for b, (pub, m) in enumerate(zip(pubs, msgs)):
-            m.stamp(t_ns)
-            m.values[0], m.values[1] = values[2 * b], values[2 * b + 1]
-            self._send(pub, m, t_ns)
-
     # -- the sink --------------------------------------------------------------------------
     def output(self, t_ns, out, peaks):
-        self._wrenches(self.force, self.force_m, t_ns, out.forces_n)
-        if peaks is not None:
-            self._wrenches(self.peak, self.peak_m, t_ns, peaks)
+        for pubs, msgs, values in ((self.force, self.force_m, out.forces_n), (self.peak, self.peak_m, peaks)):
+            if values is not None:
+                fill_wrenches(msgs, t_ns, values)
+                for pub, m in zip(pubs, msgs):
+                    self._send(pub, m, t_ns)
         n = len(out.q)
         self.modal_m.values[:n], self.modal_m.values[n:] = out.q, out.qdot
         self._send(self.modal, self.modal_m, t_ns)
@@ -164,10 +168,7 @@ class TwinPublishers:
 
     def status(self, t_ns, record=False, idle=False):
         """twin/status for time ``t_ns`` [ns]; ``idle``: before the first /clock, sim time -1 s."""
-        values = self.loop.status_values(t_ns, self.matched_inputs())
-        if idle:
-            values = (-1.0, *values[1:4], -1, 0, *values[6:])
-        self.status_m.values[:] = values
+        self.status_m.values[:] = self.loop.status_values(t_ns, self.matched_inputs(), idle)
         data = self.status_m.data()
         self.status_pub.publish(data)
         if record and self.recorder is not None:

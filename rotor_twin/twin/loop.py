@@ -75,8 +75,7 @@ class LiveLoop:
         self.stamp0_ns = 0 if self.sim_time else int(stamp0_ns)
         dt_ns = core.dt_ns                              # output instants lie on the step grid
         self.period_ns = max(dt_ns, int(round(1e9 / settings.publish_rate_hz / dt_ns)) * dt_ns)
-        self.peaks_every = max(1, int(round(settings.publish_rate_hz / getattr(settings, "peaks_rate_hz",
-                                                                               settings.publish_rate_hz))))
+        self.peaks_every = max(1, int(round(settings.publish_rate_hz / settings.peaks_rate_hz)))
         self.anchored = not self.sim_time             # sim time: the first /clock starts the twin's time
         self.pending = SimTimeInputs()                # sim time: inputs not yet taken by a /clock
         self.clock_source_ns = NEVER_NS
@@ -216,7 +215,8 @@ class LiveLoop:
                 if out is None:
                     break
                 steps += out.steps
-                outputs += self._emit(out, out.t_ns)
+                self._emit(out, out.t_ns)
+                outputs += 1
                 self.next_publish_ns += self.period_ns
             if core.steps_due(now_ns) > 0 and (out := self._advance(now_ns, ramp)) is not None:
                 steps += out.steps
@@ -227,7 +227,8 @@ class LiveLoop:
             out = self._advance(now_ns)
             if out is not None:
                 steps = out.steps
-                outputs = self._emit(out, self.stamp0_ns + out.t_ns)
+                self._emit(out, self.stamp0_ns + out.t_ns)
+                outputs = 1
             if self._due(self.ticks):                      # wall time: the status at the peaks' rate
                 self._ack(self.stamp0_ns + core.t_ns)
         self._work = (wall_ns, steps, late)
@@ -264,7 +265,6 @@ class LiveLoop:
         due = self._due(self.outputs)
         env = self.health.after_tick(out, forecast=due)
         self.sink.output(stamp_ns, out, env if due else None)
-        return 1
 
     def _due(self, count):
         """Whether the ``count``-th (from 1) output or tick carries the lower-rate topics (every ``peaks_every``)."""
@@ -275,11 +275,12 @@ class LiveLoop:
         self.sink.ack(t_ns, record and self.sim_time)
 
     # -- reports -------------------------------------------------------------------------------
-    def status_values(self, t_ns, matched_inputs):
+    def status_values(self, t_ns, matched_inputs, idle=False):
         """twin/status's numbers for time ``t_ns`` [ns], in the order of ``STATUS_FIELDS``: sim time
-        [s], ticks, late ticks, inputs received, sec, nanosec, matched inputs, outputs emitted."""
-        sec, nsec = divmod(int(t_ns), 1_000_000_000)
-        return t_ns * 1e-9, self.ticks, self.late, self.inputs, sec, nsec, matched_inputs, self.outputs
+        [s], ticks, late ticks, inputs received, sec, nanosec, matched inputs, outputs emitted.
+        ``idle`` (sim time, before the first /clock): sim time -1 s, sec -1, nanosec 0."""
+        t_s, (sec, nsec) = (-1.0, (-1, 0)) if idle else (t_ns * 1e-9, divmod(int(t_ns), 1_000_000_000))
+        return t_s, self.ticks, self.late, self.inputs, sec, nsec, matched_inputs, self.outputs
 
     def statuses(self, wall_ns):
         """Diagnostics now: (name, level, message, values) tuples of the health and fatigue monitors."""
