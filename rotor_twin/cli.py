@@ -270,6 +270,11 @@ def cmd_bench_twin(args):
     rest += ["--with-floor"] * args.with_floor
     if args.pin_core is not None:
         rest += ["--pin-core", str(args.pin_core)]
+    for param in args.param:
+        if ":=" not in param:
+            raise ConfigError(f"--param: {param!r} is not NAME:=VALUE "
+                              "(a twin_node parameter, e.g. fatigue.enabled:=false)")
+        rest += ["--param", param]
     return bench_main(rest)
 
 
@@ -353,6 +358,8 @@ def build_parser():
                    "sustains); the feeder runs on the others")
     p.add_argument("--with-floor", action="store_true", help="run the minimal same-work process beside the twin "
                    "(the limit): CPU as a ratio to it, in the same run")
+    p.add_argument("--param", action="append", default=[], metavar="NAME:=VALUE",
+                   help="another twin_node parameter for the twins (repeatable), e.g. fatigue.enabled:=false")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_bench_twin)
     return ap

@@ -172,9 +172,10 @@ def test_twin_hook_reports_on_the_publish_grid_and_the_run_end():
     y = np.tile(signal(np.arange(10000) * DT), (1, 2))       # 8 channels
     due = []
     for k in range(1, 1001):                                   # 10 s of 10 ms ticks
-        out = SimpleNamespace(t_s=k * 0.01, step_forces_n=y[10 * (k - 1):10 * k])
+        out = SimpleNamespace(t_s=k * 0.01, step_forces_n=y[10 * (k - 1):10 * k], at_rest=False)
         if hook.after_tick(out) is not None:
             due.append(round(out.t_s, 6))
     assert due == [0.5 * i for i in range(1, 21)]              # every 0.5 s, the last at the run's end
     assert hook.monitor.report().run_s == pytest.approx(10.0)
-    assert hook.after_tick(SimpleNamespace(t_s=0.01, step_forces_n=y[:10])) is not None   # clock went back
+    back = SimpleNamespace(t_s=0.01, step_forces_n=y[:10], at_rest=False)
+    assert hook.after_tick(back) is not None   # clock went back

@@ -94,3 +94,28 @@ def test_cost_per_update_is_independent_of_window_length(capsys):
     for k in range(1000):
         env.update(0.01 * k, data[k])
         assert len(env._in_t) + len(env._out_t) <= 2 * 101
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_repeat_is_an_update_with_the_latest_peaks(seed):
+    """A twin at rest repeats its peaks: ``repeat(t)`` keeps a run as one tick, with the same values."""
+    rng = np.random.default_rng(seed)
+    n, window = 4, 0.5
+    fast, ref = PeakEnvelope(n, window), PeakEnvelope(n, window)
+    assert fast.repeat(0.0) is False                     # nothing to repeat yet
+    t, last = 0.0, None
+    for _ in range(3000):
+        t += rng.choice([0.01, 0.01, 0.05, 0.7]) if rng.random() > 0.002 else -1.0   # gaps, a restart
+        if last is None or rng.random() < 0.3:
+            last = rng.random(n) * rng.choice([1.0, 10.0])
+            fast.update(t, last)
+        else:
+            before = fast.value()
+            moved = fast.repeat(t)
+            if not moved:
+                np.testing.assert_array_equal(fast.value(), before)
+        ref.update(t, last)
+        np.testing.assert_array_equal(fast.value(), ref.value())
+        later = t + rng.random() * window
+        np.testing.assert_array_equal(fast.value(later), ref.value(later))
+    assert fast.n_samples <= ref.n_samples

@@ -6,6 +6,7 @@ ERROR below 36 kN.  Times are multiples of 0.25 s, exact in binary, so the delay
 """
 import math
 
+import numpy as np
 import pytest
 
 from rotor_twin.monitor import ERROR, OK, STALE, WARN, ExceedanceAlarm, ExceedanceSettings
@@ -138,3 +139,27 @@ def test_settings_are_validated():
         ExceedanceSettings(warn_n=30.0, error_n=40.0, on_delay_s=-1.0)
     with pytest.raises(ValueError, match="fit 3 channels"):
         ExceedanceAlarm(ExceedanceSettings(warn_n=[1.0, 2.0], error_n=3.0), ["a", "b", "c"])
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_repeated_values_skip_nothing_that_matters(seed):
+    """Repeated values with no delay running skip the per-channel loop; levels, timers and results
+    are those of the full loop (the reference forgets the last values, so it always runs it)."""
+    rng = np.random.default_rng(seed)
+    n = 4
+    names = [f"bearing_{i // 2 + 1}.{'fx' if i % 2 == 0 else 'fy'}" for i in range(n)]
+    warn, err = np.array([30.0, 30.0, 25.0, 25.0]) * KN, np.array([45.0, 45.0, 40.0, 40.0]) * KN
+    s = ExceedanceSettings(warn, err, 0.1, 0.3, 0.6)
+    fast, ref = ExceedanceAlarm(s, names), ExceedanceAlarm(s, names)
+    t, vals = 0.0, np.zeros(n)
+    for _ in range(4000):
+        t += 0.05 if rng.random() > 0.003 else -2.0          # now and then the clock goes back
+        if rng.random() < 0.1:
+            vals = rng.choice([0.0, 20.0, 28.0, 32.0, 44.0, 50.0, math.nan], size=n) * KN
+        fast.observe(t, vals)
+        ref._vals = None
+        ref.observe(t, vals)
+        np.testing.assert_array_equal(fast.levels, ref.levels)
+        assert (fast._up_w, fast._up_e, fast._dn_w, fast._dn_e) == (ref._up_w, ref._up_e, ref._dn_w, ref._dn_e)
+        assert fast.nan_count == ref.nan_count
+    assert [a.message for a in fast.alarms] == [a.message for a in ref.alarms]

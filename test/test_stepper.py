@@ -182,3 +182,79 @@ def test_bench_core_runs_and_reports_a_ratio(setup):
     from rotor_twin.twin.bench_core import bench_core
     r = bench_core(setup[1], number=5, repeats=1)
     assert r["steps"] == 20 and r["ratio"] > 0 and r["advance_us"][0] > 0
+
+
+def held_ticks(stepper, speeds, k, ys=None):
+    """Advance ``k`` steps per speed with ``advance_held``; every tick's state, outputs and peaks."""
+    out = []
+    for w in speeds:
+        stepper.reset_peaks()
+        y = None if ys is None else ys[:k]
+        stepper.advance_held(w, k, y)
+        out.append((stepper.x.copy(), None if y is None else y.copy(), stepper.peak_max_n.copy(),
+                    stepper.peak_min_n.copy(), stepper.peak_abs_n.copy(), stepper.phase_rad,
+                    stepper.outputs(w).copy()))
+    return out
+
+
+def test_rest_shortcut_is_bit_for_bit_the_kernel(setup):
+    """At speed 0 a proven fixed point is held without the kernel; the results are the kernel's.
+
+    The reference forgets the proof before every tick, so it integrates every step (the last one
+    on its own, as the shortcut's proof does; that split is checked against one call below)."""
+    _, model = setup
+    disc = discretize(model, 5e-4, 2.0, 0.0)
+    fast, ref = ShaftStepper(disc, 20), ShaftStepper(disc, 20)
+    speeds = [0.0] * 30 + [8.6 * RPM] * 200 + [0.0] * 3000 + [0.5 * RPM] * 50 + [0.0] * 40
+    ys_f, ys_r = np.empty((20, disc.m)), np.empty((20, disc.m))
+    got, want, held = [], [], []
+    for w in speeds:
+        held.append(fast.at_rest)
+        got += held_ticks(fast, [w], 20, ys_f)
+        ref._rest = None
+        want += held_ticks(ref, [w], 20, ys_r)
+    for g, r in zip(got, want):
+        for a, b in zip(g, r):
+            np.testing.assert_array_equal(a, b)
+    assert ref.rest_steps == 0
+    # from rest at 0: held from the second tick on; after spinning, the decay reached the floor
+    # (set to zero) and was held from then to the end of the stop (30 s here); never while turning
+    assert held[1:31] == [True] * 30 and not any(held[31:231])
+    first = 230 + held[230:3230].index(True)
+    assert first < 230 + 2000 and all(held[first:3231]) and not any(held[3231:3281])
+    assert not any(held[3280:]) and fast.rest_steps == 20 * (29 + 3230 - first)
+
+
+def test_rest_split_is_one_kernel_call_until_the_floor(setup):
+    """The proof takes the last step of a tick on its own: the same bits as one call for the tick."""
+    _, model = setup
+    disc = discretize(model, 5e-4, 2.0, 0.0)
+    live, one = ShaftStepper(disc, 20), ShaftStepper(disc, 20)
+    live.advance_held(8.6 * RPM, 20)
+    one.advance_held(8.6 * RPM, 20)
+    zeros = np.zeros(20)
+    for _ in range(300):
+        ys = np.empty((20, disc.m))
+        live.advance_held(0.0, 20, ys)
+        yo = np.empty((20, disc.m))
+        one.integrate(zeros, np.full(20, one.phase_rad), yo, amplitude_n=zeros)
+        np.testing.assert_array_equal(live.x, one.x)
+        np.testing.assert_array_equal(ys, yo)
+    assert np.abs(live.x).max() > 1e-20               # still decaying: above the floor, nothing changed
+
+
+def test_rest_floor_sets_a_decayed_state_to_zero(setup):
+    """The free decay cycles among subnormal numbers for ever; below REST_STATE_FLOOR it is zero."""
+    from rotor_twin.sim.stepper import REST_STATE_FLOOR
+    _, model = setup
+    disc = discretize(model, 5e-4, 2.0, 0.0)
+    st = ShaftStepper(disc, 20)
+    st.advance_held(8.6 * RPM, 20)
+    st.x *= 1e-3 * REST_STATE_FLOOR / np.abs(st.x).max()     # a state already far below the floor
+    st.advance_held(0.0, 20)
+    assert not np.any(st.x) and not st.at_rest            # zero now; proven at the next tick
+    st.advance_held(0.0, 20)
+    assert st.at_rest
+    np.testing.assert_array_equal(st.outputs(0.0), 0.0)
+    st.advance_held(1.0 * RPM, 20)                         # any speed ends it
+    assert not st.at_rest and np.any(st.x)

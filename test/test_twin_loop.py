@@ -225,3 +225,57 @@ def test_sim_time_jump_beyond_catch_up_publishes_on_from_the_target(twin):
     assert loop.core.resets == 1 and loop.core.t_ns == 3_600_000 * MS
     assert sink.outputs[-1][0] == 3_600_000 * MS
     assert len(sink.outputs) <= 2 + loop.core.max_steps * loop.core.dt_ns // loop.period_ns
+
+
+class RecordingSink(Sink):
+    """Also keeps the peaks, modal states and fatigue reports."""
+
+    def __init__(self):
+        super().__init__()
+        del self.damage                          # the method below, not Sink's list
+        self.states, self.reports = [], []
+
+    def output(self, t_ns, out, peaks):
+        super().output(t_ns, out, peaks)
+        self.states.append(np.concatenate([out.q, out.qdot]))
+
+    def damage(self, t_ns, report):
+        self.reports.append((report.t_s, report.values.copy(), report.run_s, report.window_covered_s))
+
+
+def test_a_twin_at_rest_publishes_what_integrating_every_step_would(spec, twin):
+    """At rest the twin holds a proven fixed point without the kernel, the envelope and the fatigue
+    counter skip repeats: forces, peaks, modal states, damage and diagnostics are unchanged, bit for
+    bit, against a twin that forgets the proof before every tick (so integrates every step)."""
+    from rotor_twin.twin.fatigue_hook import TwinFatigue
+    s, tw = twin
+    s = dataclasses.replace(s, fatigue_enabled=True, fatigue_window_s=4.0, fatigue_window_blocks=4)
+    loops = []
+    for _ in range(2):
+        core = TwinCore(tw.model, s.dt_s, s.max_speed_rpm * RPM)
+        health = TwinHealth(s, tw.bearing_names, tw.forecast_speeds_rad_s, tw.forecast_amplitude_n)
+        fatigue = TwinFatigue(spec, s, tw.bearing_names, s.dt_s)
+        loops.append(LiveLoop(core, health, s, RecordingSink(), fatigue=fatigue, stamp0_ns=STAMP0))
+    fast, ref = loops
+    plan = [0.0] * 100 + [8.6 * RPM] * 300 + [0.0] * 2000 + [3.0 * RPM] * 100 + [0.0] * 50   # 100 Hz ticks
+    at_rest = 0
+    for k, w in enumerate(plan, start=1):
+        for loop in loops:
+            if loop is ref:
+                loop.core.shaft._rest = None
+            loop.offer("speed", w, k * 10 * MS - 5 * MS)
+            loop.tick(k * 10 * MS, k * 10 * MS)
+            loop.finish(k * 10 * MS + MS)
+        at_rest += fast.core.shaft.at_rest
+    a, b = fast.sink, ref.sink
+    assert len(a.outputs) == len(b.outputs) == len(plan) and len(a.reports) == len(b.reports) > 20
+    for (ta, fa, pa, na), (tb, fb, pb, nb) in zip(a.outputs, b.outputs):
+        assert (ta, na) == (tb, nb)
+        np.testing.assert_array_equal(fa, fb)
+        np.testing.assert_array_equal(pa, pb)
+    np.testing.assert_array_equal(np.array(a.states), np.array(b.states))
+    for ra, rb in zip(a.reports, b.reports):
+        assert (ra[0], ra[2], ra[3]) == (rb[0], rb[2], rb[3])
+        np.testing.assert_array_equal(ra[1], rb[1])
+    assert [x[:3] for x in fast.statuses(0)] == [x[:3] for x in ref.statuses(0)]
+    assert at_rest > 100 + 500 and ref.core.shaft.rest_steps == 0     # held about 12 s after the stop

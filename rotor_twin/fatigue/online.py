@@ -78,6 +78,7 @@ class FatigueMonitor:
         c = len(self.channels)
         # one counter of 3 c channels (life, run, block side by side): one kernel call per tick
         self.rf = StreamingRainflow(3 * c, np.tile(self.m, 3))
+        self._was_flat = False            # the last update changed nothing in the counter
         self.life, self.run, self.block = slice(0, c), slice(c, 2 * c), slice(2 * c, 3 * c)
         self.block_s = settings.window_s / settings.blocks
         self.done_blocks = deque(maxlen=settings.blocks - 1)      # + the current block = the window
@@ -99,9 +100,11 @@ class FatigueMonitor:
                     self.store.reject(exc)
 
     # -- per tick ------------------------------------------------------------------------------
-    def update(self, t_s, step_forces_n):
+    def update(self, t_s, step_forces_n, repeated=False):
         """Feed the forces [N] of every step since the last call, shape (k, m); ``t_s`` [s] is the time
-        after the last of them."""
+        after the last of them.  ``repeated``: every one of them equals the previous call's last
+        sample (a twin at a fixed point), so when the previous call changed nothing, neither does
+        this one, without comparing."""
         t_s = float(t_s)
         if self.t0_s is None:
             k = 0 if step_forces_n is None else len(step_forces_n)
@@ -112,11 +115,15 @@ class FatigueMonitor:
             self.block_t0_s += shift
             self.last_save_s += shift
         self.t_s = t_s
-        if step_forces_n is not None and len(step_forces_n) and not self._flat(step_forces_n):
-            self.rf.feed(np.tile(step_forces_n, 3))
+        if step_forces_n is not None and len(step_forces_n):
+            flat = (repeated and self._was_flat) or self._flat(step_forces_n)
+            if not flat:
+                self.rf.feed(np.tile(step_forces_n, 3))
+            self._was_flat = flat
         if self.t_s - self.block_t0_s >= self.block_s - 1e-9:
             self.done_blocks.append((self.rf.finish_sums(self.block), self.t_s - self.block_t0_s))
             self.rf.reset(self.block)
+            self._was_flat = False
             self.block_t0_s = self.t_s
         if self.store is not None and self.t_s - self.last_save_s >= self.settings.save_period_s:
             self.save()

@@ -56,7 +56,8 @@ class PeakEnvelope:
 
     @property
     def n_samples(self):
-        """Number of ticks currently inside the window."""
+        """Number of ticks currently inside the window (a run of ticks added by :meth:`repeat` counts
+        as one)."""
         return len(self._in_t) + len(self._out_t) - self._head
 
     @property
@@ -73,6 +74,7 @@ class PeakEnvelope:
         self._out_suf = np.empty((0, self._n))   # out_suf[i] = max(peaks[i:]) over the out stack
         self._head = 0                           # first out-stack entry still in the window
         self._t_last = None
+        self._v_last = None                      # the latest update's peaks
 
     def update(self, t_s, peak_abs):
         """Add one tick's peaks.
@@ -93,8 +95,32 @@ class PeakEnvelope:
         self._t_last = t_s
         self._in_t.append(t_s)
         self._in_v.append(v)
+        self._v_last = v
         np.maximum(self._in_max, v, out=self._in_max)
         self._evict(t_s - self._window_s)
+
+    def repeat(self, t_s):
+        """Add a tick whose peaks equal the latest update's (a twin at rest), in O(1) without arrays.
+
+        The same window maximum as ``update(t_s, <the latest peaks>)``: a run of equal peaks in a
+        row is kept as its latest tick, which leaves the window last.  Returns whether an older tick
+        left the window (else :meth:`value` is unchanged).  Before any update, or with time going
+        backwards, it is an update with the latest peaks (or does nothing before any).
+        """
+        t_s = float(t_s)
+        if self._t_last is None:
+            return False
+        if t_s < self._t_last:
+            self.update(t_s, self._v_last)
+            return True
+        before = self.n_samples
+        if self._in_t:
+            self._in_t[-1] = t_s
+        else:
+            self._out_t[-1] = t_s
+        self._t_last = t_s
+        self._evict(t_s - self._window_s)
+        return self.n_samples != before
 
     def value(self, t_s=None):
         """Maximum per channel over the window [N], shape (n,); NaN when the window is empty.

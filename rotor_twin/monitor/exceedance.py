@@ -225,13 +225,21 @@ class ExceedanceAlarm:
         if vals.shape != (self.n_channels,):
             raise ValueError(f"values_n: shape {vals.shape}, expected ({self.n_channels},)")
         t = float(t_s)
-        if self._t_last is not None and t < self._t_last:
+        restart = self._t_last is not None and t < self._t_last
+        if restart:
             self._restart_timers()
         self._t_last = t
-        on, off = self.settings.on_delay_s, self.settings.off_delay_s
         up_w, up_e, dn_w, dn_e = self._up_w, self._up_e, self._dn_w, self._dn_e
+        vl = vals.tolist()
+        n = len(vl)
+        if not restart and vl == self._vals and up_w.count(None) == n and up_e.count(None) == n \
+                and dn_w.count(None) == n and dn_e.count(None) == n:
+            # The same values as last time with no delay running: every level and timer stays as it
+            # is (a level that changed, or is about to, always leaves a timer set), so skip the loop.
+            return
+        on, off = self.settings.on_delay_s, self.settings.off_delay_s
         levels = self._levels
-        for i, v in enumerate(vals.tolist()):
+        for i, v in enumerate(vl):
             if v != v:                                   # NaN: hold the level, interrupt the timers
                 up_w[i] = up_e[i] = dn_w[i] = dn_e[i] = None
                 self.nan_count[i] += 1
@@ -272,7 +280,7 @@ class ExceedanceAlarm:
                 else:
                     up_w[i] = None
             levels[i] = ERROR if err_on else (WARN if warn_on else OK)
-        self._vals = vals.tolist()
+        self._vals = vl
         self._alarms = None
 
     def summary(self, names=None):

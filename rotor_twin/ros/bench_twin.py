@@ -67,7 +67,8 @@ def _busy_loop():
 
 
 def run_bench(duration_s=60.0, dt_s=5e-4, rate_hz=100.0, method="sde", dof=0, speed_rpm=8.6, twins=1,
-              one_process=False, busy=False, pin_core=None, with_floor=False, progress=True):
+              one_process=False, busy=False, pin_core=None, with_floor=False, progress=True, twin_params=()):
+    """Run the benchmark; ``twin_params``: extra ``name:=value`` ROS parameters for the twins."""
     env = dict(os.environ)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env.setdefault("ROS_DOMAIN_ID", str(40 + os.getpid() % 50))
@@ -98,6 +99,8 @@ def run_bench(duration_s=60.0, dt_s=5e-4, rate_hz=100.0, method="sde", dof=0, sp
     spin.start()
     params = ["-p", f"dt_s:={dt_s!r}", "-p", f"publish_rate_hz:={float(rate_hz)!r}", "-p", f"method:={method}",
               "-p", f"dof:={int(dof)}", "-p", "diagnostics_rate_hz:=1.0"]
+    for p in twin_params:
+        params += ["-p", p]
     pin = (lambda: os.sched_setaffinity(0, {pin_core})) if pin_core is not None else None
     entry = [sys.executable, "-m", "rotor_twin.entry"]
     if one_process:
@@ -192,7 +195,8 @@ def run_bench(duration_s=60.0, dt_s=5e-4, rate_hz=100.0, method="sde", dof=0, sp
         rows.append(row)
     out = {"duration_s": duration_s, "dt_s": dt_s, "publish_rate_hz": rate_hz, "speed_rpm": speed_rpm,
            "method": method, "twins": twins, "one_process": one_process, "busy_core": busy, "pinned_core": pin_core,
-           "startup_s": startup_s, "load_average": os.getloadavg(), "cpu_model": _cpu_model(),
+           "twin_params": list(twin_params), "startup_s": startup_s, "load_average": os.getloadavg(),
+           "cpu_model": _cpu_model(),
            "min_rate_hz": min(r["rate_hz"] for r in rows), "max_late_pct": max(r["late_pct"] for r in rows),
            "total_cpu_pct": sum(per_proc_cpu), "twins_detail": rows}
     if floor_row is not None:
@@ -225,9 +229,14 @@ def main(argv=None):
                     help="run the twins on this core only (this process on the others): what one core sustains")
     ap.add_argument("--with-floor", action="store_true",
                     help="run the minimal same-work process (bench_floor) beside the twin: CPU as a ratio to it")
+    ap.add_argument("--param", action="append", default=[], metavar="NAME:=VALUE",
+                    help="another twin_node parameter (repeatable), e.g. fatigue.enabled:=false")
     ap.add_argument("--json", action="store_true", help="JSON only (no progress)")
     a = ap.parse_args(argv)
+    for p in a.param:
+        if ":=" not in p:
+            ap.error(f"--param: {p!r} is not NAME:=VALUE")
     out = run_bench(a.duration, a.dt, a.rate, a.method, 0, a.speed_rpm, a.twins, a.one_process, a.busy, a.pin_core,
-                    a.with_floor, progress=not a.json)
+                    a.with_floor, progress=not a.json, twin_params=a.param)
     print(json.dumps(out, indent=1))
     return 0

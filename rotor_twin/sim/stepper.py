@@ -12,6 +12,15 @@ The excitation phase is phi = p theta + xi (p the pole multiple, xi the phase of
 offline run applies it to the driveline's absolute shaft angle with xi; the live stepper carries
 phi from tick to tick and applies it to the angle travelled since the current state, which stays
 small however long the twin runs.
+
+At rest (a held speed of exactly 0, so the phase and the excitation are constant) the step map is
+the same at every step; once one step has left the state unchanged, bit for bit, it is a fixed
+point and every later step at rest would produce the same state and outputs again.
+:meth:`ShaftStepper.advance_held` then takes those steps without running the kernel (a parked
+turbine's twin costs almost nothing); the first change of speed or state ends it.  Without
+excitation at rest the free vibration decays towards zero, which floating point never reaches:
+below :data:`REST_STATE_FLOOR` the state is set to zero, a fixed point (on the default model about
+a minute after the shaft stops).
 """
 import math
 
@@ -20,9 +29,14 @@ import numpy as np
 from .discrete import DiscreteShaft
 from .kernel import locate, shaft_steps
 
-__all__ = ["ShaftStepper", "excitation_phase", "TWO_PI"]
+__all__ = ["ShaftStepper", "excitation_phase", "TWO_PI", "REST_STATE_FLOOR"]
 
 TWO_PI = 2.0 * math.pi
+
+REST_STATE_FLOOR = 1e-30
+"""At rest without excitation, a state whose every component is below this (in the model's SI
+coordinates) is set to exactly zero: the free decay never reaches zero in floating point (it ends
+cycling among subnormal numbers), and an amplitude 20 orders of magnitude below an atom is none."""
 
 
 def excitation_phase(pole_multiple, theta_rad, phase0_rad, out=None):
@@ -95,16 +109,26 @@ class ShaftStepper:
         self.peak_min_n = np.empty(self.m)
         self.peak_abs_n = np.empty(self.m)
         self.x = np.zeros(2 * self.n)
+        self._x_last = np.empty(2 * self.n)
+        self._y_last = np.empty((1, self.m))     # the outputs of the last step at rest
+        self._rest = None                       # (outputs, |outputs|) of a proven fixed point at rest, else None
+        self.rest_steps = 0                     # steps taken at a proven fixed point (without the kernel)
         self.reset()
 
     def reset(self, x0=None):
         """State ``x0`` (default rest), phase xi at shaft angle 0, peaks cleared."""
+        self._rest = None
         if x0 is None:
             self.x[:] = 0.0
         else:
             self.x[:] = x0
         self.phase_rad = float(self.model.excitation.phase_rad)
         self.reset_peaks()
+
+    @property
+    def at_rest(self):
+        """Whether the state is a proven fixed point at speed 0 (see the module docstring)."""
+        return self._rest is not None
 
     def reset_peaks(self):
         """Clear the running peaks (maximum -inf, minimum +inf, magnitude 0)."""
@@ -121,6 +145,7 @@ class ShaftStepper:
         updated.  ``amplitude_n`` (k,) is the excitation amplitude at each step [N] (default: from
         the speeds).  The phase attribute is left alone (the caller gave the phases).
         """
+        self._rest = None
         d = self.disc
         if amplitude_n is None:
             amplitude_n = np.ascontiguousarray(self.model.excitation_amplitude(omega_rad_s), dtype=float)
@@ -150,7 +175,24 @@ class ShaftStepper:
         self.phase_rad = float(ph[k])
 
     def advance_held(self, omega_rad_s, k, y_out=None):
-        """Take ``k`` steps at the speed ``omega_rad_s`` [rad/s] (held), the angle advancing omega dt per step."""
+        """Take ``k`` steps at the speed ``omega_rad_s`` [rad/s] (held), the angle advancing omega dt per step.
+
+        At a speed of 0 the last step is taken on its own: when it leaves the state unchanged (bit
+        for bit), the state is a fixed point, and later calls at 0 take their steps without the
+        kernel, with the same outputs and peaks the kernel would give (see the module docstring).
+        """
+        if k <= 0:
+            return
+        rest = omega_rad_s == 0.0
+        if rest and self._rest is not None:
+            y, y_abs = self._rest[:2]
+            if y_out is not None:
+                y_out[:k] = y
+            np.maximum(self.peak_max_n, y, out=self.peak_max_n)
+            np.minimum(self.peak_min_n, y, out=self.peak_min_n)
+            np.maximum(self.peak_abs_n, y_abs, out=self.peak_abs_n)
+            self.rest_steps += k
+            return
         om = self._omega[:k]
         om.fill(omega_rad_s)
         amp = self._amp[:k]
@@ -158,8 +200,22 @@ class ShaftStepper:
         # theta_j = j omega dt, so p theta_j = j (p omega dt): the phase step is formed once
         ph = excitation_phase(self.pole_multiple * omega_rad_s * self.disc.dt_s, self._ramp[:k + 1], self.phase_rad,
                               out=self._theta[:k + 1])
-        self.integrate(om, ph[:k], y_out, amplitude_n=amp)
+        if not rest:
+            self.integrate(om, ph[:k], y_out, amplitude_n=amp)
+            self.phase_rad = float(ph[k])
+            return
+        if k > 1:                               # at rest: all but the last step, then the last on its own
+            self.integrate(om[:k - 1], ph[:k - 1], None if y_out is None else y_out[:k - 1], amplitude_n=amp[:k - 1])
+        self._x_last[:] = self.x
+        self.integrate(om[k - 1:], ph[k - 1:k], self._y_last, amplitude_n=amp[k - 1:])
+        if y_out is not None:
+            y_out[k - 1] = self._y_last[0]
         self.phase_rad = float(ph[k])
+        if np.array_equal(self._x_last.view(np.int64), self.x.view(np.int64)):   # bit for bit: a fixed point
+            y = self._y_last[0].copy()
+            self._rest = (y, np.abs(y))
+        elif amp[0] == 0.0 and np.abs(self.x).max() < REST_STATE_FLOOR:          # decayed: zero from the next step
+            self.x[:] = 0.0
 
     def _held_amplitude(self, omega_rad_s):
         """F_amp at a held speed, evaluated once per speed (the same ufunc, so the same bits)."""
@@ -174,8 +230,13 @@ class ShaftStepper:
         """Outputs (bearing forces, then elastic parts if tabulated) [N] of the current state at a speed.
 
         Includes the feedthrough D u of the excitation (the ``cm`` model's residual).  Returns an
-        internal buffer, shape (m,): valid until the next call.
+        internal buffer, shape (m,): valid until the next call.  At a proven fixed point (speed 0)
+        the outputs of the first call there are copied, not computed again.
         """
+        rest = self._rest
+        if rest is not None and omega_rad_s == 0.0 and len(rest) == 3:
+            self._ya[:] = rest[2]
+            return self._ya
         start, step, n_grid = self._grid
         i, t = locate(omega_rad_s, start, step, n_grid)
         n2 = 2 * self.n
@@ -192,4 +253,6 @@ class ShaftStepper:
             ya *= 1.0 - t
             yb *= t
             ya += yb
+        if rest is not None and omega_rad_s == 0.0:
+            self._rest = (*rest, ya.copy())
         return ya

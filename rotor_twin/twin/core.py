@@ -51,6 +51,11 @@ class TickOutput:
     step_forces_n : ndarray, shape (steps, m), or None
         With ``record_steps``: the bearing forces of every step of the tick (the states before
         each step; the next tick starts with ``forces_n``).  A view, valid until the next tick.
+    at_rest : bool
+        Every step of the tick was taken at a proven fixed point of the shaft held at speed 0
+        (:class:`~rotor_twin.sim.stepper.ShaftStepper`): the state, the forces, the peaks and every
+        step's forces are those of the previous tick, bit for bit.  ``forces_n`` and
+        ``peak_abs_n`` are then shared read-only arrays.
     """
 
     t_ns: int
@@ -64,6 +69,7 @@ class TickOutput:
     qdot: np.ndarray
     plant: dict | None = None
     step_forces_n: np.ndarray | None = None
+    at_rest: bool = False
 
 
 class TwinCore:
@@ -123,6 +129,7 @@ class TwinCore:
         self.epoch_ns = 0
         self.record_steps = False           # keep every step's forces (fatigue counting)
         self._ysteps = np.empty((self.max_steps, self.m))
+        self._rest_out = None               # at rest: the (forces, peaks) every tick repeats, read-only
         self.reset(0, initial_speed_rad_s)
 
     # -- state -----------------------------------------------------------------------------
@@ -136,6 +143,7 @@ class TwinCore:
         self.t0_ns = int(t_ns)          # time of step 0; the state is at t0 + k dt exactly
         self.k = 0
         self.shaft.reset()
+        self._rest_out = None
         self.omega_rad_s = float(omega_rad_s)
         self.theta_rad = 0.0
         self.plant_out = None
@@ -184,6 +192,10 @@ class TwinCore:
                 self.driveline_batch.time_s = self.t_s
         shaft = self.shaft
         shaft.peak_abs_n.fill(0.0)
+        at_rest = (n > 0 and self.mode == "follow" and shaft.at_rest and self.omega_rad_s == 0.0
+                   and (omega_rad_s is None or omega_rad_s == 0.0))
+        if not at_rest:
+            self._rest_out = None
         if n > 0:
             ys = self._ysteps[:n] if self.record_steps else None
             if self.mode == "plant":
@@ -194,13 +206,19 @@ class TwinCore:
                 self.theta_rad = (self.theta_rad + w * self.dt_s * n) % TWO_PI
                 self.omega_rad_s = w
             self.k += n
-        y = shaft.outputs(self.omega_rad_s)
-        peak = np.abs(y)
-        np.maximum(peak, shaft.peak_abs_n, out=peak)
+        if at_rest and self._rest_out is not None:
+            y, peak = self._rest_out
+        else:
+            y = shaft.outputs(self.omega_rad_s).copy()
+            peak = np.abs(y)
+            np.maximum(peak, shaft.peak_abs_n, out=peak)
+            if at_rest:
+                y.flags.writeable = peak.flags.writeable = False
+                self._rest_out = (y, peak)
         return TickOutput(t_ns=self.t_ns, t_s=self.t_s, steps=n, omega_rad_s=self.omega_rad_s,
-                          theta_rad=self.theta_rad, forces_n=y.copy(), peak_abs_n=peak, q=self._q, qdot=self._qdot,
+                          theta_rad=self.theta_rad, forces_n=y, peak_abs_n=peak, q=self._q, qdot=self._qdot,
                           plant=self.plant_out,
-                          step_forces_n=self._ysteps[:max(n, 0)] if self.record_steps else None)
+                          step_forces_n=self._ysteps[:max(n, 0)] if self.record_steps else None, at_rest=at_rest)
 
     def _run_plant(self, n, wind, torque, pitch, ys):
         c = self._cmd

@@ -48,7 +48,7 @@ class TwinFatigue:
     def after_tick(self, out):
         """Feed one tick; returns a :class:`~rotor_twin.fatigue.online.FatigueReport` when one is due, else None."""
         steps = out.step_forces_n
-        self.monitor.update(out.t_s, None if steps is None else steps[:, :self.nb2])
+        self.monitor.update(out.t_s, None if steps is None else steps[:, :self.nb2], repeated=out.at_rest)
         k = math.floor(out.t_s / self.period_s + 1e-6)
         if self.next_k is None:
             self.next_k = k + 1

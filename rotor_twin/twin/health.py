@@ -96,6 +96,7 @@ class TwinHealth:
             raise ConfigError("parameter alarm.warn_force_n: limits must be > 0 N")
         self.settings = s
         self.envelope = PeakEnvelope(len(self.channels), s.envelope_window_s)
+        self._fed_peak = self._env = None         # the read-only peaks fed last, the window maximum then
         self.alarm = ExceedanceAlarm(ExceedanceSettings(warn, err, s.alarm_hysteresis, s.alarm_on_delay_s,
                                                         s.alarm_off_delay_s), self.channels)
         self.forecast = None
@@ -139,16 +140,28 @@ class TwinHealth:
 
     # -- per tick ---------------------------------------------------------------------------
     def after_tick(self, out, forecast=True):
-        """Feed one output instant; returns the moving-window peak |force| per channel (never NaN).
+        """Feed one output instant; returns the moving-window peak |force| per channel (never NaN), a
+        read-only array.
 
         The envelope and the alarm see every instant; the speed-trend forecast only those with
         ``forecast`` (the live loop: at the peaks' rate, plenty for trends over seconds).
         """
         self.t_s, self.omega = out.t_s, out.omega_rad_s
-        self.envelope.update(out.t_s, out.peak_abs_n)
-        env = self.envelope.value()
-        if not np.isfinite(env).all():            # an empty window
-            env = np.nan_to_num(env, nan=0.0, posinf=0.0)
+        peak = out.peak_abs_n
+        if peak is self._fed_peak:                # the same read-only array: a twin at rest (TickOutput.at_rest)
+            if self.envelope.repeat(out.t_s):
+                self._env = None
+        else:
+            self.envelope.update(out.t_s, peak)
+            self._fed_peak = peak if not peak.flags.writeable else None
+            self._env = None
+        env = self._env
+        if env is None:
+            env = self.envelope.value()
+            if not math.isfinite(env.sum()):      # an empty window (the sum of |forces| is NaN or inf)
+                env = np.nan_to_num(env, nan=0.0, posinf=0.0)
+            env.flags.writeable = False
+            self._env = env
         self.alarm.observe(out.t_s, env)
         if forecast and self.forecast is not None:
             self.forecast_result = self.forecast.update(out.t_s, out.omega_rad_s)

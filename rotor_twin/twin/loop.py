@@ -23,6 +23,7 @@ time order:
 Time is integer nanoseconds of ROS time; ``stamp0_ns`` is the ROS time of the twin's time 0 on
 wall time (0 on sim time, where the twin's time is ROS time).
 """
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,6 +50,12 @@ class TickReport:
 
 
 _NOTHING = TickReport()
+
+
+def _finite(out):
+    """Whether a tick's forces and state are finite: a sum is NaN or inf when any term is (or when
+    finite terms overflow it, a state beyond 1e308 that has diverged as surely)."""
+    return math.isfinite(out.forces_n.sum()) and math.isfinite(out.q.sum()) and math.isfinite(out.qdot.sum())
 
 
 class LiveLoop:
@@ -251,7 +258,7 @@ class LiveLoop:
             torque, pitch = self.commands(t_ns)
             w = self.wind if wind is None else (wind(core.t_ns), wind(max(core.t_ns, t_ns)))
             out = core.advance(t_ns, wind_m_s=w, gen_torque_cmd_n_m=torque, pitch_cmd_rad=pitch)
-        if not (np.isfinite(out.forces_n).all() and np.isfinite(out.q).all() and np.isfinite(out.qdot).all()):
+        if not out.at_rest and not _finite(out):         # at rest: the previous tick's values, checked then
             self.health.report_fault(out.t_s, "non-finite model state: the twin restarted from rest, nothing published")
             core.reset(t_ns, 0.0)
             return None
