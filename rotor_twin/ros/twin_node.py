@@ -77,7 +77,7 @@ class TwinNode(Node):
         if s.mode == "plant" and s.controller != "builtin":
             inputs += [("torque", s.generator_torque_cmd_topic, False), ("pitch", s.pitch_cmd_topic, False)]
         for key, topic, recorded in inputs:
-            name = self.resolve_topic_name(topic) if recorded else None
+            name = self.resolve_topic_name(topic) if recorded and recorder is not None else None   # None: not kept
             if self.sim_time:   # the source timestamp tells which /clock an input belongs to
                 def cb(m, info, k=key, t=name):
                     self.loop.offer(k, m.data, source_ns=_source_ns(info, NEVER_NS), item=t and (t, m))
