@@ -1,11 +1,11 @@
 """The limit for bench-twin: a minimal ROS process doing only the live twin's unavoidable work.
 
 Per 10 ms tick (by default) it integrates the same shaft model over the steps due
-(``TwinCore.advance``) and publishes the bearing forces (one WrenchStamped per bearing) and the
-modal states, serialized once, with the speed from a subscription: no input checks, monitors,
-alarm, forecast, fatigue, status, diagnostics or recording.  ``rotor-twin bench-twin --with-floor``
-runs it beside the twin, fed the same speed, so the twin's CPU is quoted as a ratio to this one,
-measured in the same run.
+(``TwinCore.advance``, which at rest holds a proven fixed point as the twin does) and publishes
+the bearing forces (one WrenchStamped per bearing) and the modal states, serialized once, with the
+speed from a subscription: no input checks, monitors, alarm, forecast, fatigue, status, diagnostics
+or recording.  ``rotor-twin bench-twin --with-floor`` runs it beside the twin, fed the same speed,
+so the twin's CPU is quoted as a ratio to this one, measured in the same run.
 """
 import signal
 import sys
