@@ -64,13 +64,7 @@ def declare_checked(node, params, ros_read_only=False):
     Raises ConfigError (``<name>: <what is wrong and what is allowed>``) before declaring anything.
     Returns {name: value} as declared (an empty string array without an override: None).
     """
-    try:
-        check_overrides(node_overrides(node), params, node.get_name())
-    except ConfigError:
-        # The node's constructor is failing: destroy its handles now, while the context is alive
-        # (garbage-collected after rclpy.shutdown they can crash the process on exit).
-        node.destroy_node()
-        raise
+    check_overrides(node_overrides(node), params, node.get_name())   # the node's constructor destroys it on error
     values = {}
     for p in params:
         default = list(p.default) if p.kind.endswith("_array") else p.default
@@ -101,12 +95,8 @@ def read_twin_parameters(node) -> TwinSettings:
     for p in PARAMS:   # ROS hands integers to a double parameter given as "5" on the command line
         if p.kind == "double" and isinstance(values[p.name], int) and not isinstance(values[p.name], bool):
             values[p.name] = float(values[p.name])
-    try:
-        settings = validate(values)
-        check_paths(settings)
-    except ConfigError:
-        node.destroy_node()             # see declare_checked
-        raise
+    settings = validate(values)
+    check_paths(settings)
     return settings
 
 
