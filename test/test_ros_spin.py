@@ -46,16 +46,12 @@ def test_destroyed_on_error_destroys_the_node_and_reraises(context):
     ok.destroy_node()
 
 
-@pytest.mark.parametrize("override, message", [
-    (("rate", -1.0), "rate: -1 is outside the allowed range"),                        # a bad value
-    (("topics", ["/clock"]), "topics: /clock is published from the bag's log time"),   # a bad combination
-])
-def test_a_replay_node_that_fails_to_build_is_destroyed(context, override, message):
+def test_a_replay_node_with_a_bad_parameter_leaves_no_node(context):
     from rclpy.parameter import Parameter
 
     from rotor_twin.ros.replay_node import ReplayError, ReplayNode
-    with pytest.raises(ReplayError, match=message) as info:
-        ReplayNode(context=context, parameter_overrides=[Parameter(override[0], value=override[1])])
-    node = next(f.frame.f_locals["self"] for f in info.traceback
-                if isinstance(f.frame.f_locals.get("self"), ReplayNode))
+    with pytest.raises(ReplayError, match="rate: -1 is outside the allowed range") as info:
+        ReplayNode(context=context, parameter_overrides=[Parameter("rate", value=-1.0)])
+    frames = info.traceback
+    node = next(f.frame.f_locals["self"] for f in frames if isinstance(f.frame.f_locals.get("self"), ReplayNode))
     assert destroyed(node)

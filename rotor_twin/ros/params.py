@@ -64,7 +64,13 @@ def declare_checked(node, params, ros_read_only=False):
     Raises ConfigError (``<name>: <what is wrong and what is allowed>``) before declaring anything.
     Returns {name: value} as declared (an empty string array without an override: None).
     """
-    check_overrides(node_overrides(node), params, node.get_name())   # the node's constructor destroys it on error
+    try:
+        check_overrides(node_overrides(node), params, node.get_name())
+    except ConfigError:
+        # The node's constructor is failing: destroy its handles now, while the context is alive
+        # (garbage-collected after rclpy.shutdown they can crash the process on exit).
+        node.destroy_node()
+        raise
     values = {}
     for p in params:
         default = list(p.default) if p.kind.endswith("_array") else p.default
@@ -95,8 +101,12 @@ def read_twin_parameters(node) -> TwinSettings:
     for p in PARAMS:   # ROS hands integers to a double parameter given as "5" on the command line
         if p.kind == "double" and isinstance(values[p.name], int) and not isinstance(values[p.name], bool):
             values[p.name] = float(values[p.name])
-    settings = validate(values)
-    check_paths(settings)
+    try:
+        settings = validate(values)
+        check_paths(settings)
+    except ConfigError:
+        node.destroy_node()             # see declare_checked
+        raise
     return settings
 
 
