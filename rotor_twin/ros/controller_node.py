@@ -18,7 +18,6 @@ from ..resources import default_model_path
 from ..twin.controller_loop import PARAMS, ControllerLoop
 from .params import declare_checked
 from .qos import INPUT_QOS, OUTPUT_QOS
-from .spin import destroyed_on_error
 
 __all__ = ["ControllerNode", "main", "PARAMS"]
 
@@ -26,18 +25,17 @@ __all__ = ["ControllerNode", "main", "PARAMS"]
 class ControllerNode(Node):
     def __init__(self):
         super().__init__("controller_node")
-        with destroyed_on_error(self):
-            s = declare_checked(self, PARAMS, ros_read_only=True)
-            path = s["model_file"] or str(default_model_path())
-            spec = load_model(path)
-            if spec.driveline is None:
-                raise ConfigError(f"{path}: has no driveline section")
-            self.loop = ControllerLoop(BuiltinController(spec, s["wind_filter_time_constant_s"]), s["max_step_s"])
-            self.pub_torque = self.create_publisher(Float64, "generator_torque_cmd", OUTPUT_QOS)
-            self.pub_pitch = self.create_publisher(Float64, "pitch_cmd", OUTPUT_QOS)
-            self.create_subscription(Float64, "wind_speed", lambda m: self.loop.offer_wind(m.data), INPUT_QOS)
-            self.create_subscription(Float64, "shaft_speed", self._on_speed, INPUT_QOS)
-            self.get_logger().info("controller_node: built-in torque and pitch controllers, waiting for shaft_speed")
+        s = declare_checked(self, PARAMS, ros_read_only=True)
+        path = s["model_file"] or str(default_model_path())
+        spec = load_model(path)
+        if spec.driveline is None:
+            raise ConfigError(f"{path}: has no driveline section")
+        self.loop = ControllerLoop(BuiltinController(spec, s["wind_filter_time_constant_s"]), s["max_step_s"])
+        self.pub_torque = self.create_publisher(Float64, "generator_torque_cmd", OUTPUT_QOS)
+        self.pub_pitch = self.create_publisher(Float64, "pitch_cmd", OUTPUT_QOS)
+        self.create_subscription(Float64, "wind_speed", lambda m: self.loop.offer_wind(m.data), INPUT_QOS)
+        self.create_subscription(Float64, "shaft_speed", self._on_speed, INPUT_QOS)
+        self.get_logger().info("controller_node: built-in torque and pitch controllers, waiting for shaft_speed")
 
     def _on_speed(self, msg):
         commands = self.loop.on_speed(self.get_clock().now().nanoseconds, msg.data)

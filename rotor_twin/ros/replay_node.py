@@ -54,7 +54,6 @@ from ..replay.settings import DISCOVERY_GRACE_S, PARAMS, READY_REPORT_S, TWIN_IN
 from ..resources import example_path
 from .params import declare_checked
 from .qos import CLOCK_QOS, REPLAY_DATA_QOS, STATUS_SUBSCRIPTION_QOS
-from .spin import destroyed_on_error
 from .yaml_msg import MessageFieldError, message_class
 
 __all__ = ["PARAMS", "ReplayNode", "ReplayError", "main"]
@@ -80,38 +79,37 @@ class ReplayNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("replay_node", **kwargs)
-        with destroyed_on_error(self):
+        try:
+            s = self.settings = declare_checked(self, PARAMS, ros_read_only=True)   # one line per bad value
+        except ConfigError as exc:
+            raise ReplayError(str(exc)) from None
+        s["topics"] = list(s["topics"] or [])
+        s["bag"] = s["bag"] or str(example_path("paper_wind.mcap"))
+        if (problem := check_combination(s)) is not None:
+            raise ReplayError(problem)
+        try:
+            self.plan = open_plan(s["bag"], s["topics"], start_offset_s=s["start_offset_s"],
+                                  duration_s=s["duration_s"], recover=s["recover"],
+                                  hint="replay what is readable with -p recover:=true")
+        except BagError as exc:
+            raise ReplayError(str(exc)) from None
+        self._publishers_by_topic = {}
+        for topic, type_name in self.plan.topics.items():
             try:
-                s = self.settings = declare_checked(self, PARAMS, ros_read_only=True)   # one line per bad value
-            except ConfigError as exc:
-                raise ReplayError(str(exc)) from None
-            s["topics"] = list(s["topics"] or [])
-            s["bag"] = s["bag"] or str(example_path("paper_wind.mcap"))
-            if (problem := check_combination(s)) is not None:
-                raise ReplayError(problem)
-            try:
-                self.plan = open_plan(s["bag"], s["topics"], start_offset_s=s["start_offset_s"],
-                                      duration_s=s["duration_s"], recover=s["recover"],
-                                      hint="replay what is readable with -p recover:=true")
-            except BagError as exc:
-                raise ReplayError(str(exc)) from None
-            self._publishers_by_topic = {}
-            for topic, type_name in self.plan.topics.items():
-                try:
-                    cls = message_class(type_name)
-                except MessageFieldError as exc:
-                    raise ReplayError(f"topic {topic!r} in {self.plan.path}: {exc}") from None
-                self._publishers_by_topic[topic] = self.create_publisher(cls, topic, REPLAY_DATA_QOS)
-            self._clock_pub = None
-            if s["publish_clock"]:
-                from rosgraph_msgs.msg import Clock
-                self._clock_cls = Clock
-                self._clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
-            self.acks = AckTracker()
-            self.status = StatusReader()
-            from std_msgs.msg import Float64MultiArray  # lock-step: the acks; any rate: which inputs the twin matched
-            self._status_sub = self.create_subscription(Float64MultiArray, s["lockstep_status_topic"],
-                                                        self._on_status, STATUS_SUBSCRIPTION_QOS)
+                cls = message_class(type_name)
+            except MessageFieldError as exc:
+                raise ReplayError(f"topic {topic!r} in {self.plan.path}: {exc}") from None
+            self._publishers_by_topic[topic] = self.create_publisher(cls, topic, REPLAY_DATA_QOS)
+        self._clock_pub = None
+        if s["publish_clock"]:
+            from rosgraph_msgs.msg import Clock
+            self._clock_cls = Clock
+            self._clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
+        self.acks = AckTracker()
+        self.status = StatusReader()
+        from std_msgs.msg import Float64MultiArray  # lock-step: the acks; any rate: which inputs the twin matched
+        self._status_sub = self.create_subscription(Float64MultiArray, s["lockstep_status_topic"],
+                                                    self._on_status, STATUS_SUBSCRIPTION_QOS)
 
     @property
     def twin_matched(self):

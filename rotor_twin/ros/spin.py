@@ -18,7 +18,6 @@ import signal
 import sys
 import threading
 import time
-from contextlib import contextmanager
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -27,24 +26,9 @@ from rclpy.signals import SignalHandlerOptions
 from ..config import ConfigError
 from ..replay import BagError
 
-__all__ = ["run_nodes", "make_executor", "spin_until", "destroyed_on_error"]
+__all__ = ["run_nodes", "make_executor", "spin_until"]
 
 EXECUTOR_ENV = "ROTOR_TWIN_EXECUTOR"
-
-
-@contextmanager
-def destroyed_on_error(node):
-    """Around a node's set-up in its constructor: on any error, destroy the half-built node, then re-raise.
-
-    The caller never gets the node to destroy, and a node left to the garbage collector until
-    after rclpy's shutdown can hang the process at exit (ros2/launch#124; seen once here as a
-    replay_node that printed its one-line error and did not exit).
-    """
-    try:
-        yield node
-    except BaseException:
-        node.destroy_node()
-        raise
 
 
 def make_executor(nodes=()):

@@ -37,7 +37,7 @@ from ..twin.sim_inputs import NEVER_NS
 from .convert import diagnostic_array
 from .params import declare_twin_parameters, live_changes, read_twin_parameters
 from .qos import CLOCK_QOS, DIAGNOSTICS_QOS, INPUT_QOS
-from .spin import destroyed_on_error, run_nodes
+from .spin import run_nodes
 from .twin_io import TwinPublishers, drain
 
 __all__ = ["TwinNode", "main"]
@@ -50,66 +50,65 @@ class TwinNode(Node):
         """``external_ticks``: on wall time, no rclpy timer: the caller calls :meth:`on_tick` every
         ``tick_period_ns`` (:func:`rotor_twin.ros.spin.run_nodes` does, at less cost)."""
         super().__init__(kwargs.pop("node_name", "twin_node"), **kwargs)
-        with destroyed_on_error(self):
-            t_start = time.perf_counter()
-            declare_twin_parameters(self)
-            self.settings = s = read_twin_parameters(self)
-            self.sim_time = bool(self.get_parameter("use_sim_time").value)
-            self.tick_period_ns = None                    # wall time with external_ticks: the tick period [ns]
-            self.needs_message_info = self.sim_time      # source timestamps (see rotor_twin.ros.spin)
-            spec = load_model(s.model_file or default_model_path())
-            twin = build_twin(spec, s, log=self.get_logger().info, sim_time=self.sim_time)
-            fatigue = None
-            if s.fatigue_enabled:                       # online rainflow of every step (rotor_twin.fatigue)
-                from ..twin.fatigue_hook import TwinFatigue
-                fatigue = TwinFatigue(spec, s, twin.bearing_names, s.dt_s)
-            recorder = None
-            if s.record_file:
-                from .recorder import Recorder
-                recorder = Recorder(s.record_file, s.record_flush_period_s, serialize_message)
-            self.pubs = TwinPublishers(self, s, twin.bearing_names, twin.core.n, recorder)
-            self.mono0_ns = time.monotonic_ns()          # the one clock the node reads (besides ROS time)
-            stamp0 = 0 if self.sim_time else self.get_clock().now().nanoseconds
-            self.loop = self.pubs.loop = LiveLoop(twin.core, twin.health, s, self.pubs, self.sim_time, fatigue, stamp0)
-            if fatigue is not None:
-                self.pubs.make_damage_publisher(s.fatigue_topic)
-            inputs = [("speed", s.shaft_speed_topic, True)] if s.mode == "follow" else []
-            inputs.append(("wind", s.wind_speed_topic, True))
-            if s.mode == "plant" and s.controller != "builtin":
-                inputs += [("torque", s.generator_torque_cmd_topic, False), ("pitch", s.pitch_cmd_topic, False)]
-            for key, topic, recorded in inputs:
-                name = self.resolve_topic_name(topic) if recorded and recorder is not None else None   # None: not kept
-                if self.sim_time:   # the source timestamp tells which /clock an input belongs to
-                    def cb(m, info, k=key, t=name):
-                        self.loop.offer(k, m.data, source_ns=_source_ns(info, NEVER_NS), item=t and (t, m))
-                else:               # wall time: no MessageInfo (it costs per message in a burst)
-                    def cb(m, k=key, t=name):
-                        self.loop.offer(k, m.data, self._now_ns(), item=t and (t, m))
-                self.pubs.input_subs.append(self.create_subscription(Float64, topic, cb, INPUT_QOS))
-            try:
-                self.get_logger().info("compiling the tick kernels (from cold about 10-30 s; then cached)")
-                t0 = time.perf_counter()
-                self.loop.warm_up()
-                self.get_logger().info(f"kernels ready in {time.perf_counter() - t0:.2f} s")
-            except BaseException:     # interrupted while compiling: leave a complete (empty) recording
-                self.close()
-                raise
-            self.pubs.make_status_publisher()           # = ready
-            steady = Clock(clock_type=ClockType.STEADY_TIME)
-            if self.sim_time:
-                self.create_subscription(ClockMsg, "/clock", self._on_clock, CLOCK_QOS)
-                self.idle_timer = self.create_timer(0.1, self._idle_status, clock=steady)
-            else:
-                self.tick_period_ns = self.loop.period_ns if external_ticks else None
-                if not external_ticks:
-                    self.create_timer(1.0 / s.publish_rate_hz, self.on_tick, clock=steady)
-            self.create_timer(1.0 / s.diagnostics_rate_hz, self._publish_diagnostics)   # on ROS time (sim time: /clock)
-            self.add_on_set_parameters_callback(self._on_parameters)
-            self.get_logger().info(
-                f"ready in {time.perf_counter() - t_start:.2f} s: {s.mode} mode, {twin.model.method} model with "
-                f"{twin.model.dof_count} DOF, dt {s.dt_s * 1e3:g} ms, {s.publish_rate_hz:g} Hz, "
-                f"{'sim' if self.sim_time else 'wall'} time ({twin.cache_note}); "
-                f"publishing {self.pubs.status_pub.topic_name}")
+        t_start = time.perf_counter()
+        declare_twin_parameters(self)
+        self.settings = s = read_twin_parameters(self)
+        self.sim_time = bool(self.get_parameter("use_sim_time").value)
+        self.tick_period_ns = None                    # wall time with external_ticks: the tick period [ns]
+        self.needs_message_info = self.sim_time      # source timestamps (see rotor_twin.ros.spin)
+        spec = load_model(s.model_file or default_model_path())
+        twin = build_twin(spec, s, log=self.get_logger().info, sim_time=self.sim_time)
+        fatigue = None
+        if s.fatigue_enabled:                       # online rainflow of every step (rotor_twin.fatigue)
+            from ..twin.fatigue_hook import TwinFatigue
+            fatigue = TwinFatigue(spec, s, twin.bearing_names, s.dt_s)
+        recorder = None
+        if s.record_file:
+            from .recorder import Recorder
+            recorder = Recorder(s.record_file, s.record_flush_period_s, serialize_message)
+        self.pubs = TwinPublishers(self, s, twin.bearing_names, twin.core.n, recorder)
+        self.mono0_ns = time.monotonic_ns()          # the one clock the node reads (besides ROS time)
+        stamp0 = 0 if self.sim_time else self.get_clock().now().nanoseconds
+        self.loop = self.pubs.loop = LiveLoop(twin.core, twin.health, s, self.pubs, self.sim_time, fatigue, stamp0)
+        if fatigue is not None:
+            self.pubs.make_damage_publisher(s.fatigue_topic)
+        inputs = [("speed", s.shaft_speed_topic, True)] if s.mode == "follow" else []
+        inputs.append(("wind", s.wind_speed_topic, True))
+        if s.mode == "plant" and s.controller != "builtin":
+            inputs += [("torque", s.generator_torque_cmd_topic, False), ("pitch", s.pitch_cmd_topic, False)]
+        for key, topic, recorded in inputs:
+            name = self.resolve_topic_name(topic) if recorded and recorder is not None else None   # None: not kept
+            if self.sim_time:   # the source timestamp tells which /clock an input belongs to
+                def cb(m, info, k=key, t=name):
+                    self.loop.offer(k, m.data, source_ns=_source_ns(info, NEVER_NS), item=t and (t, m))
+            else:               # wall time: no MessageInfo (it costs per message in a burst)
+                def cb(m, k=key, t=name):
+                    self.loop.offer(k, m.data, self._now_ns(), item=t and (t, m))
+            self.pubs.input_subs.append(self.create_subscription(Float64, topic, cb, INPUT_QOS))
+        try:
+            self.get_logger().info("compiling the tick kernels (from cold about 10-30 s; then cached)")
+            t0 = time.perf_counter()
+            self.loop.warm_up()
+            self.get_logger().info(f"kernels ready in {time.perf_counter() - t0:.2f} s")
+        except BaseException:     # interrupted while compiling: leave a complete (empty) recording
+            self.close()
+            raise
+        self.pubs.make_status_publisher()           # = ready
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        if self.sim_time:
+            self.create_subscription(ClockMsg, "/clock", self._on_clock, CLOCK_QOS)
+            self.idle_timer = self.create_timer(0.1, self._idle_status, clock=steady)
+        else:
+            self.tick_period_ns = self.loop.period_ns if external_ticks else None
+            if not external_ticks:
+                self.create_timer(1.0 / s.publish_rate_hz, self.on_tick, clock=steady)
+        self.create_timer(1.0 / s.diagnostics_rate_hz, self._publish_diagnostics)   # on ROS time (sim time: /clock)
+        self.add_on_set_parameters_callback(self._on_parameters)
+        self.get_logger().info(
+            f"ready in {time.perf_counter() - t_start:.2f} s: {s.mode} mode, {twin.model.method} model with "
+            f"{twin.model.dof_count} DOF, dt {s.dt_s * 1e3:g} ms, {s.publish_rate_hz:g} Hz, "
+            f"{'sim' if self.sim_time else 'wall'} time ({twin.cache_note}); "
+            f"publishing {self.pubs.status_pub.topic_name}")
 
     def _now_ns(self):
         """Wall time: the twin's time, steady nanoseconds since the node started."""
