@@ -8,7 +8,6 @@ are checked.  At run time the same validation answers set-parameters requests
 import os
 import subprocess
 import sys
-from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 from hardening_cases import TWIN_CASES
@@ -41,8 +40,10 @@ def quiet_domain():
 
 def test_bad_twin_node_parameters_are_one_line_and_exit_2():
     domain = quiet_domain()
-    with ThreadPoolExecutor(4) as pool:
-        results = list(pool.map(lambda c: start_and_fail("twin_node", domain, ["-p", c[0]]), TWIN_CASES))
+    # One at a time, as every test of nodes failing at start-up: young participants whose peers exit
+    # during their first announcements can deadlock or crash Fast DDS 3.2 (see the README's ROS 2
+    # section); run four at once, a twin_node once died of it (-11) before printing its error.
+    results = [start_and_fail("twin_node", domain, ["-p", c[0]]) for c in TWIN_CASES]
     problems = []
     for (arg, key, part), r in zip(TWIN_CASES, results):
         p = check_one_line(r, "twin_node", key) or ("" if part in r.stderr else f"no {part!r}: {r.stderr}")
@@ -55,8 +56,7 @@ def test_bad_controller_node_parameters_are_one_line_and_exit_2():
     domain = quiet_domain()
     cases = [("max_step_s:=0.0", "max_step_s"), ("wind_filter_time_constant_s:=5", "wind_filter_time_constant_s"),
              ("max_stp_s:=0.1", "max_stp_s")]
-    with ThreadPoolExecutor(3) as pool:
-        results = list(pool.map(lambda c: start_and_fail("controller_node", domain, ["-p", c[0]]), cases))
+    results = [start_and_fail("controller_node", domain, ["-p", c[0]]) for c in cases]   # one at a time (above)
     problems = [f"{a}: {p}" for (a, k), r in zip(cases, results) if (p := check_one_line(r, "controller_node", k))]
     assert not problems, "\n".join(problems)
 
