@@ -255,6 +255,7 @@ def _core_plots(model, out_dir):
 
 def cmd_bench_twin(args):
     from .cli_sim import check_number
+    from .ros.bench_twin import check_twin_params
     from .ros.bench_twin import main as bench_main
     check_number(args.duration, "--duration", lo=0.0, lo_open=True, hi=86400.0, unit="s")
     check_number(args.dt, "--dt", lo=1e-5, hi=1e-2, unit="s")
@@ -270,10 +271,8 @@ def cmd_bench_twin(args):
     rest += ["--with-floor"] * args.with_floor
     if args.pin_core is not None:
         rest += ["--pin-core", str(args.pin_core)]
+    check_twin_params(args.param)
     for param in args.param:
-        if ":=" not in param:
-            raise ConfigError(f"--param: {param!r} is not NAME:=VALUE "
-                              "(a twin_node parameter, e.g. fatigue.enabled:=false)")
         rest += ["--param", param]
     return bench_main(rest)
 

@@ -31,7 +31,7 @@ from std_msgs.msg import Float64, Float64MultiArray
 from ..units import RPM_TO_RAD_S
 from .qos import INPUT_QOS, PROBE_QOS
 
-__all__ = ["run_bench", "cpu_seconds"]
+__all__ = ["run_bench", "cpu_seconds", "check_twin_params"]
 
 
 def cpu_seconds(pid):
@@ -59,6 +59,14 @@ class _Twin:
     def _on_status(self, m):
         with self.lock:
             self.status.append((time.monotonic(), time.time(), m.data[0], m.data[1], m.data[2]))
+
+
+def check_twin_params(params):
+    """Raise ConfigError unless every extra twin parameter is written NAME:=VALUE."""
+    from ..config import ConfigError
+    for p in params:
+        if ":=" not in p:
+            raise ConfigError(f"--param: {p!r} is not NAME:=VALUE (a twin_node parameter, e.g. fatigue.enabled:=false)")
 
 
 def _busy_loop():
@@ -233,9 +241,10 @@ def main(argv=None):
                     help="another twin_node parameter (repeatable), e.g. fatigue.enabled:=false")
     ap.add_argument("--json", action="store_true", help="JSON only (no progress)")
     a = ap.parse_args(argv)
-    for p in a.param:
-        if ":=" not in p:
-            ap.error(f"--param: {p!r} is not NAME:=VALUE")
+    try:
+        check_twin_params(a.param)
+    except ValueError as exc:               # ConfigError
+        ap.error(str(exc))
     out = run_bench(a.duration, a.dt, a.rate, a.method, 0, a.speed_rpm, a.twins, a.one_process, a.busy, a.pin_core,
                     a.with_floor, progress=not a.json, twin_params=a.param)
     print(json.dumps(out, indent=1))

@@ -20,7 +20,7 @@ point and every later step at rest would produce the same state and outputs agai
 turbine's twin costs almost nothing); the first change of speed or state ends it.  Without
 excitation at rest the free vibration decays towards zero, which floating point never reaches:
 below :data:`REST_STATE_FLOOR` the state is set to zero, a fixed point (on the default model about
-a minute after the shaft stops).
+12 s after the shaft stops).
 """
 import math
 
@@ -185,7 +185,7 @@ class ShaftStepper:
             return
         rest = omega_rad_s == 0.0
         if rest and self._rest is not None:
-            y, y_abs = self._rest[:2]
+            y, y_abs = self._rest
             if y_out is not None:
                 y_out[:k] = y
             np.maximum(self.peak_max_n, y, out=self.peak_max_n)
@@ -230,13 +230,8 @@ class ShaftStepper:
         """Outputs (bearing forces, then elastic parts if tabulated) [N] of the current state at a speed.
 
         Includes the feedthrough D u of the excitation (the ``cm`` model's residual).  Returns an
-        internal buffer, shape (m,): valid until the next call.  At a proven fixed point (speed 0)
-        the outputs of the first call there are copied, not computed again.
+        internal buffer, shape (m,): valid until the next call.
         """
-        rest = self._rest
-        if rest is not None and omega_rad_s == 0.0 and len(rest) == 3:
-            self._ya[:] = rest[2]
-            return self._ya
         start, step, n_grid = self._grid
         i, t = locate(omega_rad_s, start, step, n_grid)
         n2 = 2 * self.n
@@ -253,6 +248,4 @@ class ShaftStepper:
             ya *= 1.0 - t
             yb *= t
             ya += yb
-        if rest is not None and omega_rad_s == 0.0:
-            self._rest = (*rest, ya.copy())
         return ya
