@@ -31,7 +31,7 @@ def cmd_bench_kernel(args):
     def note(row):
         if not args.json:
             print(f"  {row['method']} {row['dof']}: kernel {row['kernel_ns_per_step']:.0f} ns/step, minimal "
-                  f"{row['minimal_ns_per_step']:.0f} ns/step, ratio {row['ratio']:.2f}", file=sys.stderr)
+                  f"{row['minimal_ns_per_step']:.0f} ns/step (medians), ratio {row['ratio']:.2f}", file=sys.stderr)
 
     report = bench_kernel(spec, wind, t_end, cases=_cases(args.cases), repeats=args.repeats,
                           elastic=not args.no_elastic, progress=note)
@@ -48,7 +48,7 @@ def register(sub):
     p.add_argument("model", help="model file (YAML) with a driveline section")
     p.add_argument("--cases", default="sde:20,cm:40,lumped:200", help="method:dof list (default sde:20,cm:40,"
                                                                         "lumped:200; cm counts first-order states)")
-    p.add_argument("--repeats", type=int, default=5, help="interleaved timed runs, best kept (default 5)")
+    p.add_argument("--repeats", type=int, default=5, help="timing rounds, each running every loop once (default 5)")
     p.add_argument("--no-elastic", action="store_true", help="without the elastic-part output rows")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_bench_kernel)

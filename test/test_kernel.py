@@ -1,7 +1,10 @@
 """The shaft kernel against a verbatim copy of the kernel it replaced (issue 10: identical to 1e-12).
 
 ``_kernel_before_i10.py`` is the row-major kernel as it was on main before the rewrite; the new
-kernel changes the order of the sums only, so its outputs, peaks and states agree to rounding.
+kernel changes the order of the sums only.  Its forces and peaks agree with the old kernel's to
+1e-12 of each channel's maximum.  Its states agree to rounding, which an ill-conditioned basis
+(Craig-Bampton) amplifies beyond 1e-12: there the check is against the same recurrence in extended
+precision, where the new kernel must be as accurate as the old one.
 """
 import _kernel_before_i10 as old
 import numpy as np
@@ -9,8 +12,10 @@ import pytest
 
 from rotor_twin.driveline import load_wind_scenario, simulate_driveline
 from rotor_twin.model import build_rotor
-from rotor_twin.reduction import cm_model, lumped_model, sde_model
+from rotor_twin.reduction import cm_model, craig_bampton_model, lumped_model, sde_model, static_modes_model
+from rotor_twin.reduction.craig_bampton import interface_nodes
 from rotor_twin.sim.discrete import discretize
+from rotor_twin.sim.extended import EXTENDED_MANTISSA_BITS, extended_steps
 from rotor_twin.sim.kernel import band_arrays, minimal_steps, shaft_steps
 
 RPM = np.pi / 30
@@ -24,6 +29,10 @@ def small_model(spec, method, dof):
         return lumped_model(rotor)
     if method == "sde":
         return sde_model(rotor, dof, refs)
+    if method == "static":
+        return static_modes_model(rotor, dof, spec.reductions.static_nominal_speed_rpm * RPM)
+    if method == "cb":
+        return craig_bampton_model(rotor, 4 * len(interface_nodes(rotor)) + dof)
     return cm_model(rotor, dof, refs)
 
 
@@ -34,33 +43,71 @@ def trajectory(spec):
     return dl.omega_rad_s[20000:36000], dl.theta_rad[20000:36000]      # the climb through the force peak
 
 
-def run(kernel, disc, om, theta, levels, **kw):
+def inputs(disc, om, theta):
     e = disc.model.excitation
-    ph = np.mod(e.pole_multiple * theta + e.phase_rad, 2 * np.pi)
-    amp = disc.model.excitation_amplitude(om)
+    return np.mod(e.pole_multiple * theta + e.phase_rad, 2 * np.pi), disc.model.excitation_amplitude(om)
+
+
+def run(kernel, disc, om, theta, levels, decimate=3, decimate_q=5, **kw):
+    ph, amp = inputs(disc, om, theta)
     k, m, n2 = om.size, disc.m, disc.n_state
     x = np.zeros(n2)
-    y = np.zeros(((k + 2) // 3, m))
-    q = np.zeros(((k + 4) // 5, n2))
+    y = np.zeros(((k + decimate - 1) // decimate, m))
+    q = np.zeros(((k + decimate_q - 1) // decimate_q, n2))
     mx, mn, ab = np.full(m, -np.inf), np.full(m, np.inf), np.zeros(m)
     W = np.ascontiguousarray(disc.W) if kernel is old.shaft_steps else disc.W
-    kernel(W, disc.grid_start_rad_s, disc.grid_step_rad_s, x, om, ph, amp, y, q, 3, 5, mx, mn, ab, levels, **kw)
+    kernel(W, disc.grid_start_rad_s, disc.grid_step_rad_s, x, om, ph, amp, y, q, decimate, decimate_q, mx, mn, ab,
+           levels, **kw)
     return x, y, q, mx, mn, ab
 
 
-@pytest.mark.parametrize("method,dof", [("sde", 8), ("lumped", 40), ("cm", 24)])
+def component_error(a, ref):
+    """max over columns of max |a - ref| / max |ref| in that column (states: per mode; forces: per channel)."""
+    ref = np.asarray(ref, dtype=float).reshape(len(ref), -1)
+    d = np.abs(np.asarray(a, dtype=float).reshape(ref.shape) - ref).max(axis=0)
+    return (d / np.abs(ref).max(axis=0)).max()
+
+
+CASES = [("sde", 8), ("static", 8), ("cb", 8), ("lumped", 40), ("cm", 24)]
+
+
+@pytest.mark.parametrize("method,dof", CASES)
 @pytest.mark.parametrize("levels", [128, 0])
 def test_kernel_equals_the_previous_kernel(spec, trajectory, method, dof, levels):
+    """Forces, force series and peaks to 1e-12 of each channel's maximum; states to 1e-12 of their maximum
+    (all but Craig-Bampton, whose states the next test checks against extended precision)."""
     om, theta = trajectory
     disc = discretize(small_model(spec, method, dof), 1e-3, om.max(), om.min(), elastic=True)
     ref = run(old.shaft_steps, disc, om, theta, levels)
     variants = [run(shaft_steps, disc, om, theta, levels)]
     if disc.band is not None:                      # block-diagonal path of the same tables
         variants.append(run(shaft_steps, disc, om, theta, levels, band=disc.band))
-    for new in variants:
-        for a, b in zip(new, ref):
-            scale = np.abs(b).max()
-            assert np.abs(a - b).max() <= 1e-12 * scale
+    for x, y, q, *peaks in variants:
+        assert component_error(y, ref[1]) <= 1e-12
+        for a, b in zip(peaks, ref[3:]):
+            assert component_error(a[None], b[None]) <= 1e-12
+        if method != "cb":          # its states differ by 1.4e-12 here, 1.6e-11 on the full model
+            for a, b in ((x, ref[0]), (q, ref[2])):
+                assert np.abs(a - b).max() <= 1e-12 * np.abs(b).max()
+
+
+@pytest.mark.parametrize("method,dof", CASES)
+def test_kernel_is_as_accurate_as_the_previous_kernel(spec, trajectory, method, dof):
+    """Against the recurrence in extended precision, per state and per force channel, the new kernel's
+    error is at most twice the old kernel's (both are rounding: their orders of summation differ)."""
+    if EXTENDED_MANTISSA_BITS <= 52:
+        pytest.skip("numpy's longdouble is no wider than float64 on this platform")
+    om, theta = trajectory
+    om, theta = om[::2].copy(), theta[::2].copy()          # 8000 steps: the extended-precision loop is Python
+    disc = discretize(small_model(spec, method, dof), 1e-3, om.max(), om.min(), elastic=True)
+    q_ref, y_ref = extended_steps(disc.W, disc.grid_start_rad_s, disc.grid_step_rad_s, om, *inputs(disc, om, theta))
+    err = {}
+    for name, kernel in (("old", old.shaft_steps), ("new", shaft_steps)):
+        _, y, q, *_ = run(kernel, disc, om, theta, 128, decimate=1, decimate_q=1)
+        err[name] = component_error(q, q_ref), component_error(y, y_ref)
+    for new, prev in zip(err["new"], err["old"]):
+        assert new <= 2 * prev + 1e-15
+        assert new <= 1e-6                                  # rounding, not a different recurrence
 
 
 def test_minimal_loop_is_the_same_product(spec):
@@ -70,3 +117,21 @@ def test_minimal_loop_is_the_same_product(spec):
     z = np.random.default_rng(0).standard_normal(T.shape[0])
     out = minimal_steps(T, z, 1, *band_arrays(disc.band, disc.n_state))
     np.testing.assert_allclose(out[:disc.n_state], (T.T @ z)[:disc.n_state], rtol=1e-12, atol=1e-12 * np.abs(T).max())
+
+
+def test_the_accuracy_tool_prints_its_table(tmp_path):
+    """``tools/kernel_accuracy.py`` (the README's table) runs: old kernel on two CPU targets, new, extended."""
+    import subprocess
+    import sys
+    from pathlib import Path
+    root = Path(__file__).resolve().parent.parent
+    tool = root / "tools" / "kernel_accuracy.py"
+    out = subprocess.run([sys.executable, str(tool), str(root / "config" / "turbine_10mw.yaml"), "--cases", "sde:8",
+                          "--steps", "3000"], capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    rows = [line for line in out.stdout.splitlines() if line.startswith("| sde8 |")]
+    assert [r.split("|")[2].strip() for r in rows] == ["states", "forces", "peak magnitudes"]
+    for r in rows:
+        cells = [c.strip() for c in r.split("|")[3:-1]]
+        assert len(cells) == 5
+        assert all(float(v) < 1e-10 for c in cells for v in c.split(" / "))

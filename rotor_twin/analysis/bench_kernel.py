@@ -9,8 +9,10 @@ For each model, along the paper scenario's speed trajectory (100 000 steps of 1 
 - ``row_dot``: for reference, a fixed-size loop of row dot products (the form the kernel had
   before), and ``numpy_dot``: ``W @ z`` in a numba loop (BLAS dgemv).
 
-Times are the best of ``repeats`` runs, interleaved so that a load change hits all of them; the
-ratio kernel / minimal is the figure of merit (the issue's target: at most 2).
+Load on a shared machine: the loops are timed in ``repeats`` rounds, each round running every loop
+once back to back.  Reported per loop: the minimum and the median over the rounds.  The figure of
+merit is the median over the rounds of the ratio kernel / minimal within a round (both measured
+within the same second), with the ratio of the minima beside it (the issue's target: at most 2).
 """
 import os
 import time
@@ -57,21 +59,21 @@ def _numpy_dot_steps(W, z0, n_steps):
     return z
 
 
-def _best(fn, repeats):
-    best = np.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
+def _timed(fn):
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
 
 
 def bench_kernel(spec, wind, t_end_s, cases=DEFAULT_CASES, dt_s=1e-3, repeats=5, elastic=True, progress=None):
     """Measure ns per step of the kernel and of the minimal loop for each (method, dof).
 
-    Returns a dict with ``rows`` (one per case: method, dof, states, rows x columns, the ns per
-    step of each loop and ``ratio`` = kernel / minimal), ``steps`` and ``load`` (os.getloadavg).
+    Returns a dict with ``rows`` (one per case: method, dof, states, rows x columns, the median and
+    minimum ns per step of each loop over the rounds, ``ratio`` = median over the rounds of kernel /
+    minimal in the same round, ``ratio_of_min``), ``steps``, ``load`` and ``load_after``
+    (os.getloadavg before and after).
     """
+    load0 = list(os.getloadavg())
     dl = simulate_driveline(spec, wind, dt_s, t_end_s)
     om = np.ascontiguousarray(dl.omega_rad_s)
     k = om.shape[0]
@@ -102,31 +104,43 @@ def bench_kernel(spec, wind, t_end_s, cases=DEFAULT_CASES, dt_s=1e-3, repeats=5,
                  "numpy_dot": lambda W=Wrow, z0=z0: _numpy_dot_steps(W, z0, k)}
         for f in loops.values():                 # compile / load from cache
             f()
-        best = {name: np.inf for name in loops}
+        times = {name: [] for name in loops}
         for _ in range(repeats):
             for name, f in loops.items():
-                best[name] = min(best[name], _best(f, 1))
-        ns = {name: 1e9 * t / k for name, t in best.items()}
-        out.append({"method": method, "dof": dof, "states": disc.n_state, "rows": T.shape[1], "columns": T.shape[0],
-                    "blocks": None if disc.band is None else [d for _, d in disc.band],
-                    **{f"{name}_ns_per_step": v for name, v in ns.items()},
-                    "ratio": ns["kernel"] / ns["minimal"]})
+                times[name].append(_timed(f))
+        ns = {name: np.array(v) * 1e9 / k for name, v in times.items()}
+        row = {"method": method, "dof": dof, "states": disc.n_state, "rows": T.shape[1], "columns": T.shape[0],
+               "blocks": None if disc.band is None else [d for _, d in disc.band], "repeats": repeats}
+        for name, v in ns.items():
+            row[f"{name}_ns_per_step"] = float(np.median(v))
+            row[f"{name}_min_ns_per_step"] = float(v.min())
+        row["ratio"] = float(np.median(ns["kernel"] / ns["minimal"]))
+        row["ratio_of_min"] = float(ns["kernel"].min() / ns["minimal"].min())
+        out.append(row)
         if progress:
             progress(out[-1])
-    return {"rows": out, "steps": k, "dt_s": dt_s, "elastic": elastic, "load": list(os.getloadavg())}
+    return {"rows": out, "steps": k, "dt_s": dt_s, "elastic": elastic, "load": load0,
+            "load_after": list(os.getloadavg())}
 
 
 def format_table(report):
     """Markdown table of a :func:`bench_kernel` report."""
-    lines = ["| model | states | table rows x cols | kernel ns/step | minimal ns/step | kernel / minimal | "
-             "row-dot ns/step | numpy dot ns/step |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
+    lines = ["| model | states | table rows x cols | kernel ns/step (min / median) | minimal ns/step (min / median) | "
+             "kernel / minimal (median of rounds; of minima) | row-dot ns/step | numpy dot ns/step |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|"]
     for r in report["rows"]:
         lines.append(f"| {r['method']} {r['dof']} | {r['states']} | {r['rows']} x {r['columns']} | "
-                     f"{r['kernel_ns_per_step']:.0f} | {r['minimal_ns_per_step']:.0f} | **{r['ratio']:.2f}** | "
+                     f"{r['kernel_min_ns_per_step']:.0f} / {r['kernel_ns_per_step']:.0f} | "
+                     f"{r['minimal_min_ns_per_step']:.0f} / {r['minimal_ns_per_step']:.0f} | "
+                     f"**{r['ratio']:.2f}**; {r['ratio_of_min']:.2f} | "
                      f"{r['row_dot_ns_per_step']:.0f} | {r['numpy_dot_ns_per_step']:.0f} |")
-    la = report["load"]
+    la, lb = report["load"], report.get("load_after", report["load"])
+    n = report["rows"][0]["repeats"] if report["rows"] else 0
     lines.append("")
-    lines.append(f"{report['steps']} steps of {report['dt_s'] * 1e3:g} ms along the scenario's speed; best of the "
-                 f"repeats; load average {la[0]:.2f} / {la[1]:.2f} / {la[2]:.2f} (1/5/15 min). For cm, 'states' "
-                 "counts first-order states (a conjugate pair is 2).")
+    lines.append(f"{report['steps']} steps of {report['dt_s'] * 1e3:g} ms along the scenario's speed; {n} rounds, "
+                 "each running every loop once back to back; times are the minimum / median over the rounds; "
+                 "kernel / minimal is the median over the rounds of the ratio within a round (then the ratio of "
+                 f"the minima). Load average before {la[0]:.2f} / {la[1]:.2f} / {la[2]:.2f}, after "
+                 f"{lb[0]:.2f} / {lb[1]:.2f} / {lb[2]:.2f} (1/5/15 min). For cm, 'states' counts first-order states "
+                 "(a conjugate pair is 2).")
     return "\n".join(lines)
