@@ -135,3 +135,32 @@ def test_the_accuracy_tool_prints_its_table(tmp_path):
         cells = [c.strip() for c in r.split("|")[3:-1]]
         assert len(cells) == 5
         assert all(float(v) < 1e-10 for c in cells for v in c.split(" / "))
+
+
+@pytest.mark.parametrize("method,dof", [("sde", 8), ("cm", 24)])
+def test_peaks_are_the_extremes_of_every_step_merged_with_the_given_ones(spec, trajectory, method, dof):
+    """The kernel tracks two running extremes and derives max |F| at the end: it must equal the
+    per-step definition, NaN steps skipped, merged with the peaks passed in, unchanged for 0 steps."""
+    om, theta = trajectory
+    om, theta = om[:3001].copy(), theta[:3001].copy()
+    disc = discretize(small_model(spec, method, dof), 1e-3, om.max(), om.min(), elastic=True)
+    ph, amp = inputs(disc, om, theta)
+    amp = np.array(amp, dtype=float)
+    amp[1000:1003] = np.nan                   # NaN outputs from step 1000 on (the state turns NaN)
+    m, n2 = disc.m, disc.n_state
+    for k in (0, 1, 2, 999, 1001, 3001):
+        for start in ((np.full(m, -np.inf), np.full(m, np.inf), np.zeros(m)),
+                      (np.full(m, 5e4), np.full(m, -5e4), np.full(m, 7e4)),
+                      (np.full(m, np.nan), np.full(m, np.nan), np.full(m, np.nan))):
+            mx, mn, ab = (a.copy() for a in start)
+            y = np.zeros((k, m))
+            shaft_steps(disc.W, disc.grid_start_rad_s, disc.grid_step_rad_s, np.zeros(n2), om[:k], ph[:k], amp[:k],
+                        y, np.zeros((0, n2)), 1, 1, mx, mn, ab, 128)
+            e_mx, e_mn, e_ab = (a.copy() for a in start)
+            for row in y:                         # the definition, step by step
+                for r, v in enumerate(row):
+                    e_mx[r] = v if v > e_mx[r] else e_mx[r]
+                    e_mn[r] = v if v < e_mn[r] else e_mn[r]
+                    e_ab[r] = abs(v) if abs(v) > e_ab[r] else e_ab[r]
+            for a, b in ((mx, e_mx), (mn, e_mn), (ab, e_ab)):
+                assert a.tobytes() == b.tobytes()

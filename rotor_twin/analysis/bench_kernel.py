@@ -23,7 +23,7 @@ from .._jit import njit
 from ..driveline import simulate_driveline
 from ..reduction import build_reduced
 from ..sim.discrete import discretize
-from ..sim.kernel import band_arrays, minimal_steps, shaft_steps_c
+from ..sim.kernel import aligned_copy, band_arrays, minimal_steps, shaft_steps_c
 from ..sim.stepper import excitation_phase
 
 __all__ = ["bench_kernel", "DEFAULT_CASES"]
@@ -86,7 +86,7 @@ def bench_kernel(spec, wind, t_end_s, cases=DEFAULT_CASES, dt_s=1e-3, repeats=5,
         amp = np.ascontiguousarray(model.excitation_amplitude(om), dtype=float)
         lo, hi = band_arrays(disc.band, disc.n_state)
         Wc = disc.Wc
-        T = np.ascontiguousarray(Wc[Wc.shape[0] // 2])
+        T = aligned_copy(Wc[Wc.shape[0] // 2])           # as the kernel's blended table
         Wrow = np.ascontiguousarray(T.T)
         z0 = np.zeros(T.shape[0])
         z0[-2:] = 1.0e4

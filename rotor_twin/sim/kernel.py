@@ -10,7 +10,10 @@ compared with the step (the rotor inertia is 1.5e8 kg m^2), so most steps cost o
 matrix-vector product instead of two; the speed resolution is grid_step / levels (0.25 rpm / 128
 = 0.002 rpm by default, :data:`~rotor_twin.sim.discrete.GRID_STEP_RPM`).  ``levels = 0`` blends exactly at every step.
 
-How the product is done, measured (``rotor-twin bench-kernel``): the tables are stored column by
+What makes it fast, each measured with ``rotor-twin bench-kernel`` or a variant of the loop: the
+blended table and the buffers start on a cache line (:data:`ALIGN_BYTES`); the loop is compiled
+once for dense and once for block-diagonal tables; the peaks of a step are taken during the next
+step's product.  How the product is done: the tables are stored column by
 column and the product accumulates four columns at a time into the result (an axpy form).  The
 inner loop then runs over contiguous rows with no reduction, which LLVM vectorises without
 fastmath, and the result is loaded and stored once per four columns.  Per row dot products
@@ -24,7 +27,14 @@ import numpy as np
 
 from .._jit import njit
 
-__all__ = ["shaft_steps", "shaft_steps_c", "locate", "band_arrays", "minimal_steps"]
+__all__ = ["shaft_steps", "shaft_steps_c", "locate", "band_arrays", "minimal_steps", "aligned_copy",
+           "is_dense"]
+
+ALIGN_BYTES = 64
+"""Alignment of the table and buffers the product streams through (a cache line).  Measured on
+this machine's AVX2 (``rotor-twin bench-kernel``): the same SDE-20 product takes 188 ns a step from
+a 32-byte-aligned table and 232-243 ns from any other offset, where half the 4-wide loads straddle
+two cache lines; numpy and numba place arrays on 16-byte boundaries only."""
 
 
 @njit(fastmath=True)
@@ -52,6 +62,23 @@ def band_arrays(blocks, n_state):
             lo[a:a + d] = a
             hi[a:a + d] = a + d
     return lo, hi
+
+
+@njit
+def _aligned_zeros(n):
+    """A zero float64 vector of length n whose first element sits on an ALIGN_BYTES boundary."""
+    pad = ALIGN_BYTES // 8
+    buf = np.zeros(n + pad)
+    off = ((ALIGN_BYTES - buf.ctypes.data % ALIGN_BYTES) % ALIGN_BYTES) // 8
+    return buf[off:off + n]
+
+
+def aligned_copy(a):
+    """A C-contiguous copy of ``a`` whose data starts on an ALIGN_BYTES boundary (numpy side)."""
+    a = np.asarray(a, dtype=float)
+    out = _aligned_zeros(a.size).reshape(a.shape)
+    out[...] = a
+    return out
 
 
 @njit(inline="always")
@@ -132,7 +159,11 @@ def _blend(Ta, Tb, w, out, n2, dense, lo, hi):
             oc[r] = ta[r] + w * (tb[r] - ta[r])
 
 
-@njit
+def is_dense(lo, hi, n_state):
+    """True when the row ranges of :func:`band_arrays` span every state row (no block structure)."""
+    return bool(np.all(lo[:n_state] == 0) and np.all(hi[:n_state] == n_state))
+
+
 def shaft_steps_c(Wc, start, step, x, omega, phase, amp, y_out, q_out, decimate, decimate_q, y_max, y_min, y_absmax,
                   levels, lo, hi):
     """Advance ``x`` in place over ``len(omega)`` steps, with column-major tables.
@@ -163,17 +194,26 @@ def shaft_steps_c(Wc, start, step, x, omega, phase, amp, y_out, q_out, decimate,
     The speed lookup and the excitation of all steps are computed first, in their own loop: they
     do not depend on the state, and out of the recurrence they no longer sit between one step's
     product and the next (measured: 110 ns of a 520 ns SDE-20 step).
+
+    The loop is compiled twice, for dense and for block-diagonal tables (:func:`is_dense` picks
+    one), so that each copy holds only its own product: with both in one loop the SDE-20 step took
+    361 ns instead of 322 (one run, AMD EPYC).  Only the copy a model needs is compiled.
     """
+    kernel = _steps_dense if is_dense(lo, hi, x.shape[0]) else _steps_banded
+    return kernel(Wc, start, step, x, omega, phase, amp, y_out, q_out, decimate, decimate_q, y_max, y_min, y_absmax,
+                  levels, lo, hi)
+
+
+@njit(inline="always")
+def _steps(Wc, start, step, x, omega, phase, amp, y_out, q_out, decimate, decimate_q, y_max, y_min, y_absmax,
+           levels, lo, hi, dense):
+    """The loop of :func:`shaft_steps_c`; ``dense`` is a constant of each compiled copy."""
     n2 = x.shape[0]
     cols = Wc.shape[1]
     rows = Wc.shape[2]
     m = rows - n2
     g = Wc.shape[0]
     nk = omega.shape[0]
-    dense = True
-    for c in range(n2):
-        if lo[c] != 0 or hi[c] != n2:
-            dense = False
     seg = np.empty(nk, dtype=np.int64)
     wgt = np.empty(nk)
     u0 = np.empty(nk)
@@ -187,16 +227,24 @@ def shaft_steps_c(Wc, start, step, x, omega, phase, amp, y_out, q_out, decimate,
     # two buffers [x (N) | outputs (m) | spare]: the product of one reads [x_k, u_k] and writes
     # [x_k+1, y_k] into the other, whose first two output slots then take u_k+1 (no state copies)
     size = max(rows, cols)
-    za = np.zeros(size)
-    zb = np.zeros(size)
+    za = _aligned_zeros(size)
+    zb = _aligned_zeros(size)
     for c in range(n2):
         za[c] = x[c]
-    T = np.zeros((cols, rows))
+    T = _aligned_zeros(cols * rows).reshape((cols, rows))
     cur_i = -1
     cur_q = -1
     cur_t = -1.0
     store_y = y_out.shape[0] > 0
     store_q = q_out.shape[0] > 0
+    jy = 0                                   # next rows of y_out and q_out, and steps until they are due
+    jq = 0
+    due_y = 0
+    due_q = 0
+    # this call's extremes, merged into y_max / y_min / y_absmax at the end: max |v| over the steps is
+    # max(|min v|, |max v|), so two running comparisons a step do the work of three
+    lmax = np.full(m, -np.inf)
+    lmin = np.full(m, np.inf)
     for k in range(nk):
         if k % 2 == 0:
             z = za
@@ -204,6 +252,12 @@ def shaft_steps_c(Wc, start, step, x, omega, phase, amp, y_out, q_out, decimate,
         else:
             z = zb
             new = za
+        if k > 0:                            # the extremes of the previous step's outputs, which z
+            for r in range(m):               # holds until its first two slots take u_k: done here, off
+                v = z[n2 + r]                # the path from one product to the next, they cost about
+                                             # half the 27 ns a step they took after the product
+                lmax[r] = v if v > lmax[r] else lmax[r]
+                lmin[r] = v if v < lmin[r] else lmin[r]
         i = seg[k]
         t = wgt[k]
         z[n2] = u0[k]
@@ -219,24 +273,53 @@ def shaft_steps_c(Wc, start, step, x, omega, phase, amp, y_out, q_out, decimate,
             cur_t = t
             _blend(Wc[i], Wc[i + 1], t, T, n2, dense, lo, hi)
         _product(T, z[:cols], new[:rows], n2, dense, lo, hi)
-        for r in range(m):
-            v = new[n2 + r]
-            y_max[r] = v if v > y_max[r] else y_max[r]
-            y_min[r] = v if v < y_min[r] else y_min[r]
-            a = abs(v)
-            y_absmax[r] = a if a > y_absmax[r] else y_absmax[r]
-        if store_y and k % decimate == 0:
-            j = k // decimate
-            for r in range(m):
-                y_out[j, r] = new[n2 + r]
-        if store_q and k % decimate_q == 0:
-            j = k // decimate_q
-            for c in range(n2):
-                q_out[j, c] = z[c]
+        if store_y:
+            if due_y == 0:
+                for r in range(m):
+                    y_out[jy, r] = new[n2 + r]
+                jy += 1
+                due_y = decimate
+            due_y -= 1
+        if store_q:
+            if due_q == 0:
+                for c in range(n2):
+                    q_out[jq, c] = z[c]
+                jq += 1
+                due_q = decimate_q
+            due_q -= 1
     last = za if nk % 2 == 0 else zb
+    if nk > 0:
+        for r in range(m):
+            v = last[n2 + r]
+            lmax[r] = v if v > lmax[r] else lmax[r]
+            lmin[r] = v if v < lmin[r] else lmin[r]
+    for r in range(m):
+        hi_v = lmax[r]
+        lo_v = lmin[r]
+        if hi_v >= lo_v:                     # at least one value that is not NaN
+            y_max[r] = hi_v if hi_v > y_max[r] else y_max[r]
+            y_min[r] = lo_v if lo_v < y_min[r] else y_min[r]
+            a = abs(hi_v)
+            b = abs(lo_v)
+            a = b if b > a else a
+            y_absmax[r] = a if a > y_absmax[r] else y_absmax[r]
     for c in range(n2):
         x[c] = last[c]
     return x
+
+
+@njit
+def _steps_dense(Wc, start, step, x, omega, phase, amp, y_out, q_out, decimate, decimate_q, y_max, y_min, y_absmax,
+                 levels, lo, hi):
+    return _steps(Wc, start, step, x, omega, phase, amp, y_out, q_out, decimate, decimate_q, y_max, y_min, y_absmax,
+                  levels, lo, hi, True)
+
+
+@njit
+def _steps_banded(Wc, start, step, x, omega, phase, amp, y_out, q_out, decimate, decimate_q, y_max, y_min, y_absmax,
+                  levels, lo, hi):
+    return _steps(Wc, start, step, x, omega, phase, amp, y_out, q_out, decimate, decimate_q, y_max, y_min, y_absmax,
+                  levels, lo, hi, False)
 
 
 _DENSE = {}
@@ -263,25 +346,37 @@ def shaft_steps(W, start, step, x, omega, phase, amp, y_out, q_out, decimate, de
                          int(decimate_q), y_max, y_min, y_absmax, int(levels), lo, hi)
 
 
-@njit
 def minimal_steps(T, z0, n_steps, lo, hi):
     """The limit the kernel is measured against: the same product with a fixed table, nothing else.
 
-    ``T`` (N+2, N+m) is one column-major grid table; each step is ``new = T^T z`` (banded as the
-    kernel does it) and the state part is fed back, so the steps cannot be overlapped or skipped.
-    Returns the final z.
+    ``T`` (N+2, N+m) is one column-major grid table (pass it through :func:`aligned_copy`, as the
+    kernel aligns its blended table); each step is ``new = T^T z`` (banded as the kernel does it)
+    and the state part is fed back, so the steps cannot be overlapped or skipped.  Returns the
+    final z.  Compiled for dense and for banded tables separately, as the kernel is.
     """
+    loop = _minimal_dense if is_dense(lo, hi, T.shape[0] - 2) else _minimal_banded
+    return loop(T, z0, n_steps, lo, hi)
+
+
+@njit(inline="always")
+def _minimal(T, z0, n_steps, lo, hi, dense):
     cols = T.shape[0]
     rows = T.shape[1]
     n2 = cols - 2
-    dense = True
-    for c in range(n2):
-        if lo[c] != 0 or hi[c] != n2:
-            dense = False
     z = z0.copy()
-    new = np.zeros(rows)
+    new = _aligned_zeros(rows)
     for _ in range(n_steps):
         _product(T, z, new, n2, dense, lo, hi)
         for c in range(n2):
             z[c] = new[c]
     return z
+
+
+@njit
+def _minimal_dense(T, z0, n_steps, lo, hi):
+    return _minimal(T, z0, n_steps, lo, hi, True)
+
+
+@njit
+def _minimal_banded(T, z0, n_steps, lo, hi):
+    return _minimal(T, z0, n_steps, lo, hi, False)
