@@ -115,8 +115,10 @@ def test_minimal_loop_is_the_same_product(spec):
     disc = discretize(small_model(spec, "cm", 24), 1e-3, 1.0, 0.5)
     T = np.ascontiguousarray(disc.Wc[1])
     z = np.random.default_rng(0).standard_normal(T.shape[0])
-    out = minimal_steps(T, z, 1, *band_arrays(disc.band, disc.n_state))
-    np.testing.assert_allclose(out[:disc.n_state], (T.T @ z)[:disc.n_state], rtol=1e-12, atol=1e-12 * np.abs(T).max())
+    for band in (disc.band, None):
+        out = minimal_steps(T, z, 1, *band_arrays(band, disc.n_state))
+        np.testing.assert_allclose(out[:disc.n_state], (T.T @ z)[:disc.n_state], rtol=1e-12,
+                                   atol=1e-12 * np.abs(T).max())
 
 
 def test_the_accuracy_tool_prints_its_table(tmp_path):

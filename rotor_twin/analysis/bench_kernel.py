@@ -5,7 +5,8 @@ For each model, along the paper scenario's speed trajectory (100 000 steps of 1 
 - ``kernel``: :func:`rotor_twin.sim.kernel.shaft_steps_c` as the transient runs call it (speed
   lookup, excitation, weight quantisation and table blending, the product, peak tracking);
 - ``minimal``: :func:`rotor_twin.sim.kernel.minimal_steps`, the same product with one fixed
-  table and nothing else, the state fed back so the steps stay sequential: the unavoidable work;
+  table (on a cache line, as the kernel's) and nothing else, the state fed back so the steps stay
+  sequential: the unavoidable work;
 - ``row_dot``: for reference, a fixed-size loop of row dot products (the form the kernel had
   before), and ``numpy_dot``: ``W @ z`` in a numba loop (BLAS dgemv).
 

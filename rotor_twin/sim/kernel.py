@@ -346,37 +346,28 @@ def shaft_steps(W, start, step, x, omega, phase, amp, y_out, q_out, decimate, de
                          int(decimate_q), y_max, y_min, y_absmax, int(levels), lo, hi)
 
 
+@njit
 def minimal_steps(T, z0, n_steps, lo, hi):
     """The limit the kernel is measured against: the same product with a fixed table, nothing else.
 
     ``T`` (N+2, N+m) is one column-major grid table (pass it through :func:`aligned_copy`, as the
     kernel aligns its blended table); each step is ``new = T^T z`` (banded as the kernel does it)
     and the state part is fed back, so the steps cannot be overlapped or skipped.  Returns the
-    final z.  Compiled for dense and for banded tables separately, as the kernel is.
+    final z.  Of the forms tried this is the fastest (AMD EPYC, ns a step, SDE-20 / cm-40): 188-192
+    / 303-305 here; 190 / 339 compiled once per table kind, as the kernel is; 202 / 333 with the
+    kernel's two alternating buffers instead of the copy of the state.
     """
-    loop = _minimal_dense if is_dense(lo, hi, T.shape[0] - 2) else _minimal_banded
-    return loop(T, z0, n_steps, lo, hi)
-
-
-@njit(inline="always")
-def _minimal(T, z0, n_steps, lo, hi, dense):
     cols = T.shape[0]
     rows = T.shape[1]
     n2 = cols - 2
+    dense = True
+    for c in range(n2):
+        if lo[c] != 0 or hi[c] != n2:
+            dense = False
     z = z0.copy()
-    new = _aligned_zeros(rows)
+    new = np.zeros(rows)
     for _ in range(n_steps):
         _product(T, z, new, n2, dense, lo, hi)
         for c in range(n2):
             z[c] = new[c]
     return z
-
-
-@njit
-def _minimal_dense(T, z0, n_steps, lo, hi):
-    return _minimal(T, z0, n_steps, lo, hi, True)
-
-
-@njit
-def _minimal_banded(T, z0, n_steps, lo, hi):
-    return _minimal(T, z0, n_steps, lo, hi, False)
