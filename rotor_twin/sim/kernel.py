@@ -340,10 +340,11 @@ def shaft_steps(W, start, step, x, omega, phase, amp, y_out, q_out, decimate, de
     n2 = x.shape[0]
     key = (n2, band)
     if key not in _DENSE:
-        _DENSE[key] = band_arrays(band, n2)
-    lo, hi = _DENSE[key]
-    return shaft_steps_c(Wc, float(start), float(step), x, omega, phase, amp, y_out, q_out, int(decimate),
-                         int(decimate_q), y_max, y_min, y_absmax, int(levels), lo, hi)
+        lo, hi = band_arrays(band, n2)
+        _DENSE[key] = lo, hi, _steps_dense if is_dense(lo, hi, n2) else _steps_banded
+    lo, hi, kernel = _DENSE[key]
+    return kernel(Wc, float(start), float(step), x, omega, phase, amp, y_out, q_out, int(decimate), int(decimate_q),
+                  y_max, y_min, y_absmax, int(levels), lo, hi)
 
 
 @njit
