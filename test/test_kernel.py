@@ -15,7 +15,7 @@ from rotor_twin.model import build_rotor
 from rotor_twin.reduction import cm_model, craig_bampton_model, lumped_model, sde_model, static_modes_model
 from rotor_twin.reduction.craig_bampton import interface_nodes
 from rotor_twin.sim.discrete import discretize
-from rotor_twin.sim.extended import EXTENDED_MANTISSA_BITS, extended_steps
+from rotor_twin.sim.extended import EXTENDED_MANTISSA_BITS, extended_steps, relative_errors
 from rotor_twin.sim.kernel import band_arrays, minimal_steps, shaft_steps
 
 RPM = np.pi / 30
@@ -62,10 +62,8 @@ def run(kernel, disc, om, theta, levels, decimate=3, decimate_q=5, **kw):
 
 
 def component_error(a, ref):
-    """max over columns of max |a - ref| / max |ref| in that column (states: per mode; forces: per channel)."""
-    ref = np.asarray(ref, dtype=float).reshape(len(ref), -1)
-    d = np.abs(np.asarray(a, dtype=float).reshape(ref.shape) - ref).max(axis=0)
-    return (d / np.abs(ref).max(axis=0)).max()
+    """Worst column (state, force channel) of max |a - ref| over that column's max |ref|."""
+    return relative_errors(np.reshape(a, np.shape(ref)), ref)[1]
 
 
 CASES = [("sde", 8), ("static", 8), ("cb", 8), ("lumped", 40), ("cm", 24)]
@@ -85,7 +83,7 @@ def test_kernel_equals_the_previous_kernel(spec, trajectory, method, dof, levels
     for x, y, q, *peaks in variants:
         assert component_error(y, ref[1]) <= 1e-12
         for a, b in zip(peaks, ref[3:]):
-            assert component_error(a[None], b[None]) <= 1e-12
+            assert component_error(a, b) <= 1e-12
         if method != "cb":          # its states differ by 1.4e-12 here, 1.6e-11 on the full model
             for a, b in ((x, ref[0]), (q, ref[2])):
                 assert np.abs(a - b).max() <= 1e-12 * np.abs(b).max()

@@ -15,7 +15,7 @@ Runs the full paper scenario (100 001 steps of 1 ms) through, for each model:
 
 It prints, for the states and the bearing forces, the largest difference relative to the whole
 array's maximum and to each component's (each state's, each force channel's) own maximum, and the
-peaks per channel.  Takes about 3 minutes on a 2-core machine (the lumped model's extended-precision
+peaks per channel.  Takes about 2 minutes on a 2-core AMD EPYC (the lumped model's extended-precision
 loop is most of it).  Not part of the package: it needs the previous kernel from ``test/``.
 """
 import argparse
@@ -70,15 +70,6 @@ def run_kernel(which, disc, om, ph, amp):
     return q, y, ab
 
 
-def errors(a, ref):
-    """(whole array, worst component): max |a - ref| over the array's max |ref|, and per column."""
-    a = np.atleast_2d(a)
-    ref = np.atleast_2d(ref)
-    d = np.abs(a - ref)
-    top = np.abs(ref).max(axis=0)
-    return d.max() / top.max(), (d.max(axis=0) / np.where(top > 0, top, 1.0)).max()
-
-
 def worker(args):
     """Child process: the old kernel under this process's NUMBA_CPU_NAME, saved to ``args.worker``."""
     spec, om, theta = trajectory(args.model, args.steps)
@@ -107,7 +98,7 @@ def main(argv=None):
     args = p.parse_args(argv)
     if args.worker:
         return worker(args)
-    from rotor_twin.sim.extended import EXTENDED_MANTISSA_BITS, extended_steps
+    from rotor_twin.sim.extended import EXTENDED_MANTISSA_BITS, extended_steps, relative_errors
     with tempfile.TemporaryDirectory() as tmp:
         env = dict(os.environ, NUMBA_CPU_NAME="generic", NUMBA_CACHE_DIR=str(Path(tmp) / "numba"))
         cases = ",".join(f"{m}:{d}" for m, d in args.cases)
@@ -124,8 +115,7 @@ def main(argv=None):
                   file=sys.stderr, flush=True)
             res = {"old": run_kernel("old", disc, om, ph, amp), "new": run_kernel("new", disc, om, ph, amp)}
             q, y = extended_steps(disc.W, disc.grid_start_rad_s, disc.grid_step_rad_s, om, ph, amp, 128,
-                                  progress=lambda k: print(f"  step {k}", file=sys.stderr, flush=True)
-                                  if k % 50000 == 0 else None)
+                                  progress=lambda k: print(f"  step {k}", file=sys.stderr, flush=True))
             res["extended"] = (q, y, np.abs(y).max(axis=0))
             results[name] = res
         if child.wait() != 0:
@@ -143,7 +133,7 @@ def main(argv=None):
             cells = []
             for a, b in (("new", "old"), ("old generic", "old"), ("old", "extended"), ("old generic", "extended"),
                          ("new", "extended")):
-                whole, comp = errors(res[a][j], res[b][j])
+                whole, comp = relative_errors(res[a][j], res[b][j])
                 cells.append(f"{whole:.1e} / {comp:.1e}")
             print(f"| {name} | {label} | " + " | ".join(cells) + " |")
 

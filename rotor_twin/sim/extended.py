@@ -4,14 +4,15 @@
 step (the compiled :func:`~rotor_twin.sim.kernel.locate`), the same float64 excitation, and blends
 and multiplies the tables in numpy's ``longdouble`` (x87 80-bit on x86-64 Linux: 64-bit
 mantissa).  The difference between a float64 kernel and this is the kernel's rounding alone,
-whatever order its sums take.  It is a plain Python loop (about 10 us a step for a 56 x 42 table,
-1 ms for the lumped 200-DOF one): a check, not a solver.
+whatever order its sums take.  It is a plain Python loop (about 30 us a step for SDE-20's 56 x 42
+table, 1 ms for the lumped 200-DOF one, measured on a 2-core AMD EPYC): a check, not a solver.
+:func:`relative_errors` is how a float64 result is compared with it (or with another kernel).
 """
 import numpy as np
 
 from .kernel import locate
 
-__all__ = ["extended_steps", "EXTENDED_MANTISSA_BITS"]
+__all__ = ["extended_steps", "relative_errors", "EXTENDED_MANTISSA_BITS"]
 
 EXTENDED_MANTISSA_BITS = np.finfo(np.longdouble).nmant
 """Mantissa bits of numpy's longdouble here (52: no wider than float64 on this platform)."""
@@ -37,7 +38,6 @@ def extended_steps(W, start_rad_s, step_rad_s, omega_rad_s, phase_rad, amp_n, le
     q = np.zeros((k_steps, n2))
     y = np.zeros((k_steps, rows - n2))
     cur = None
-    T = None
     for k in range(k_steps):
         i, t = locate(float(omega_rad_s[k]), float(start_rad_s), float(step_rad_s), g)
         w = L(int(t * levels + 0.5)) / L(levels) if levels else L(t)
@@ -53,3 +53,15 @@ def extended_steps(W, start_rad_s, step_rad_s, omega_rad_s, phase_rad, amp_n, le
         if progress is not None and k % 10000 == 0:
             progress(k)
     return q, y
+
+
+def relative_errors(a, ref):
+    """(whole array, worst column) of max |a - ref|: over the array's max |ref|, and per column over
+    that column's max |ref| (states: per state; forces: per channel).  A 1-D array is one row.  A
+    column whose reference is all zero counts 0 if ``a`` is zero there too, else infinity."""
+    ref = np.atleast_2d(np.asarray(ref, dtype=float))
+    d = np.abs(np.atleast_2d(np.asarray(a, dtype=float)) - ref)
+    top = np.abs(ref).max(axis=0)
+    worst = d.max(axis=0)
+    per_column = np.where(top > 0, worst / np.where(top > 0, top, 1.0), np.where(worst > 0, np.inf, 0.0))
+    return float(d.max() / top.max()), float(per_column.max())

@@ -199,7 +199,7 @@ def shaft_steps_c(Wc, start, step, x, omega, phase, amp, y_out, q_out, decimate,
     one), so that each copy holds only its own product: with both in one loop the SDE-20 step took
     361 ns instead of 322 (one run, AMD EPYC).  Only the copy a model needs is compiled.
     """
-    kernel = _steps_dense if is_dense(lo, hi, x.shape[0]) else _steps_banded
+    kernel = _compiled_for(lo, hi, x.shape[0])
     return kernel(Wc, start, step, x, omega, phase, amp, y_out, q_out, decimate, decimate_q, y_max, y_min, y_absmax,
                   levels, lo, hi)
 
@@ -322,6 +322,11 @@ def _steps_banded(Wc, start, step, x, omega, phase, amp, y_out, q_out, decimate,
                   levels, lo, hi, False)
 
 
+def _compiled_for(lo, hi, n_state):
+    """The compiled copy of the loop for tables with these row ranges."""
+    return _steps_dense if is_dense(lo, hi, n_state) else _steps_banded
+
+
 _DENSE = {}
 
 
@@ -341,7 +346,7 @@ def shaft_steps(W, start, step, x, omega, phase, amp, y_out, q_out, decimate, de
     key = (n2, band)
     if key not in _DENSE:
         lo, hi = band_arrays(band, n2)
-        _DENSE[key] = lo, hi, _steps_dense if is_dense(lo, hi, n2) else _steps_banded
+        _DENSE[key] = lo, hi, _compiled_for(lo, hi, n2)
     lo, hi, kernel = _DENSE[key]
     return kernel(Wc, float(start), float(step), x, omega, phase, amp, y_out, q_out, int(decimate), int(decimate_q),
                   y_max, y_min, y_absmax, int(levels), lo, hi)
