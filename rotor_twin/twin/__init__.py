@@ -3,6 +3,7 @@
 | module | what |
 |---|---|
 | ``settings`` | the parameter table and its validation |
+| ``modes`` | the operating modes and controller choices (``Mode``, ``Controller``) |
 | ``core`` | the fixed-step integration in integer-ns time (``TwinCore.advance``) |
 | ``sim_inputs`` | on sim time: which /clock an input belongs to, the wind ramp between samples |
 | ``build``, ``cache`` | building the model, forecast table, core and health once, with a disk cache |

@@ -20,6 +20,7 @@ from ..config._checks import check_number
 from ..config.scenario import WIND_FILTER_TIME_CONSTANT_S
 from ..fatigue.settings import FatigueSettings
 from ..methods import METHOD_HELP, METHODS
+from .modes import Controller, Mode, choices
 
 __all__ = ["ParamDef", "PARAMS", "TwinSettings", "param", "param_table", "validate", "defaults", "load_params_yaml",
            "check_overrides", "check_type", "check_paths", "unknown_message", "ROS_BUILTIN", "KINDS"]
@@ -113,11 +114,11 @@ class TwinSettings:
     publish_rate_hz: float = param(100.0, "tick and publish rate [Hz]", 1.0, 1000.0)
     peaks_rate_hz: float = param(10.0, "bearing_force_peaks (and, on wall time, twin/status) publish rate [Hz] "
                                  "(at most publish_rate_hz)", 0.1, 1000.0)
-    mode: str = param("follow", "follow: shaft speed comes in on a topic; plant: the twin integrates the driveline "
-                      "itself and publishes the speed", choices=("follow", "plant"))
-    controller: str = param("builtin", "plant mode: builtin controllers, external commands, or external with "
-                            "fallback to builtin when commands go stale",
-                            choices=("builtin", "external", "external_with_fallback"))
+    mode: str = param(Mode.FOLLOW.value, "follow: shaft speed comes in on a topic; plant: the twin integrates the "
+                      "driveline itself and publishes the speed", choices=choices(Mode))
+    controller: str = param(Controller.BUILTIN.value, "plant mode: builtin controllers, external commands, or "
+                            "external with fallback to builtin when commands go stale",
+                            choices=choices(Controller))
     command_timeout_s: float = param(0.5, "external commands older than this are stale [s]", 0.01, 60.0)
     shaft_speed_topic: str = param("shaft_speed", "shaft speed, std_msgs/Float64 [rad/s]")
     wind_speed_topic: str = param("wind_speed", "wind speed, std_msgs/Float64 [m/s]")
