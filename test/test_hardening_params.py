@@ -14,7 +14,8 @@ from hardening_cases import TWIN_CASES
 from ros_util import ros_env
 
 from rotor_twin.config import ConfigError
-from rotor_twin.twin.settings import PARAMS, check_overrides
+from rotor_twin.config.params import check_overrides
+from rotor_twin.twin.settings import PARAMS
 
 
 def start_and_fail(node, domain_id, args):
@@ -63,12 +64,12 @@ def test_bad_controller_node_parameters_are_one_line_and_exit_2():
 
 def test_overrides_are_checked_like_the_yaml_file():
     check_overrides({"dt_s": 1e-3, "alarm.warn_force_n": [1.0, 2.0, 3.0, 4.0], "use_sim_time": True,
-                     "qos_overrides./clock.subscription.depth": 5})
+                     "qos_overrides./clock.subscription.depth": 5}, PARAMS, "twin_node")
     for values, message in [({"dt_s": 1}, "dt_s: expected a floating-point number (write 1.0, not 1)"),
                             ({"alarm.warn_force_n": [1, 2]}, "alarm.warn_force_n: expected a list of floating"),
                             ({"predict.enabled": "yes"}, "predict.enabled: expected true or false"),
                             ({"envelope_window_s": float("inf")}, "envelope_window_s: must be finite")]:
         with pytest.raises(ConfigError) as exc:
-            check_overrides(values)
+            check_overrides(values, PARAMS, "twin_node")
         assert str(exc.value).startswith(message), str(exc.value)
     assert {p.name for p in PARAMS} >= {"dt_s", "record_file", "cache_dir"}

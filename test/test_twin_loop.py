@@ -8,12 +8,13 @@ import dataclasses
 import numpy as np
 import pytest
 
+from rotor_twin.config.params import defaults
 from rotor_twin.monitor.levels import OK, STALE, WARN
 from rotor_twin.twin.build import build_twin
 from rotor_twin.twin.core import TwinCore
 from rotor_twin.twin.health import TwinHealth
 from rotor_twin.twin.loop import LiveLoop
-from rotor_twin.twin.settings import defaults, validate
+from rotor_twin.twin.settings import PARAMS, validate
 
 MS = 1_000_000                  # ns
 RPM = np.pi / 30
@@ -48,7 +49,7 @@ class Sink:
 
 @pytest.fixture(scope="module")
 def twin(spec, tmp_path_factory):
-    s = validate({**defaults(), "cache_dir": str(tmp_path_factory.mktemp("cache")), "fatigue.enabled": False})
+    s = validate({**defaults(PARAMS), "cache_dir": str(tmp_path_factory.mktemp("cache")), "fatigue.enabled": False})
     return s, build_twin(spec, s)
 
 

@@ -5,7 +5,8 @@ from pathlib import Path
 import pytest
 
 from rotor_twin.config import ConfigError
-from rotor_twin.twin.settings import PARAMS, TwinSettings, defaults, load_params_yaml, validate
+from rotor_twin.config.params import defaults, load_params_yaml
+from rotor_twin.twin.settings import PARAMS, TwinSettings, validate
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -15,7 +16,7 @@ def test_dataclass_and_table_agree():
 
 
 def test_yaml_file_and_declared_parameters_agree():
-    values = load_params_yaml(ROOT / "config/twin_node.yaml")
+    values = load_params_yaml(ROOT / "config/twin_node.yaml", "twin_node")
     assert set(values) == {p.name for p in PARAMS}
     for p in PARAMS:
         expected = list(p.default) if p.kind == "double_array" else p.default
@@ -27,7 +28,7 @@ def test_defaults_are_valid_and_si():
     s = validate()
     assert s.dt_s <= 5e-4 and s.publish_rate_hz == 100.0 and s.method == "sde" and s.mode == "follow"
     assert s.steps_per_tick == 20
-    assert set(defaults()) == {p.name for p in PARAMS}
+    assert set(defaults(PARAMS)) == {p.name for p in PARAMS}
 
 
 @pytest.mark.parametrize("name,value,message", [
@@ -57,7 +58,7 @@ _UNIT_OF_SUFFIX = {"_s": "[s]", "_hz": "[Hz]", "_n": "[N]", "_rpm": "[rpm]", "_h
 
 
 def test_the_table_is_generated_from_the_dataclass_fields():
-    from rotor_twin.twin.settings import ParamDef
+    from rotor_twin.config.params import ParamDef
     assert PARAMS == tuple(ParamDef.from_field(f) for f in fields(TwinSettings))
     assert [p.attr for p in PARAMS] == [f.name for f in fields(TwinSettings)]
     assert TwinSettings() == validate()                  # the field defaults are the parameter defaults
@@ -100,7 +101,7 @@ def test_fatigue_defaults_are_the_monitors_own():
 def test_a_field_without_param_metadata_is_refused():
     from dataclasses import dataclass, field
 
-    from rotor_twin.twin.settings import param, param_table
+    from rotor_twin.config.params import param, param_table
 
     @dataclass(frozen=True)
     class Bad:

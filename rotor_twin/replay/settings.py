@@ -1,13 +1,13 @@
 """replay_node's parameters, written once as the fields of :class:`ReplaySettings` (no ROS here).
 
-:data:`PARAMS` is generated from the fields (:func:`rotor_twin.twin.settings.param_table`), and
+:data:`PARAMS` is generated from the fields (:func:`rotor_twin.config.params.param_table`), and
 replay_node declares it through the same check as twin_node and controller_node
 (:func:`rotor_twin.ros.params.declare_checked`); :func:`check_combination` holds the checks that
 involve more than one parameter.
 """
 from dataclasses import dataclass
 
-from ..twin.settings import param, param_table
+from ..config.params import param, param_table
 from .playback import CLOCK_TOPIC
 
 __all__ = ["ReplaySettings", "PARAMS", "check_combination", "DISCOVERY_GRACE_S", "READY_REPORT_S",

@@ -1,4 +1,4 @@
-"""Declare a node's parameters from its table (generated from a settings dataclass, :mod:`rotor_twin.twin.settings`).
+"""Declare a node's parameters from its table (generated from a settings dataclass, :mod:`rotor_twin.config.params`).
 
 Every node (twin_node, replay_node, controller_node) declares through :func:`declare_checked`:
 the start-up overrides are checked first (one line naming the parameter and the allowed range),
@@ -8,7 +8,8 @@ unit, and whether it is read-only after start-up.
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 
 from ..config import ConfigError
-from ..twin.settings import PARAMS, TwinSettings, check_overrides, check_paths, validate
+from ..config.params import check_overrides
+from ..twin.settings import PARAMS, TwinSettings, check_paths, validate
 
 __all__ = ["declare_twin_parameters", "read_twin_parameters", "descriptor", "node_overrides", "declare_checked",
            "START_UP_ONLY", "live_changes"]
@@ -120,7 +121,7 @@ def live_changes(params, settings, apply):
     from rcl_interfaces.msg import SetParametersResult
     changes = {}
     for p in params:
-        d = _BY_NAME.get(p.name)
+        d = PARAMS.by_name.get(p.name)
         if d is None:
             continue
         if d.read_only:
@@ -134,5 +135,3 @@ def live_changes(params, settings, apply):
             return SetParametersResult(successful=False, reason=str(exc))
     return SetParametersResult(successful=True)
 
-
-_BY_NAME = {p.name: p for p in PARAMS}

@@ -9,9 +9,9 @@ commands to publish.  Time is passed in as integer ROS nanoseconds (wall or /clo
 import math
 from dataclasses import dataclass
 
+from ..config.params import param, param_table
 from ..config.scenario import WIND_FILTER_TIME_CONSTANT_S
 from ..monitor.inputs import ABSURD_SPEED_RAD_S, MAX_WIND_SPEED_M_S
-from .settings import param, param_table
 
 __all__ = ["ControllerSettings", "PARAMS", "ControllerLoop"]
 
