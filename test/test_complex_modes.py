@@ -17,7 +17,7 @@ from rotor_twin.model import build_rotor
 from rotor_twin.reduction import METHODS, build_reduced, lumped_model
 from rotor_twin.reduction.complex_modes import cm_model
 from rotor_twin.sim.discrete import discretize
-from rotor_twin.sim.transient import run_shaft
+from rotor_twin.sim.shaft import run_shaft
 
 RPM = np.pi / 30
 

@@ -107,8 +107,9 @@ def test_chunks_hand_over_the_state_exactly(spec):
     from rotor_twin.reduction import build_reduced
     from rotor_twin.sim.discrete import discretize
     from rotor_twin.sim.io import load_wind_source
+    from rotor_twin.sim.shaft import run_shaft
     from rotor_twin.sim.stream import run_transient
-    from rotor_twin.sim.transient import _Collect, run_shaft
+    from rotor_twin.sim.transient import _Collect
     wind, _ = load_wind_source(ROOT / "config/scenarios/paper_ramp.yaml")
     model = build_reduced(spec, "sde", 8)
     dl = simulate_driveline(spec, wind, 1e-3, 30.0)

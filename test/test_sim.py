@@ -8,7 +8,8 @@ from rotor_twin.driveline import load_wind_scenario, simulate_driveline
 from rotor_twin.reduction import ReducedModel, build_reduced
 from rotor_twin.sim.discrete import discretize
 from rotor_twin.sim.reference import reference_transient
-from rotor_twin.sim.transient import run_shaft, simulate
+from rotor_twin.sim.shaft import run_shaft
+from rotor_twin.sim.transient import simulate
 
 RPM = np.pi / 30
 

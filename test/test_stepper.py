@@ -16,8 +16,9 @@ from rotor_twin.driveline.plant import run_driveline
 from rotor_twin.reduction import build_reduced
 from rotor_twin.sim.discrete import discretize
 from rotor_twin.sim.kernel import locate, shaft_steps
+from rotor_twin.sim.shaft import run_shaft
 from rotor_twin.sim.stepper import ShaftStepper, excitation_phase
-from rotor_twin.sim.transient import run_shaft, simulate
+from rotor_twin.sim.transient import simulate
 from rotor_twin.twin.core import TwinCore
 
 RPM = np.pi / 30

@@ -22,7 +22,7 @@ from ..progress import Progress
 from ..reduction import build_reduced
 from ..sim.discrete import discretize, without_elastic
 from ..sim.reference import reference_transient
-from ..sim.transient import run_shaft, warm_up
+from ..sim.shaft import run_shaft, warm_up
 from ..units import RAD_S_TO_RPM
 
 __all__ = ["FULL_GRID", "QUICK_GRID", "paper_table", "run_benchmark", "CONVERGED"]

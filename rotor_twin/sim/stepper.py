@@ -1,7 +1,7 @@
 """One shaft stepper: a discretised shaft model, its state and its excitation phase.
 
 Every caller that integrates a shaft model goes through :class:`ShaftStepper`: the offline
-transient run (:func:`rotor_twin.sim.transient.run_shaft`, and through it
+transient run (:func:`rotor_twin.sim.shaft.run_shaft`, and through it
 :func:`rotor_twin.sim.stream.run_transient`) and the live core
 (:class:`rotor_twin.twin.core.TwinCore`).  It holds the tables (:mod:`.discrete`), the state
 x = [q, q'], the excitation phase of the current state and the working buffers, and calls the

@@ -27,8 +27,8 @@ from ..driveline.params import DrivelineParams
 from ..reduction import ReducedModel, build_reduced
 from ..units import RAD_S_TO_RPM
 from .discrete import discretize
+from .shaft import run_shaft, warm_up
 from .stepper import ShaftStepper
-from .transient import run_shaft, warm_up
 
 __all__ = ["Chunk", "RunStats", "run_transient", "check_end_time", "CHUNK_STEPS", "MAX_T_END_S"]
 
@@ -70,7 +70,28 @@ class Chunk:
 
 @dataclass(eq=False)
 class RunStats:
-    """Everything a run keeps besides its chunks: model facts, running peaks and timing."""
+    """Everything a run keeps besides its chunks: model facts, running peaks and timing.
+
+    Attributes
+    ----------
+    method, dof, dt_s, n_steps
+        The shaft model (as :func:`rotor_twin.reduction.build_reduced` names and counts it), the
+        step [s] and the number of steps.
+    bearing_labels, bearing_z_m, dof_labels : tuple
+        Output labels (b1 fx, b1 fy, b2 fx, ...), bearing positions [m], state labels.
+    peak_max_n, peak_min_n : ndarray, shape (2 n_bearings,)
+        Maximum and minimum of each total bearing force over every step of the run (the paper's
+        metric) [N].
+    elastic_peak_max_n : ndarray, shape (2 n_bearings,)
+        Maximum of the elastic part K x alone (NaN when not tracked; kept to test the case
+        study's hypothesis about which force the paper plots) [N].
+    peak_speed_rad_s : float
+        Highest shaft speed over every step [rad/s].
+    timing : dict
+        ``build_s`` (model build, reduction, discretisation and JIT), ``wall_s`` (driveline +
+        shaft integration), ``driveline_s``, ``shaft_s``, ``sim_s``, ``speed_range_s``, and
+        ``table_bytes``, ``grid_step_rad_s``, ``chunk_steps``.
+    """
 
     method: str
     dof: int

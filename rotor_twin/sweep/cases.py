@@ -23,8 +23,8 @@ from ..fatigue import SNCurve, StreamingRainflow, damage_equivalent_load, miner_
 from ..reduction import build_reduced
 from ..sim.discrete import discretize
 from ..sim.kernel import shaft_steps
+from ..sim.shaft import warm_up
 from ..sim.stepper import excitation_phase
-from ..sim.transient import warm_up
 from ..twin.cache import ModelCache
 from ..units import RAD_S_TO_RPM
 from .wind import ntm_wind

@@ -19,8 +19,8 @@ import numpy as np
 from ..driveline import DrivelineBatch, DrivelineParams
 from ..reduction import ReducedModel
 from ..sim.discrete import discretize
+from ..sim.shaft import warm_up
 from ..sim.stepper import TWO_PI, ShaftStepper
-from ..sim.transient import warm_up
 
 __all__ = ["TickOutput", "TwinCore"]
 
