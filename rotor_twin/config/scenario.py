@@ -20,15 +20,17 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..monitor.inputs import MAX_WIND_SPEED_M_S
 from . import read_yaml
 from ._checks import ConfigError, Node
 
 __all__ = ["ScenarioSpec", "parse_scenario", "load_scenario", "read_wind_csv", "MAX_WIND_M_S",
            "WIND_FILTER_TIME_CONSTANT_S"]
 
-MAX_WIND_M_S = MAX_WIND_SPEED_M_S
-"""Largest wind speed accepted in a scenario [m/s]: the live twin's input limit."""
+MAX_WIND_M_S = 80.0
+"""Largest believable wind speed [m/s]: above the IEC 61400-1 class I 50-year extreme gust (70 m/s).
+
+The limit of the scenario files and of the live twin's wind input
+(:data:`rotor_twin.monitor.inputs.MAX_WIND_SPEED_M_S` is this value)."""
 WIND_FILTER_TIME_CONSTANT_S = 5.0
 """The paper's rotor-effective wind filter 1/(tau s + 1): the default tau of every run [s]."""
 

@@ -13,6 +13,7 @@ from collections import Counter, deque
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from ..config.scenario import MAX_WIND_M_S
 from ..units import DEG_TO_RAD, RAD_S_TO_RPM, RAD_TO_DEG
 from .levels import OK, STALE, WARN, Status, fmt_num, fmt_value
 
@@ -21,9 +22,11 @@ __all__ = ["Verdict", "ScalarInputSpec", "ScalarInput", "SpeedInput", "ClockInpu
            "MIN_WIND_TIMEOUT_S", "MAX_TORQUE_COMMAND_N_M", "MIN_PITCH_COMMAND_RAD", "MAX_PITCH_COMMAND_RAD",
            "ABSURD_SPEED_RAD_S", "RECENT_S", "CLOCK_MAX_JUMP_S", "CLOCK_TIMEOUT_S", "CLOCK_TIMEOUT_TICKS"]
 
-# The input limits, named once (the twin, controller_node and the scenario files use these).
-MAX_WIND_SPEED_M_S = 80.0
-"""Largest believable wind speed [m/s]: above the IEC 61400-1 class I 50-year extreme gust (70 m/s)."""
+# The input limits, named once (the twin and controller_node use these; the wind limit is the scenario
+# files' own, defined in the config layer below).
+MAX_WIND_SPEED_M_S = MAX_WIND_M_S
+"""Largest believable wind speed [m/s] (:data:`rotor_twin.config.scenario.MAX_WIND_M_S`): above the IEC
+61400-1 class I 50-year extreme gust (70 m/s)."""
 MIN_WIND_TIMEOUT_S = 5.0
 """The wind input is STALE after at least this long without a value [s] (wind topics are slow)."""
 MAX_TORQUE_COMMAND_N_M = 5e7
