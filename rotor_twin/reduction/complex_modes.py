@@ -2,7 +2,7 @@
 
 The SDE reduction projects on *undamped* modes, so the paper had to keep the bearing damping
 light.  Here, at each table speed, the first-order eigenproblem of the full damped, gyroscopic
-model is solved with left and right vectors (:mod:`rotor_twin.complex_modal`), the lowest
+model is solved with left and right vectors (:mod:`rotor_twin.reduction._complex_modal`), the lowest
 eigenvalues (by modulus, conjugate pairs whole) are kept and tracked across speeds, and the model
 is the exact restriction of the full dynamics to their invariant subspace::
 
@@ -30,9 +30,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..complex_modal import continue_to, state_modes, track_clusters
 from ..config import ConfigError
 from ..model import RotorModel
+from ._complex_modal import continue_to, state_modes, track_clusters
 from .base import ReducedModel, StateSpace, interp_weights
 
 __all__ = ["ComplexModesModel", "cm_model", "CM_EIG_TOL", "CM_FORCE_TOL"]
