@@ -104,6 +104,9 @@ class ParamTable(tuple):
         table.by_name = MappingProxyType({p.name: p for p in table})
         return table
 
+    def __reduce__(self):                   # pickled and copied as its entries; the lookup is rebuilt
+        return type(self), (tuple(self),)
+
 
 def param_table(settings_cls) -> ParamTable:
     """The ROS parameter table of a settings dataclass: one :class:`ParamDef` per field, in order."""
