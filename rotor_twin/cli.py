@@ -253,30 +253,6 @@ def _core_plots(model, out_dir):
         print(f"wrote {out / name}")
 
 
-def cmd_bench_twin(args):
-    from .cli_sim import check_number
-    from .ros.bench_twin import check_twin_params
-    from .ros.bench_twin import main as bench_main
-    check_number(args.duration, "--duration", lo=0.0, lo_open=True, hi=86400.0, unit="s")
-    check_number(args.dt, "--dt", lo=1e-5, hi=1e-2, unit="s")
-    check_number(args.rate, "--rate", lo=1.0, hi=1000.0, unit="Hz")
-    check_number(args.speed_rpm, "--speed-rpm", lo=0.0, hi=100.0, unit="rpm")
-    check_number(args.twins, "--twins", lo=1, hi=200, integer=True)
-    if args.pin_core is not None and args.pin_core not in os.sched_getaffinity(0):
-        raise ConfigError(f"--pin-core: {args.pin_core} is not one of this machine's cores "
-                       f"{sorted(os.sched_getaffinity(0))}")
-    rest = ["--duration", str(args.duration), "--dt", str(args.dt), "--rate", str(args.rate),
-            "--speed-rpm", str(args.speed_rpm), "--twins", str(args.twins), "--method", args.method]
-    rest += ["--one-process"] * args.one_process + ["--busy"] * args.busy + ["--json"] * args.json
-    rest += ["--with-floor"] * args.with_floor
-    if args.pin_core is not None:
-        rest += ["--pin-core", str(args.pin_core)]
-    check_twin_params(args.param)
-    for param in args.param:
-        rest += ["--param", param]
-    return bench_main(rest)
-
-
 def _add_speed_args(p):
     p.add_argument("--speeds-rpm", help="comma-separated speeds in rpm, e.g. 1,2.5,5,10")
     p.add_argument("--range-rpm", help="start:stop:count in rpm, e.g. 0.5:11:60")
@@ -341,26 +317,6 @@ def build_parser():
                                                             "steady-state bearing forces")
     p.set_defaults(func=cmd_demo)
 
-    sub.add_parser("bench-memory", help="peak memory of long simulate runs, with and without --out "
-                   "(rotor-twin bench-memory --help)", add_help=False)
-
-    p = sub.add_parser("bench-twin", help="real-time benchmark of twin_node in wall-clock mode (ROS)")
-    p.add_argument("--duration", type=float, default=60.0, help="measured window [s]")
-    p.add_argument("--dt", type=float, default=5e-4, help="integration step [s]")
-    p.add_argument("--rate", type=float, default=100.0, help="tick / publish rate [Hz]")
-    p.add_argument("--speed-rpm", type=float, default=8.6, help="mean shaft speed fed to the twins [rpm] (0: at rest)")
-    p.add_argument("--method", choices=METHODS, default="sde", help="reduction method")
-    p.add_argument("--twins", type=int, default=1, help="twins, each in its own namespace /turbine_NN")
-    p.add_argument("--one-process", action="store_true", help="host the twins in one twin_farm process")
-    p.add_argument("--busy", action="store_true", help="keep one core busy with another process meanwhile")
-    p.add_argument("--pin-core", type=int, default=None, help="run the twins on this core only (what one core "
-                   "sustains); the feeder runs on the others")
-    p.add_argument("--with-floor", action="store_true", help="run the minimal same-work process beside the twin "
-                   "(the limit): CPU as a ratio to it, in the same run")
-    p.add_argument("--param", action="append", default=[], metavar="NAME:=VALUE",
-                   help="another twin_node parameter for the twins (repeatable), e.g. fatigue.enabled:=false")
-    p.add_argument("--json", action="store_true")
-    p.set_defaults(func=cmd_bench_twin)
     return ap
 
 
@@ -430,7 +386,7 @@ def main(argv=None):
     """Entry point of the ``rotor-twin`` console script."""
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv[:1] == ["bench-memory"]:
-        from .sim.bench_memory import main as bench_memory
+        from .bench.memory import main as bench_memory
         return bench_memory(argv[1:])
     ap = build_parser()
     args = ap.parse_args(_join_values(argv, ap))

@@ -120,12 +120,12 @@ def test_minimal_loop_is_the_same_product(spec):
 
 
 def test_the_accuracy_tool_prints_its_table(tmp_path):
-    """``tools/kernel_accuracy.py`` (the README's table) runs: old kernel on two CPU targets, new, extended."""
+    """``tools/bench/kernel_accuracy.py`` (the README's table) runs: old kernel on two CPU targets, new, extended."""
     import subprocess
     import sys
     from pathlib import Path
     root = Path(__file__).resolve().parent.parent
-    tool = root / "tools" / "kernel_accuracy.py"
+    tool = root / "tools" / "bench" / "kernel_accuracy.py"
     out = subprocess.run([sys.executable, str(tool), str(root / "config" / "turbine_10mw.yaml"), "--cases", "sde:8",
                           "--steps", "3000"], capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr

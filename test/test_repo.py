@@ -22,7 +22,8 @@ def test_quick_start_has_two_commands_and_ci_runs_the_test_one():
 
 
 def test_core_imports_without_ros():
-    """Every module outside rotor_twin/ros imports with rclpy and the *_msgs packages unavailable."""
+    """Every module outside rotor_twin/ros and the ROS benchmarks (rotor_twin.bench.twin, .floor) imports with
+    rclpy and the *_msgs packages unavailable."""
     code = (
         "import sys, importlib, pkgutil\n"
         "class Block:\n"
@@ -34,7 +35,7 @@ def test_core_imports_without_ros():
         "sys.meta_path.insert(0, Block())\n"
         "import rotor_twin\n"
         "for m in pkgutil.walk_packages(rotor_twin.__path__, 'rotor_twin.'):\n"
-        "    if not m.name.startswith('rotor_twin.ros'):\n"
+        "    if not m.name.startswith(('rotor_twin.ros', 'rotor_twin.bench.twin', 'rotor_twin.bench.floor')):\n"
         "        importlib.import_module(m.name)\n"
         "print('ok')\n")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)

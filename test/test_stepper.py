@@ -179,7 +179,7 @@ def test_default_grid_keeps_the_tables_within_budget(n_state, m):
 
 def test_bench_core_runs_and_reports_a_ratio(setup):
     """The benchmark script's measurement path (its numbers are quoted, never asserted)."""
-    from rotor_twin.twin.bench_core import bench_core
+    from rotor_twin.bench.core import bench_core
     r = bench_core(setup[1], number=5, repeats=1)
     assert r["steps"] == 20 and r["ratio"] > 0 and r["advance_us"][0] > 0
 

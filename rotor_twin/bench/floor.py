@@ -18,18 +18,18 @@ from std_msgs.msg import Float64, Float64MultiArray
 
 from ..config import load_model
 from ..resources import default_model_path
+from ..ros.qos import INPUT_QOS, OUTPUT_QOS
+from ..ros.spin import make_executor, spin_until
+from ..ros.twin_io import fill_wrenches, modal_raw, wrench_raw
 from ..twin.build import build_twin
 from ..twin.settings import validate
-from .qos import INPUT_QOS, OUTPUT_QOS
-from .spin import make_executor, spin_until
-from .twin_io import fill_wrenches, modal_raw, wrench_raw
 
 __all__ = ["main"]
 
 
 def main(argv=None):
     import argparse
-    ap = argparse.ArgumentParser(prog="bench_floor", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m rotor_twin.bench.floor", description=__doc__.splitlines()[0])
     ap.add_argument("--namespace", default="/floor")
     ap.add_argument("--dt", type=float, default=5e-4)
     ap.add_argument("--rate", type=float, default=100.0)

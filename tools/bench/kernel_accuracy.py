@@ -1,6 +1,6 @@
 """How closely the shaft kernel reproduces the kernel it replaced, and what that closeness can be.
 
-    python tools/kernel_accuracy.py config/turbine_10mw.yaml [--cases sde:20,static:20,cb:36,lumped:200]
+    python tools/bench/kernel_accuracy.py config/turbine_10mw.yaml [--cases sde:20,static:20,cb:36,lumped:200]
 
 Runs the full paper scenario (100 001 steps of 1 ms) through, for each model:
 
@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "test"))
 
 

@@ -1,4 +1,4 @@
-"""Per-tick cost of the twin's online fatigue counting: ``python -m rotor_twin.fatigue.bench``.
+"""Per-tick cost of the twin's online fatigue counting: ``python -m rotor_twin.bench.fatigue``.
 
 Runs the live twin's core (SDE 20 modes, dt 0.5 ms, 100 Hz ticks = 20 steps, follow mode at
 8.6 rpm) and, in the same loop, the fatigue monitor on every tick's per-step forces.  Prints per
@@ -18,12 +18,12 @@ __all__ = ["main"]
 
 def main(argv=None):
     from ..config import load_model
+    from ..fatigue.online import FatigueMonitor, FatigueSettings
+    from ..fatigue.rainflow import StreamingRainflow
     from ..reduction import build_reduced
     from ..resources import default_model_path
     from ..twin.core import TwinCore
     from ..units import RPM_TO_RAD_S
-    from .online import FatigueMonitor, FatigueSettings
-    from .rainflow import StreamingRainflow
     ticks = int(argv[0]) if argv else 20000
     spec = load_model(default_model_path())
     model = build_reduced(spec, "sde", 20)

@@ -28,8 +28,8 @@ from geometry_msgs.msg import WrenchStamped
 from rclpy.executors import SingleThreadedExecutor
 from std_msgs.msg import Float64, Float64MultiArray
 
+from ..ros.qos import INPUT_QOS, PROBE_QOS
 from ..units import RPM_TO_RAD_S
-from .qos import INPUT_QOS, PROBE_QOS
 
 __all__ = ["run_bench", "cpu_seconds", "check_twin_params"]
 
@@ -116,9 +116,9 @@ def run_bench(duration_s=60.0, dt_s=5e-4, rate_hz=100.0, method="sde", dof=0, sp
     else:
         cmds = [[*entry, "twin_node", "--ros-args", *(["-r", f"__ns:={ns}"] if ns else []), *params] for ns in names]
     floor = None
-    if with_floor:                  # the limit: the same model and publishing, nothing else (bench_floor.py)
+    if with_floor:                  # the limit: the same model and publishing, nothing else (rotor_twin/bench/floor.py)
         floor = _Twin(node, "/floor", lock, status=False)
-        cmds.append([sys.executable, "-m", "rotor_twin.ros.bench_floor", "--namespace", "/floor", "--dt", repr(dt_s),
+        cmds.append([sys.executable, "-m", "rotor_twin.bench.floor", "--namespace", "/floor", "--dt", repr(dt_s),
                      "--rate", repr(float(rate_hz)), "--method", method])
     t_launch = time.monotonic()
     logs = [tempfile.TemporaryFile("w+") for _ in cmds]     # not a pipe: a full pipe would block a twin
@@ -236,7 +236,7 @@ def main(argv=None):
     ap.add_argument("--pin-core", type=int, default=None,
                     help="run the twins on this core only (this process on the others): what one core sustains")
     ap.add_argument("--with-floor", action="store_true",
-                    help="run the minimal same-work process (bench_floor) beside the twin: CPU as a ratio to it")
+                    help="run the minimal same-work process (bench.floor) beside the twin: CPU as a ratio to it")
     ap.add_argument("--param", action="append", default=[], metavar="NAME:=VALUE",
                     help="another twin_node parameter (repeatable), e.g. fatigue.enabled:=false")
     ap.add_argument("--json", action="store_true", help="JSON only (no progress)")

@@ -1,6 +1,6 @@
 """What one live tick of the ROS-free core costs, against the kernel doing the same steps alone.
 
-``python -m rotor_twin.twin.bench_core`` builds (or loads from the model cache) the default model,
+``python -m rotor_twin.bench.core`` builds (or loads from the model cache) the default model,
 SDE-20, and times :meth:`TwinCore.advance` for a 100 Hz tick (20 steps of 0.5 ms) in follow mode
 at 8.6 rpm, and in the same run the limit: :func:`~rotor_twin.sim.kernel.shaft_steps` over the
 same 20 steps with every array prepared beforehand.  The two are interleaved, so load on the
@@ -24,7 +24,7 @@ def bench_core(model, dt_s=5e-4, tick_s=0.01, speed_rpm=8.6, number=2000, repeat
     ``steps`` per tick and ``load`` (os.getloadavg).
     """
     from ..sim.kernel import shaft_steps
-    from .core import TwinCore
+    from ..twin.core import TwinCore
     w = speed_rpm * RPM_TO_RAD_S
     core = TwinCore(model, dt_s, max(2 * w, 1.0))
     tick_ns = int(round(tick_s * 1e9))
@@ -67,7 +67,7 @@ def main(argv=None):
     from ..config import load_model
     from ..reduction import build_reduced
     from ..resources import config_path
-    from .cache import ModelCache
+    from ..twin.cache import ModelCache
     spec = load_model(config_path("turbine_10mw.yaml"))
     model = ModelCache().get_or_build(("model", spec.sha256, a.method, a.dof),
                                       lambda: build_reduced(spec, a.method, a.dof))

@@ -8,7 +8,7 @@ A stop is clean when the process exits with status 0 within 20 s, prints no trac
 twin's recording is a complete bag (``metadata.yaml`` written, the MCAP closed: it opens without
 ``recover``).  Usage::
 
-    python -m rotor_twin.ros.shutdown_check --tries 20 [--domain 20] [--out out/shutdown]
+    python tools/bench/shutdown_check.py --tries 20 [--domain 20] [--out out/shutdown]
 
 Prints one line per try and a summary; exit status 0 when every stop was clean.  Nothing here
 imports rclpy: the nodes are separate processes.
@@ -24,7 +24,7 @@ import sys
 import time
 from pathlib import Path
 
-from ..replay import BagError, BagReader
+from rotor_twin.replay import BagError, BagReader
 
 __all__ = ["NODES", "one_try", "main"]
 
