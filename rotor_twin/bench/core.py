@@ -21,7 +21,10 @@ def bench_core(model, dt_s=5e-4, tick_s=0.01, speed_rpm=8.6, number=2000, repeat
     """Best and median time per tick [us] of ``TwinCore.advance`` and of the bare kernel call.
 
     Returns a dict: ``advance_us`` and ``kernel_us`` (best, median), ``ratio`` (best / best),
-    ``steps`` per tick and ``load`` (os.getloadavg).
+    ``steps`` per tick and ``load`` (os.getloadavg); the work done: ``ticks`` (calls of ``advance``,
+    warm-up included), ``core_steps`` (the steps the core integrated over them, its own count: should
+    be ``ticks x steps``), ``kernel_calls`` and ``kernel_steps`` (the steps one bare call wrote
+    outputs for, in a last call with an output buffer and otherwise the same arguments).
     """
     from ..sim.kernel import shaft_steps
     from ..twin.core import TwinCore
@@ -42,8 +45,11 @@ def bench_core(model, dt_s=5e-4, tick_s=0.01, speed_rpm=8.6, number=2000, repeat
         t[0] += tick_ns
         core.advance(t[0], omega_rad_s=w)
 
-    def bare():
-        shaft_steps(d.W, d.grid_start_rad_s, d.grid_step_rad_s, x, om, ph, amp, y0, q0, 1, 1, mx, mn, ab, 128, d.band)
+    calls = [0]
+
+    def bare(y=y0):
+        calls[0] += 1
+        shaft_steps(d.W, d.grid_start_rad_s, d.grid_step_rad_s, x, om, ph, amp, y, q0, 1, 1, mx, mn, ab, 128, d.band)
 
     for _ in range(100):
         tick()
@@ -53,7 +59,11 @@ def bench_core(model, dt_s=5e-4, tick_s=0.01, speed_rpm=8.6, number=2000, repeat
         for name, fn in (("advance", tick), ("kernel", bare)):
             res[name].append(timeit.timeit(fn, number=number) / number * 1e6)
     out = {f"{k}_us": (float(min(v)), float(np.median(v))) for k, v in res.items()}
-    out.update(ratio=out["advance_us"][0] / out["kernel_us"][0], steps=int(steps), load=os.getloadavg())
+    y = np.full((steps, d.m), np.nan)
+    bare(y)                                   # the work of one bare call: the rows it wrote
+    out.update(ratio=out["advance_us"][0] / out["kernel_us"][0], steps=int(steps), load=os.getloadavg(),
+               ticks=t[0] // tick_ns, core_steps=int(core.k), kernel_calls=calls[0],
+               kernel_steps=int(np.isfinite(y).all(axis=1).sum()))
     return out
 
 
@@ -77,6 +87,8 @@ def main(argv=None):
     print(f"kernel alone (same steps, arrays ready): best {r['kernel_us'][0]:.1f} us, "
           f"median {r['kernel_us'][1]:.1f} us")
     print(f"ratio {r['ratio']:.2f} (one run; load {r['load'][0]:.2f}, {os.cpu_count()} cores)")
+    print(f"work: {r['ticks']} ticks, {r['core_steps']} steps integrated by the core; {r['kernel_calls']} bare "
+          f"kernel calls of {r['kernel_steps']} steps")
 
 
 if __name__ == "__main__":

@@ -54,22 +54,33 @@ def main(argv=None):
     class Floor:                     # a ticker for run_nodes' deadline loop (rotor_twin.ros.spin)
         tick_period_ns = int(round(1e9 / a.rate))
         t0_ns = time.monotonic_ns()
+        ticks = 0                    # published since bearing_2's publisher matched a subscriber (the bench)
+        matched = False
+        target_ns = 0
 
         def on_tick(self):
-            out = core.advance(time.monotonic_ns() - self.t0_ns, omega_rad_s=speed[0])
+            self.target_ns = time.monotonic_ns() - self.t0_ns
+            out = core.advance(self.target_ns, omega_rad_s=speed[0])
             fill_wrenches(msgs, time.time_ns(), out.forces_n)
             for pub, m in zip(pubs, msgs):
                 pub.publish(m.data())
+            if not self.matched:
+                self.matched = pubs[1].get_subscription_count() > 0
+            self.ticks += self.matched
             modal.values[:n], modal.values[n:] = out.q, out.qdot
             modal_pub.publish(modal.data())
 
     stop = threading.Event()
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.set())
-    spin_until(ex, [Floor()], stop)
+    floor = Floor()
+    spin_until(ex, [floor], stop)
     ex.shutdown(timeout_sec=1.0)
     node.destroy_node()
     rclpy.try_shutdown()
+    # the work, for bench-twin: ticks published to a matched subscriber, steps integrated, to which time
+    print(f"bench_floor: published {floor.ticks} ticks, integrated {core.k} steps to {floor.target_ns} ns "
+          f"(dt {core.dt_ns} ns)", file=sys.stderr, flush=True)
     return 0
 
 

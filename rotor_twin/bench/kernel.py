@@ -66,13 +66,32 @@ def _timed(fn):
     return time.perf_counter() - t0
 
 
+def _work(loops, k, m, n_state):
+    """The work the loops did, from what they computed (untimed calls with the timed arguments).
+
+    ``kernel_steps_done``: steps the kernel wrote outputs for, in a call with an output buffer that
+    ends in the same state as a call without one (else 0); ``minimal_vs_numpy_dot`` and
+    ``row_dot_vs_numpy_dot``: the largest difference of the final states from the BLAS loop's,
+    relative to its largest entry (the three do the same product over the same ``k`` steps);
+    ``state_max``: that largest entry (0 would mean no forcing reached the state).
+    """
+    y = np.full((k, m), np.nan)
+    same = np.array_equal(loops["kernel"](), loops["kernel"](y))
+    ref = loops["numpy_dot"]()[:n_state]
+    scale = float(np.abs(ref).max())
+    rel = {name: float(np.abs(loops[name]()[:n_state] - ref).max() / scale) if scale > 0 else float("nan")
+           for name in ("minimal", "row_dot")}
+    return {"kernel_steps_done": int(np.isfinite(y).all(axis=1).sum()) if same else 0,
+            "minimal_vs_numpy_dot": rel["minimal"], "row_dot_vs_numpy_dot": rel["row_dot"], "state_max": scale}
+
+
 def bench_kernel(spec, wind, t_end_s, cases=DEFAULT_CASES, dt_s=1e-3, repeats=5, elastic=True, progress=None):
     """Measure ns per step of the kernel and of the minimal loop for each (method, dof).
 
     Returns a dict with ``rows`` (one per case: method, dof, states, rows x columns, the median and
     minimum ns per step of each loop over the rounds, ``ratio`` = median over the rounds of kernel /
-    minimal in the same round, ``ratio_of_min``), ``steps``, ``load`` and ``load_after``
-    (os.getloadavg before and after).
+    minimal in the same round, ``ratio_of_min``, and the work done, see :func:`_work`), ``steps``
+    (per loop call), ``load`` and ``load_after`` (os.getloadavg before and after).
     """
     load0 = list(os.getloadavg())
     dl = simulate_driveline(spec, wind, dt_s, t_end_s)
@@ -93,11 +112,12 @@ def bench_kernel(spec, wind, t_end_s, cases=DEFAULT_CASES, dt_s=1e-3, repeats=5,
         z0[-2:] = 1.0e4
         m = disc.m
 
-        def kernel(disc=disc, Wc=Wc, ph=ph, amp=amp, m=m, lo=lo, hi=hi):
+        def kernel(y=None, disc=disc, Wc=Wc, ph=ph, amp=amp, m=m, lo=lo, hi=hi):
             x = np.zeros(disc.n_state)
-            shaft_steps_c(Wc, disc.grid_start_rad_s, disc.grid_step_rad_s, x, om, ph, amp, np.zeros((0, m)),
-                          np.zeros((0, disc.n_state)), 1, 1, np.full(m, -np.inf), np.full(m, np.inf), np.zeros(m),
-                          128, lo, hi)
+            shaft_steps_c(Wc, disc.grid_start_rad_s, disc.grid_step_rad_s, x, om, ph, amp,
+                          np.zeros((0, m)) if y is None else y, np.zeros((0, disc.n_state)), 1, 1,
+                          np.full(m, -np.inf), np.full(m, np.inf), np.zeros(m), 128, lo, hi)
+            return x
 
         loops = {"kernel": kernel,
                  "minimal": lambda T=T, z0=z0, lo=lo, hi=hi: minimal_steps(T, z0, k, lo, hi),
@@ -117,6 +137,7 @@ def bench_kernel(spec, wind, t_end_s, cases=DEFAULT_CASES, dt_s=1e-3, repeats=5,
             row[f"{name}_min_ns_per_step"] = float(v.min())
         row["ratio"] = float(np.median(ns["kernel"] / ns["minimal"]))
         row["ratio_of_min"] = float(ns["kernel"].min() / ns["minimal"].min())
+        row.update(_work(loops, k, m, disc.n_state))
         out.append(row)
         if progress:
             progress(out[-1])

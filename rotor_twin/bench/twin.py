@@ -11,7 +11,11 @@ over ``duration_s``:
 - late ticks and ticks from each twin's ``twin/status``, over the window;
 - tick work p50 / p99 / max from each twin's own loop diagnostics (its last report);
 - CPU of each twin process: user + system time from ``/proc/<pid>/stat`` over the window, in % of
-  one core (a farm process's CPU divided by its twins).
+  one core (a farm process's CPU divided by its twins);
+- the work done, per twin: the output instants its ``twin/status`` counts between the window's first
+  and last status (``outputs``) and the bearing_2 force messages received stamped in that span
+  (``messages``); they are equal when every output was delivered.  For the floor: the ticks it
+  published (its own count, printed when it stops) and the force messages received from it.
 """
 import json
 import math
@@ -28,10 +32,13 @@ from geometry_msgs.msg import WrenchStamped
 from rclpy.executors import SingleThreadedExecutor
 from std_msgs.msg import Float64, Float64MultiArray
 
+from ..ros.convert import STATUS_FIELDS
 from ..ros.qos import INPUT_QOS, PROBE_QOS
 from ..units import RPM_TO_RAD_S
 
 __all__ = ["run_bench", "cpu_seconds", "check_twin_params"]
+
+_FIELD = {name: i for i, name in enumerate(STATUS_FIELDS)}
 
 
 def cpu_seconds(pid):
@@ -54,11 +61,14 @@ class _Twin:
 
     def _on_force(self, m):
         with self.lock:
-            self.forces.append(time.monotonic())
+            self.forces.append((time.monotonic(), m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec))
 
     def _on_status(self, m):
-        with self.lock:
-            self.status.append((time.monotonic(), time.time(), m.data[0], m.data[1], m.data[2]))
+        d = m.data
+        stamp_ns = int(d[_FIELD["sim_time_sec"]]) * 1_000_000_000 + int(d[_FIELD["sim_time_nanosec"]])
+        with self.lock:               # (received, wall, sim time, ticks, late ticks, stamp [ns], outputs)
+            self.status.append((time.monotonic(), time.time(), d[_FIELD["sim_time_s"]], d[_FIELD["ticks"]],
+                                d[_FIELD["late_ticks"]], stamp_ns, d[_FIELD["outputs"]]))
 
 
 def check_twin_params(params):
@@ -136,7 +146,7 @@ def run_bench(duration_s=60.0, dt_s=5e-4, rate_hz=100.0, method="sde", dof=0, sp
             for t in fed:
                 t.pub.publish(Float64(data=speed_rpm * RPM_TO_RAD_S))
             time.sleep(0.01)
-        startup_s = max(t.forces[0] for t in seen) - t_launch
+        startup_s = max(t.forces[0][0] for t in seen) - t_launch
         if busy:
             load = _busy_loop()
         time.sleep(2.0)                                      # settle (first diagnostics, caches warm)
@@ -170,6 +180,7 @@ def run_bench(duration_s=60.0, dt_s=5e-4, rate_hz=100.0, method="sde", dof=0, sp
                 p.wait(20)
             except subprocess.TimeoutExpired:
                 p.kill()
+        _drain(seen + ([floor] if floor is not None else []), lock)
         ex.shutdown()
         spin.join(5.0)
         node.destroy_node()
@@ -181,17 +192,21 @@ def run_bench(duration_s=60.0, dt_s=5e-4, rate_hz=100.0, method="sde", dof=0, sp
     floor_row = None
     if floor is not None:
         with lock:
-            n = sum(1 for x in floor.forces if t0 <= x < t1)
-        floor_row = {"rate_hz": n / window, "cpu_pct_of_one_core": per_proc_cpu.pop()}
+            n = sum(1 for x, _ in floor.forces if t0 <= x < t1)
+            received = len(floor.forces)
+        floor_row = {"rate_hz": n / window, "cpu_pct_of_one_core": per_proc_cpu.pop(),
+                     "messages_received": received, **_floor_work(logs[-1])}
     cpu = per_proc_cpu * twins if one_process else per_proc_cpu
     rows = []
     for i, tw in enumerate(seen):
         with lock:
-            n = sum(1 for x in tw.forces if t0 <= x < t1)
+            n = sum(1 for x, _ in tw.forces if t0 <= x < t1)
+            messages = sum(1 for _, s in tw.forces if st0[i][5] < s <= st1[i][5])
             loop = tw.loop
-            lag_ms = [1e3 * (wall - sim) for _, wall, sim, _, _ in tw.status if _ >= t1 - 1.0 and _ < t1]
+            lag_ms = [1e3 * (st[1] - st[2]) for st in tw.status if t1 - 1.0 <= st[0] < t1]
         ticks, late = st1[i][3] - st0[i][3], st1[i][4] - st0[i][4]
         row = {"twin": tw.ns or "/", "rate_hz": n / window, "ticks": ticks, "late_ticks": late,
+               "outputs": int(st1[i][6] - st0[i][6]), "messages": messages,
                "late_pct": 100.0 * late / max(ticks, 1),
                "cpu_pct_of_one_core": cpu[0] / twins if one_process else cpu[i]}
         if lag_ms:
@@ -211,6 +226,31 @@ def run_bench(duration_s=60.0, dt_s=5e-4, rate_hz=100.0, method="sde", dof=0, sp
         out["floor"] = floor_row
         out["cpu_ratio_to_floor"] = rows[0]["cpu_pct_of_one_core"] / max(floor_row["cpu_pct_of_one_core"], 1e-9)
     return out
+
+
+def _drain(watched, lock, quiet_s=0.5, limit_s=5.0):
+    """Let the executor take the messages still queued: until no count changed for ``quiet_s`` [s]."""
+    def counts():
+        with lock:
+            return [len(t.forces) for t in watched]
+    last, t_end, quiet = counts(), time.monotonic() + limit_s, time.monotonic()
+    while time.monotonic() < t_end and time.monotonic() - quiet < quiet_s:
+        time.sleep(0.05)
+        now = counts()
+        if now != last:
+            last, quiet = now, time.monotonic()
+
+
+def _floor_work(log):
+    """The floor's own counts from its last line (``bench_floor: published N ticks, integrated K steps to T ns
+    (dt D ns)``): ticks_published, steps_integrated, target_ns, dt_ns (None each when it printed none)."""
+    log.seek(0)
+    for line in reversed(log.read().splitlines()):
+        if line.startswith("bench_floor: published "):
+            w = line.replace("(", " ").split()
+            return {"ticks_published": int(w[2]), "steps_integrated": int(w[5]), "target_ns": int(w[8]),
+                    "dt_ns": int(w[11])}
+    return dict.fromkeys(("ticks_published", "steps_integrated", "target_ns", "dt_ns"))
 
 
 def _cpu_model():
