@@ -177,13 +177,6 @@ def test_default_grid_keeps_the_tables_within_budget(n_state, m):
             assert points * per_point <= TABLE_BUDGET_BYTES
 
 
-def test_bench_core_runs_and_reports_a_ratio(setup):
-    """The benchmark script's measurement path (its numbers are quoted, never asserted)."""
-    from rotor_twin.bench.core import bench_core
-    r = bench_core(setup[1], number=5, repeats=1)
-    assert r["steps"] == 20 and r["ratio"] > 0 and r["advance_us"][0] > 0
-
-
 def held_ticks(stepper, speeds, k, ys=None):
     """Advance ``k`` steps per speed with ``advance_held``; every tick's state, outputs and peaks."""
     out = []

@@ -1,10 +1,9 @@
-"""Several twins on one computer (issue 9): twin_farm, namespaces, an embedded TwinNode, bench-twin.
+"""Several twins on one computer (issue 9): twin_farm, namespaces, an embedded TwinNode.
 
 Real processes and topics: the twins run as child processes, the test talks to them from a Peer.
-Rates are measured by ``rotor-twin bench-twin``, not asserted here; these tests check that every
-twin runs, on its own topics, and stops cleanly.
+Rates are measured by ``rotor-twin bench-twin``, not asserted here (its smoke test, a farm and the
+floor, is in test_bench.py); these tests check that every twin runs, on its own topics, and stops cleanly.
 """
-import json
 import subprocess
 import sys
 import threading
@@ -97,15 +96,3 @@ def test_an_embedded_twin_node_ticks_in_someone_elses_executor(domain_id, tmp_pa
         stop(proc)
         log.close()
     assert len(got["/embedded"]) >= 50
-
-
-def test_bench_twin_runs_a_farm_and_the_floor(domain_id, tmp_path):
-    """The benchmark's machinery (two twins in one process, the minimal same-work process beside them)."""
-    r = subprocess.run([sys.executable, "-m", "rotor_twin.entry", "rotor-twin", "bench-twin", "--duration", "3",
-                        "--twins", "2", "--one-process", "--with-floor", "--json"],
-                       capture_output=True, text=True, env=ros_env(domain_id), timeout=600)
-    assert r.returncode == 0, r.stderr
-    out = json.loads(r.stdout)
-    assert [t["twin"] for t in out["twins_detail"]] == ["/turbine_01", "/turbine_02"]
-    assert all(t["rate_hz"] > 0 and t["ticks"] > 0 and "tick_work_us" in t for t in out["twins_detail"])
-    assert out["floor"]["rate_hz"] > 0 and out["cpu_ratio_to_floor"] > 0
