@@ -102,6 +102,7 @@ def test_twin_bench_receives_every_output_of_a_farm_and_the_floor():
     assert [t["twin"] for t in out["twins_detail"]] == ["/turbine_01", "/turbine_02"]
     for t in out["twins_detail"]:
         assert t["outputs"] > 0 and t["messages"] == t["outputs"] == t["ticks"], t
+        assert t["steps"] > 0 and t["steps"] == int(t["steps"]), t          # whole steps, on the twin's grid
         assert "tick_work_us" in t
     fl = out["floor"]
     assert fl["ticks_published"] > 0 and fl["messages_received"] == fl["ticks_published"], fl

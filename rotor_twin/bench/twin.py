@@ -14,7 +14,8 @@ over ``duration_s``:
   one core (a farm process's CPU divided by its twins);
 - the work done, per twin: the output instants its ``twin/status`` counts between the window's first
   and last status (``outputs``) and the bearing_2 force messages received stamped in that span
-  (``messages``); they are equal when every output was delivered.  For the floor: the ticks it
+  (``messages``); they are equal when every output was delivered; and the steps it integrated
+  between them (the span of their stamps, which lie on the step grid, over the step).  For the floor: the ticks it
   published (its own count, printed when it stops) and the force messages received from it.
 """
 import json
@@ -207,6 +208,7 @@ def run_bench(duration_s=60.0, dt_s=5e-4, rate_hz=100.0, method="sde", dof=0, sp
         ticks, late = st1[i][3] - st0[i][3], st1[i][4] - st0[i][4]
         row = {"twin": tw.ns or "/", "rate_hz": n / window, "ticks": ticks, "late_ticks": late,
                "outputs": int(st1[i][6] - st0[i][6]), "messages": messages,
+               "steps": (st1[i][5] - st0[i][5]) / round(dt_s * 1e9),
                "late_pct": 100.0 * late / max(ticks, 1),
                "cpu_pct_of_one_core": cpu[0] / twins if one_process else cpu[i]}
         if lag_ms:
