@@ -1,11 +1,11 @@
-"""Issue 8's probe as processes: every broken model file, bad CLI call and bad twin parameter.
+"""The hardening probe as processes: every broken model file, bad CLI call and bad twin parameter.
 
     .venv/bin/python test/probe_hardening.py [--pythonpath OTHER_CHECKOUT] [--only model,cli,twin]
 
 Each case is run as a real ``rotor-twin`` / ``twin_node`` process (4 at a time, 8 GB of address
 space each); it is *good* when it exits with status 2 after one stderr line
 ``<prog>: error: ...`` that names the key, with no traceback, within 120 s.  The table at the end
-is the one issue 8's note asks for.  ``--pythonpath`` runs another checkout's code (e.g. main,
+counts the good and bad cases per kind.  ``--pythonpath`` runs another checkout's code (e.g. main,
 to count "before" on the same cases).  Not a test: it takes a few minutes.
 """
 import argparse

@@ -118,6 +118,6 @@ def test_pip_puts_the_scripts_on_path(tmp_path, editable):
 
 
 def test_this_environment_has_the_scripts_on_path():
-    """The README installs with ``pip install -e .``: its scripts sit next to the interpreter."""
+    """The Quick start installs with ``pip install -e .``: its scripts sit next to the interpreter."""
     for exe in EXECUTABLES:
         assert Path(sys.executable).with_name(exe).is_file(), exe

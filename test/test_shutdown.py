@@ -1,7 +1,7 @@
 """SIGTERM stops twin_node, replay_node and controller_node cleanly while a lock-step replay runs (issue 7).
 
-One try of ``python -m rotor_twin.ros.shutdown_check`` (the 20-try measurement is quoted in the
-README); SIGINT is what every other node test stops its processes with.
+One try of ``python -m rotor_twin.ros.shutdown_check`` (the 20-try measurement is quoted in
+docs/performance.md); SIGINT is what every other node test stops its processes with.
 """
 import signal
 

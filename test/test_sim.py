@@ -119,7 +119,9 @@ def test_craig_bampton_converges(runs):
 
 def test_static_modes_do_not_converge_over_the_bearings(runs):
     """Modes frozen at 4.3 rpm miss the bearings' stiffening: some bearing force is off by > 5 % at
-    every DOF (bearing 3 or 4).  At bearing 2 alone they come close; see the issue note."""
+    every DOF (bearing 3 or 4).  At bearing 2 alone they come close, unlike the paper's: the bearing-2
+    force is mostly the quasi-static share of the generator force, which barely changes when the four
+    bearings are frozen at 4.3 rpm (docs/validation.md)."""
     for d in (8, 20, 40):
         assert np.abs(errors(runs, ("static", d))).max() > 5.0, d
     assert np.abs(errors(runs, ("sde", 24))).max() < np.abs(errors(runs, ("static", 40))).max()

@@ -47,7 +47,8 @@ def table_markdown(report, paper):
         "",
         f"Reference (lumped mass, 200 DOF): peak bearing-2 force **{ref['fx']:.0f} N (x), {ref['fy']:.0f} N (y)** "
         f"at t = {report['peak_force_time_s']:.2f} s, {report['peak_force_speed_rpm']:.2f} rpm (peak speed "
-        f"{report['peak_speed_rpm']:.2f} rpm). The paper's reference: 2858 N (x), 3175 N (y) — see the note below.",
+        f"{report['peak_speed_rpm']:.2f} rpm). The paper's reference: 2858 N (x), 3175 N (y): see 'Which force does "
+        "the paper plot?' below.",
         "",
         "| method | DOF | states | run/sim (ours) | wall s (ours) | err x % (ours) | err y % (ours) "
         "| worst bearing % (ours) | run/sim (paper) | err x % (paper) | err y % (paper) |",
@@ -83,8 +84,10 @@ def table_markdown(report, paper):
     lines += ["", "Which force does the paper plot? The total force at bearing 2 above is about ten times the "
               "paper's 2858 / 3175 N. The elastic part K x alone at bearing 3 (z = 8 m), the case study's "
               f"hypothesis, peaks at {ela['fx']:.0f} N (x) and {ela['fy']:.0f} N (y) over this run: the hypothesis "
-              "does not explain the paper's numbers either (see the issue note for the steady-state check at the "
-              "peak speed)."]
+              "does not explain the paper's numbers either: it fits the steady state at 10.9 rpm (rotor-twin harmonic "
+              "--speeds-rpm 10.9: 2896 N, 3277 N at bearing 3), but over the run it peaks in the passages through "
+              "the 6.6 rpm resonance. The total force above is right for this model: it equals the steady-state "
+              "amplitude at the peak speed (rotor-twin harmonic --speeds-rpm 11.27; test_sim.py checks it)."]
     return "\n".join(lines) + "\n"
 
 

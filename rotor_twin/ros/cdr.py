@@ -2,7 +2,7 @@
 
 Publishing a Python message makes rclpy convert it field by field into a C struct, which the
 middleware then serializes: per WrenchStamped that conversion is about as costly as the send
-itself (measured in the README's performance section).  A twin's outputs have a fixed layout
+itself (measured in docs/performance.md).  A twin's outputs have a fixed layout
 (the frame name and the array sizes never change), so each is serialized once by rclpy
 (``serialize_message``) into a template, and per tick only its stamp and numbers are written into
 the bytes, which ``Publisher.publish`` sends as they are (``publish_raw``); the recorder writes the

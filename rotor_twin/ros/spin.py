@@ -7,7 +7,7 @@ callbacks: no callback is cut off and nothing is published on a context being sh
 
 The executor is rclpy's ``EventsExecutor`` (``rclpy.experimental``): it is driven by the
 middleware's events instead of rebuilding a wait set of every entity on each spin, which was
-most of twin_node's CPU time (see the README's performance section).  It cannot hand a callback the
+most of twin_node's CPU time (see docs/performance.md).  It cannot hand a callback the
 message's MessageInfo (rclpy 9.x raises SystemError), which a twin on sim time needs (the source
 timestamps decide which /clock an input belongs to), so nodes with ``needs_message_info`` set run
 in the ``SingleThreadedExecutor``; so does everything with ``ROTOR_TWIN_EXECUTOR=single`` or an
@@ -48,7 +48,7 @@ def spin_until(executor, tickers, stop):
 
     The fixed-rate ticks of twins on wall time are kept here rather than in rclpy timers: the
     executor then only waits for messages until the next deadline (an rclpy timer costs about as
-    much again per tick as the wait, measured in the README's performance section).  A tick that
+    much again per tick as the wait, measured in docs/performance.md).  A tick that
     comes late is not repeated: the next deadline is the next period boundary after now (the twin
     integrates whatever is due, so no simulated time is lost).
     """
