@@ -8,7 +8,7 @@ parses, a usage text, the PNG or output file it names), or it is marked as not r
 ``<!-- not run: reason -->`` on the line before its block, or ``# not run: reason`` at the end of
 the line.  An unmarked command that is not run fails, so a command added to the docs cannot go
 untested.  The Quick start's two commands are marked: ``.ci/run`` runs the second verbatim
-(test_repo.py checks that), and the demo's parts are run by the node tests.
+(test_repo.py checks that), and test_demo.py runs the demo on a short bag.
 """
 import json
 import os
