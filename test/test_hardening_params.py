@@ -41,8 +41,8 @@ def quiet_domain():
 def test_bad_twin_node_parameters_are_one_line_and_exit_2():
     domain = quiet_domain()
     # One at a time, as every test of nodes failing at start-up: young participants whose peers exit
-    # during their first announcements can deadlock or crash Fast DDS 3.2 (see the README's ROS 2
-    # section); run four at once, a twin_node once died of it (-11) before printing its error.
+    # during their first announcements can deadlock or crash Fast DDS 3.2 (see docs/development.md,
+    # Fast DDS known issues); run four at once, a twin_node once died of it (-11) before printing its error.
     results = [start_and_fail("twin_node", domain, ["-p", c[0]]) for c in TWIN_CASES]
     problems = []
     for (arg, key, part), r in zip(TWIN_CASES, results):

@@ -9,5 +9,6 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def test_ruff_is_clean():
     exe = shutil.which("ruff") or str(Path(sys.executable).with_name("ruff"))
-    r = subprocess.run([exe, "check", "rotor_twin", "test", "msg_examples"], capture_output=True, text=True, cwd=ROOT)
+    r = subprocess.run([exe, "check", "rotor_twin", "test", "msg_examples", "tools"], capture_output=True, text=True,
+                       cwd=ROOT)
     assert r.returncode == 0, r.stdout + r.stderr

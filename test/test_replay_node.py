@@ -270,7 +270,7 @@ def test_bad_bags_and_settings_give_one_line_and_status_2(tmp_path, domain_id):
     """One at a time: thirteen participants starting and exiting together once deadlocked Fast DDS
     3.2 in one of them (its event thread waiting for the PDP mutex that a receive thread held while
     waiting for the event thread, as an exiting peer's endpoints were removed during the initial
-    announcements; see the README's ROS 2 section). That hang is the middleware's; this test is
+    announcements; see docs/development.md). That hang is the middleware's; this test is
     about replay_node's errors."""
     cases = _error_cases(tmp_path)
     for name, (params, _) in cases.items():
