@@ -275,7 +275,7 @@ def test_parameter_tables_are_generated_from_the_settings():
         sys.path.remove(str(ROOT / "tools"))
     documented = param_tables.documented((ROOT / "docs" / "ros2.md").read_text())
     assert documented is not None, "docs/ros2.md lost the param_tables markers"
-    assert documented == param_tables.markdown(), "docs/ros2.md: run python tools/param_tables.py and paste it"
+    assert documented == param_tables.markdown(), "docs/ros2.md: run python tools/param_tables.py --write"
 
 
 def test_no_text_sends_the_reader_to_an_issue_note():

@@ -2,6 +2,7 @@
 
     python tools/param_tables.py            # the tables, as docs/ros2.md holds them
     python tools/param_tables.py --check    # exit 1 if docs/ros2.md differs from them
+    python tools/param_tables.py --write    # put them into docs/ros2.md, between its markers
 
 The tables are generated from the nodes' settings dataclasses (``TwinSettings``, ``ReplaySettings``,
 ``ControllerSettings``), where each parameter is written once; ``docs/ros2.md`` holds this output
@@ -77,15 +78,25 @@ def documented(text):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--check", action="store_true", help=f"compare with {DOC.relative_to(ROOT)} instead of printing")
+    mode = ap.add_mutually_exclusive_group()
+    mode.add_argument("--check", action="store_true", help=f"compare with {DOC.relative_to(ROOT)} instead of printing")
+    mode.add_argument("--write", action="store_true", help=f"write them into {DOC.relative_to(ROOT)}")
     a = ap.parse_args(argv)
     text = markdown()
+    if a.write:
+        page = DOC.read_text()
+        if documented(page) is None:
+            print(f"param_tables: {DOC.relative_to(ROOT)} has no {BEGIN} ... {END} markers", file=sys.stderr)
+            return 1
+        head, rest = page.split(BEGIN, 1)
+        DOC.write_text(head + BEGIN + "\n" + text + END + rest.split(END, 1)[1])
+        return 0
     if not a.check:
         sys.stdout.write(text)
         return 0
     if documented(DOC.read_text()) != text:
-        print(f"param_tables: {DOC.relative_to(ROOT)} differs from the settings dataclasses; paste the output of "
-              "python tools/param_tables.py between its markers", file=sys.stderr)
+        print(f"param_tables: {DOC.relative_to(ROOT)} differs from the settings dataclasses; run "
+              "python tools/param_tables.py --write", file=sys.stderr)
         return 1
     return 0
 
