@@ -32,9 +32,6 @@ LINK = re.compile(r"(?<!!)\[[^\]]*\]\(([^)\s]+)\)")
 TIMEOUT_S = 300
 HELP = re.compile(r"^rotor-twin(?: [a-z][a-z-]*)? --help$")
 
-# Pages other branches are writing: a link to one may point nowhere until that branch is merged.
-# Once the page exists the entry must go (test_pages_written_elsewhere_are_not_listed_once_they_exist).
-WRITTEN_ELSEWHERE = {"docs/architecture.md"}
 
 
 @dataclass(frozen=True)
@@ -249,17 +246,11 @@ def test_every_relative_link_points_to_a_file_and_heading():
                 dest = (page.parent / file).resolve() if file else page
                 rel = os.path.relpath(dest, ROOT)
                 if not dest.exists():
-                    if rel not in WRITTEN_ELSEWHERE:
-                        problems.append(f"{_rel(page)}:{n}: {target}: no such file")
+                    problems.append(f"{_rel(page)}:{n}: {target}: no such file")
                     continue
                 if anchor and dest.suffix == ".md" and anchor not in _anchors(dest):
                     problems.append(f"{_rel(page)}:{n}: {target}: no heading #{anchor} in {rel}")
     assert not problems, "\n".join(problems)
-
-
-def test_pages_written_elsewhere_are_not_listed_once_they_exist():
-    present = sorted(p for p in WRITTEN_ELSEWHERE if (ROOT / p).exists())
-    assert not present, f"{present} exist now: remove them from WRITTEN_ELSEWHERE in test/test_docs.py"
 
 
 def test_readme_fits_on_a_page():
