@@ -7,8 +7,9 @@ the bag, each topic registered with the QoS it is offered with (publishers) or s
 file every ``flush_period_s / 2``, so a SIGKILL loses at most about that much data.
 
 Faults stay here: a write error (disk full, file removed, permission) stops the recording, keeps
-the reason and what had been written, and :meth:`Recorder.status` reports it as ERROR; a full
-queue (a disk slower than the twin) drops messages and reports WARN.  ``write`` never raises
+the reason and what had been written, :meth:`Recorder.status` reports it as ERROR and the
+``on_error`` callback (twin_node: its logger's ``error``) gets the same line, once; a full queue
+(a disk slower than the twin) drops messages and reports WARN.  ``write`` never raises
 and never blocks, so the twin keeps integrating and publishing whatever the disk does.
 """
 import queue
@@ -51,9 +52,12 @@ class Recorder:
         ``serialize(msg) -> bytes`` (rclpy.serialization.serialize_message).
     queue_messages : int
         Bound of the queue between the twin and the writer thread.
+    on_error : callable, optional
+        ``on_error(message)``, called once when the recording stops (from the writer thread, or
+        from :meth:`close`), with the message :meth:`status` reports.
     """
 
-    def __init__(self, path, flush_period_s, serialize, queue_messages=QUEUE_MESSAGES):
+    def __init__(self, path, flush_period_s, serialize, queue_messages=QUEUE_MESSAGES, on_error=None):
         self.path = str(path)
         self.writer = BagWriter(path, chunk_size=64 * 1024, flush_period_s=None)
         self.serialize = serialize
@@ -61,6 +65,8 @@ class Recorder:
         self._queue = queue.Queue(maxsize=int(queue_messages))
         self._period_s = 0.5 * float(flush_period_s)
         self.error = None           # why the recording stopped (str), or None
+        self.on_error = on_error
+        self._fail_lock = threading.Lock()
         self.written = 0            # messages handed to the bag writer
         self.dropped = 0            # messages not recorded because the queue was full
         self.last_ns = None         # log time of the last message written
@@ -90,9 +96,7 @@ class Recorder:
         values = {"file": self.path, "messages": str(self.written), "dropped": str(self.dropped),
                   "last_log_time_s": "" if self.last_ns is None else f"{self.last_ns * 1e-9:.9f}"}
         if self.error is not None:
-            upto = "" if self.last_ns is None else f", the last at {self.last_ns * 1e-9:.3f} s"
-            return ERROR, (f"recording stopped: {self.error}; {self.written} messages were written to {self.path} "
-                           f"before it{upto}; the twin runs on"), values
+            return ERROR, self._stopped_message(), values
         if self.dropped:
             return WARN, f"recording to {self.path}: {self.dropped} messages dropped (the disk is too slow)", values
         return OK, f"recording to {self.path}: {self.written} messages", values
@@ -133,9 +137,21 @@ class Recorder:
         except Exception as exc:  # noqa: BLE001 - any failure of the side output stops it, never the twin
             self._fail(f"{type(exc).__name__}: {exc}")
 
+    def _stopped_message(self):
+        upto = "" if self.last_ns is None else f", the last at {self.last_ns * 1e-9:.3f} s"
+        return (f"recording stopped: {self.error}; {self.written} messages were written to {self.path} "
+                f"before it{upto}; the twin runs on")
+
     def _fail(self, reason):
-        if self.error is None:
-            self.error = reason
+        with self._fail_lock:
+            first = self.error is None
+            if first:
+                self.error = reason
+        if first and self.on_error is not None:
+            try:
+                self.on_error(self._stopped_message())
+            except Exception:  # noqa: BLE001, S110 - a logger that fails must not stop the twin either
+                pass
         try:
             self.writer.close()
         except Exception:  # noqa: BLE001, S110 - the bag is already lost; the reason above says why
