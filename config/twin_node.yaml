@@ -19,7 +19,7 @@ twin_node:
     bearing_forces_topic: bearing_forces              # prefix: WrenchStamped per bearing at <prefix>/<bearing>
     bearing_peaks_topic: bearing_force_peaks          # prefix: moving-window peak |force| per bearing and axis, WrenchStamped at <prefix>/<bearing>
     modal_states_topic: modal_states                  # Float64MultiArray, 2 x n: q then qdot
-    status_topic: twin/status                         # Float64MultiArray [sim_time_s, ticks, late_ticks, inputs_received] after every tick (replay_node's lock-step acknowledgement)
+    status_topic: twin/status                         # Float64MultiArray [sim_time_s, ticks, late_ticks, inputs_received, sim_time_sec, sim_time_nanosec, matched_inputs, outputs] after every tick (replay_node's lock-step acknowledgement)
     initial_speed_rpm: 0.0                            # plant mode: initial rotor speed [rpm]
     wind_filter_time_constant_s: 5.0                  # plant mode: rotor-effective wind filter 1/(tau s + 1) [s] (the paper's 5 s)
     max_speed_rpm: 25.7                               # speeds above this are rejected as absurd [rpm] (3 x rated)

@@ -27,6 +27,7 @@ import numpy as np
 from .progress import Progress
 from .replay import BagReader
 from .resources import example_path
+from .twin.modes import Mode
 from .units import RAD_S_TO_RPM
 
 __all__ = ["run_demo", "demo_env", "read_recording"]
@@ -171,7 +172,7 @@ def run_demo(out_dir="out/demo", bag=None, timeout_s=900.0):
     print(f"demo: ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}, discovery on localhost; logs in {out}/")
     t0 = time.monotonic()
     with open(out / "twin_node.log", "w") as tlog, open(out / "replay_node.log", "w") as rlog:
-        twin = _start("twin_node", {"use_sim_time": "true", "mode": "plant", "record_file": str(rec),
+        twin = _start("twin_node", {"use_sim_time": "true", "mode": Mode.PLANT.value, "record_file": str(rec),
                                     "dof": "20"}, env, tlog)
         replay = _start("replay_node", {"bag": bag, "rate": "0.0", "topics": "[/wind_speed]",
                                         "wait_for_twin_s": str(float(timeout_s))}, env, rlog)

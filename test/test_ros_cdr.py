@@ -6,8 +6,8 @@ from rclpy.serialization import deserialize_message, serialize_message
 from std_msgs.msg import Float64, Float64MultiArray
 
 from rotor_twin.ros.cdr import RawMessage
-from rotor_twin.ros.convert import STATUS_FIELDS
 from rotor_twin.ros.twin_io import modal_raw, status_raw, wrench_raw
+from rotor_twin.twin.sink import STATUS_FIELDS
 
 RNG = np.random.default_rng(3)
 

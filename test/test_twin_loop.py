@@ -21,7 +21,7 @@ STAMP0 = 1_700_000_000_000_000_000
 
 
 class Sink:
-    """Records what the loop hands over."""
+    """Records what the loop hands over (a rotor_twin.twin.sink.LoopSink)."""
 
     def __init__(self):
         self.outputs, self.damage, self.inputs, self.clocks, self.acks, self.warnings = [], [], [], [], [], []
@@ -30,17 +30,18 @@ class Sink:
         assert np.isfinite(out.forces_n).all() and (peaks is None or np.isfinite(peaks).all())
         self.outputs.append((t_ns, out.forces_n.copy(), None if peaks is None else peaks.copy(), out.steps))
 
-    def damage(self, t_ns, report):
+    def damage(self, t_ns, report, channels):
         self.damage.append(t_ns)
 
     def input(self, item, t_ns):
         self.inputs.append((item, t_ns))
 
-    def clock(self, t_ns):
+    def clock(self, item, t_ns):
         self.clocks.append(t_ns)
 
-    def ack(self, t_ns, record):
+    def status(self, t_ns, values, record):
         self.acks.append((t_ns, record))
+        self.status_values = tuple(values)
 
     def warn(self, message):
         self.warnings.append(message)
@@ -169,6 +170,29 @@ def test_a_non_finite_state_restarts_the_twin_and_publishes_nothing(twin):
     assert len(sink.outputs) == 19 and np.isfinite(loop.core.shaft.x).all()
 
 
+def test_resume_holds_the_state_and_skips_the_pause(twin):
+    """A managed node activated again: the pause is not integrated and the next tick is not late."""
+    loop, sink = follow(twin)
+    loop.offer("speed", 8.6 * RPM, now_ns=0)
+    wall_ticks(loop, 1, 51)
+    x = loop.core.shaft.x.copy()
+    loop.resume(4_503 * MS)                                           # 4 s of pause
+    assert loop.core.t_ns == 4_503 * MS - 4_503 * MS % loop.core.dt_ns
+    np.testing.assert_array_equal(loop.core.shaft.x, x)
+    loop.tick(4_510 * MS, 4_510 * MS)
+    assert sink.outputs[-1][3] == 7 * MS // loop.core.dt_ns and loop.late == 0
+
+
+def test_the_status_reports_the_matched_inputs_the_node_gives(twin):
+    loop, sink = follow(twin, sim_time=True)
+    loop.set_matched_inputs(2)
+    assert loop.idle_status() and sink.acks[-1] == (0, False)         # before the first /clock: -1 s
+    assert sink.status_values == (-1.0, 0, 0, 0, -1, 0, 2, 0)
+    sim_tick(loop, 2_500 * MS, 1)
+    assert not loop.idle_status() and sink.acks[-1] == (2_500 * MS, True)
+    assert sink.status_values == (2.5, 1, 0, 0, 2, 500_000_000, 2, 1)
+
+
 def sim_tick(loop, t_ns, source_ns, wall_ns=None):
     r = loop.tick(t_ns, source_ns if wall_ns is None else wall_ns, source_ns)
     loop.finish(source_ns + 1000)
@@ -239,7 +263,7 @@ class RecordingSink(Sink):
         super().output(t_ns, out, peaks)
         self.states.append(np.concatenate([out.q, out.qdot]))
 
-    def damage(self, t_ns, report):
+    def damage(self, t_ns, report, channels):
         self.reports.append((report.t_s, report.values.copy(), report.run_s, report.window_covered_s))
 
 

@@ -242,8 +242,9 @@ def test_sigkill_while_recording_keeps_all_but_the_last_second(domain_id, tmp_pa
 
 def test_a_full_disk_stops_the_recording_not_the_twin(domain_id, tmp_path):
     """issue 8: record_file on a full device (a .mcap link to /dev/full: every write fails with
-    ENOSPC).  The recording stops with ERROR on /diagnostics, naming the reason; the twin keeps
-    publishing for 10 s, and exits 0 on SIGINT with no traceback."""
+    ENOSPC).  The recording stops with ERROR on /diagnostics, naming the reason, and one ERROR line
+    in the node's log (issue 18); the twin keeps publishing for 10 s, and exits 0 on SIGINT with no
+    traceback."""
     rec = tmp_path / "full.mcap"
     rec.symlink_to("/dev/full")
     twin = start_twin(domain_id, tmp_path, record_file=str(rec), **{"record_flush_period_s": 0.2})
@@ -269,6 +270,8 @@ def test_a_full_disk_stops_the_recording_not_the_twin(domain_id, tmp_path):
         code = stop(twin)
     log = (tmp_path / "twin.log").read_text()
     assert code == 0 and "Traceback" not in log, log
+    stopped = [line for line in log.splitlines() if "recording stopped" in line]     # issue 18: said once
+    assert len(stopped) == 1 and stopped[0].startswith("[ERROR]") and "No space left on device" in stopped[0], log
 
 
 def test_controller_in_the_loop_reproduces_the_builtin_closed_loop(domain_id, tmp_path):

@@ -52,7 +52,7 @@ def main(argv=None):
     n = core.n
 
     class Floor:                     # a ticker for run_nodes' deadline loop (rotor_twin.ros.spin)
-        tick_period_ns = int(round(1e9 / a.rate))
+        tick_period_ns = settings.tick_period_ns
         t0_ns = time.monotonic_ns()
 
         def on_tick(self):

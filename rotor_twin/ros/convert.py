@@ -1,20 +1,14 @@
 """Numbers to messages: stamps, diagnostics and the layouts of the twin's outputs (SI units, REP-103).
 
-The per-tick outputs are serialized once (:mod:`rotor_twin.ros.twin_io`, :mod:`rotor_twin.ros.cdr`).
+The per-tick outputs are serialized once (:mod:`rotor_twin.ros.twin_io`, :mod:`rotor_twin.ros.cdr`); twin/status's
+fields are :data:`rotor_twin.twin.sink.STATUS_FIELDS`, next to the loop that computes them.
 """
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-__all__ = ["stamp", "diagnostic_array", "STATUS_FIELDS", "MODAL_LAYOUT"]
+__all__ = ["stamp", "diagnostic_array", "MODAL_LAYOUT"]
 
-STATUS_FIELDS = ("sim_time_s", "ticks", "late_ticks", "inputs_received", "sim_time_sec", "sim_time_nanosec",
-                 "matched_inputs", "outputs")
-"""twin/status: sim time [s] for people (the ROS time of the twin's state, as ``sim_time_s`` on
-/diagnostics), and exactly as ROS time (sec, nanosec) for the lock-step; ticks integrated, late
-ticks, inputs received, the number of input topics with a matched publisher, output instants
-published.  Before its first /clock the twin reports sim time -1 s every 0.1 s (wall time), so a
-replay can see that the twin has matched its publishers."""
 MODAL_LAYOUT = "q_qdot"
 
 

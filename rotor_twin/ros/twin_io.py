@@ -1,40 +1,27 @@
 """twin_node's publishers: the live loop's sink (outputs to messages, topics and the recording).
 
-:class:`TwinPublishers` creates every output topic of a twin and implements the sink interface of
-:class:`rotor_twin.twin.loop.LiveLoop` (``output``, ``damage``, ``input``, ``clock``, ``ack``,
-``warn``).  The per-tick outputs are serialized once and only their numbers are written per tick
-(:mod:`rotor_twin.ros.cdr`); each message published is also handed to the recorder, when there is
-one, as the same bytes with its stamp.
+:class:`TwinPublishers` creates every output topic of a twin and implements
+:class:`rotor_twin.twin.sink.LoopSink` (``output``, ``damage``, ``input``, ``clock``, ``status``,
+``warn``): plain values in, messages out; it holds publishers, their messages and the recorder,
+and calls nothing back in the loop.  The per-tick outputs are serialized once and only their
+numbers are written per tick (:mod:`rotor_twin.ros.cdr`); each message published is also handed
+to the recorder, when there is one, as the same bytes with its stamp.
 """
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
 
+from ..twin.modes import Mode
+from ..twin.sink import STATUS_FIELDS
 from .cdr import RawMessage
-from .convert import MODAL_LAYOUT, STATUS_FIELDS
+from .convert import MODAL_LAYOUT
 from .qos import CLOCK_QOS, DIAGNOSTICS_QOS, INPUT_QOS, OUTPUT_QOS, STATUS_QOS
 
-__all__ = ["TwinPublishers", "PLANT_TOPICS", "wrench_raw", "modal_raw", "status_raw", "drain", "fill_wrenches"]
+__all__ = ["TwinPublishers", "PLANT_TOPICS", "wrench_raw", "modal_raw", "status_raw", "fill_wrenches"]
 
 PLANT_TOPICS = (("speed", None), ("pitch", "driveline/pitch"), ("torque", "driveline/generator_torque"),
                 ("power", "driveline/power"))
 """Plant mode's Float64 outputs: key and topic (the speed goes out on ``shaft_speed_topic``)."""
-
-
-def drain(subscriptions):
-    """Deliver the messages the subscriptions' readers already hold, now (sim time, before a /clock).
-
-    A replay publishes a time's data, then its /clock; both can be waiting when the executor
-    wakes, and it may hand over the /clock first.  Taking what the input readers hold makes
-    every input belong to its own /clock, so a lock-step run is the same on every try.
-    """
-    for sub in subscriptions:
-        try:
-            with sub.handle:
-                while (taken := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
-                    sub.callback(*taken)
-        except Exception:  # noqa: BLE001 - rclpy internals moved: the executor delivers them instead
-            return
 
 
 def fill_wrenches(msgs, t_ns, values):
@@ -70,47 +57,66 @@ def status_raw():
 
 
 class TwinPublishers:
-    """The output side of one twin node.
+    """The output side of one twin node: a :class:`~rotor_twin.twin.sink.LoopSink`.
 
     Parameters
     ----------
     node : rclpy.node.Node
     settings : TwinSettings
     bearing_names : sequence of str
-    loop : LiveLoop
-        Asked for the status numbers (set after construction: ``pubs.loop = loop``).
+    n_states : int
+        Model coordinates n (modal_states is 2 x n).
     recorder : Recorder, optional
+        Every message published is also written to it.
+    create_publisher : callable, optional
+        ``create_publisher(msg_type, topic, qos)`` for the output topics (default
+        ``node.create_publisher``; a managed node passes ``node.create_lifecycle_publisher``).  The
+        status publisher is always a plain one, made by :meth:`make_status_publisher`: its
+        appearance means "ready".
     """
 
-    def __init__(self, node, settings, bearing_names, n_states, recorder=None):
+    def __init__(self, node, settings, bearing_names, n_states, recorder=None, create_publisher=None):
         s = settings
-        self.node, self.recorder, self.loop = node, recorder, None
+        make = create_publisher or node.create_publisher
+        self.node, self.recorder = node, recorder
         self.log = node.get_logger()
-        self.force = [node.create_publisher(WrenchStamped, f"{s.bearing_forces_topic}/{n}", OUTPUT_QOS)
-                      for n in bearing_names]
-        self.peak = [node.create_publisher(WrenchStamped, f"{s.bearing_peaks_topic}/{n}", OUTPUT_QOS)
-                     for n in bearing_names]
-        self.modal = node.create_publisher(Float64MultiArray, s.modal_states_topic, OUTPUT_QOS)
-        self.diag = node.create_publisher(DiagnosticArray, "/diagnostics", DIAGNOSTICS_QOS)
+        self.force = [make(WrenchStamped, f"{s.bearing_forces_topic}/{n}", OUTPUT_QOS) for n in bearing_names]
+        self.peak = [make(WrenchStamped, f"{s.bearing_peaks_topic}/{n}", OUTPUT_QOS) for n in bearing_names]
+        self.modal = make(Float64MultiArray, s.modal_states_topic, OUTPUT_QOS)
+        self.diag = make(DiagnosticArray, "/diagnostics", DIAGNOSTICS_QOS)
         self.force_m = [wrench_raw(n) for n in bearing_names]
         self.peak_m = [wrench_raw(n) for n in bearing_names]
         self.modal_m, self.status_m = modal_raw(n_states), status_raw()
         self.plant = None
-        if s.mode == "plant":
-            self.plant = [(node.create_publisher(Float64, topic or s.shaft_speed_topic, OUTPUT_QOS),
-                           RawMessage(Float64(), 1)) for _, topic in PLANT_TOPICS]
+        if s.mode == Mode.PLANT:
+            self.plant = [(make(Float64, topic or s.shaft_speed_topic, OUTPUT_QOS), RawMessage(Float64(), 1))
+                          for _, topic in PLANT_TOPICS]
         self.damage_pub = self.damage_m = None
-        self.status_pub = None            # created last: its appearance means "ready" (see TwinNode)
+        if s.fatigue_enabled:
+            self.damage_pub = make(Float64MultiArray, s.fatigue_topic, OUTPUT_QOS)
+        self.status_pub = None            # made last: its appearance means "ready" (see TwinNode)
         self.status_topic = s.status_topic
-        self.input_subs = []
-        self.clock_msg = None
         self.first_output = True
 
-    def make_damage_publisher(self, topic):
-        self.damage_pub = self.node.create_publisher(Float64MultiArray, topic, OUTPUT_QOS)
-
     def make_status_publisher(self):
+        """Create twin/status: announces that the twin is ready (replay_node waits for it)."""
         self.status_pub = self.node.create_publisher(Float64MultiArray, self.status_topic, STATUS_QOS)
+
+    def destroy_status_publisher(self):
+        """Withdraw twin/status (a managed twin leaving the active state): no longer ready."""
+        if self.status_pub is not None:
+            self.node.destroy_publisher(self.status_pub)
+            self.status_pub = None
+
+    def destroy(self):
+        """Destroy every publisher (a managed twin's cleanup); the recorder is the caller's."""
+        self.destroy_status_publisher()
+        pubs = [*self.force, *self.peak, self.modal, self.diag, self.damage_pub, *(p for p, _ in self.plant or ())]
+        for pub in pubs:
+            if pub is not None:
+                getattr(self.node, "destroy_lifecycle_publisher", self.node.destroy_publisher)(pub)
+        self.force = self.peak = []
+        self.plant = self.damage_pub = None
 
     def record(self, topic, msg, t_ns, qos=OUTPUT_QOS):
         if self.recorder is not None:
@@ -122,54 +128,55 @@ class TwinPublishers:
         if self.recorder is not None:
             self.recorder.write_serialized(pub.topic_name, raw.type_name, data, t_ns, qos)
 
+    def diagnostics(self, t_ns, arr):
+        """Publish (and record) a DiagnosticArray stamped ``t_ns`` [ns]."""
+        self.diag.publish(arr)
+        self.record("/diagnostics", arr, t_ns, DIAGNOSTICS_QOS)
+
     # -- the sink --------------------------------------------------------------------------
-    def output(self, t_ns, out, peaks):
+    def output(self, stamp_ns, out, peaks):
         for pubs, msgs, values in ((self.force, self.force_m, out.forces_n), (self.peak, self.peak_m, peaks)):
             if values is not None:
-                fill_wrenches(msgs, t_ns, values)
+                fill_wrenches(msgs, stamp_ns, values)
                 for pub, m in zip(pubs, msgs):
-                    self._send(pub, m, t_ns)
+                    self._send(pub, m, stamp_ns)
         n = len(out.q)
         self.modal_m.values[:n], self.modal_m.values[n:] = out.q, out.qdot
-        self._send(self.modal, self.modal_m, t_ns)
+        self._send(self.modal, self.modal_m, stamp_ns)
         if self.plant is not None and out.plant is not None:
             p = out.plant
             for (pub, m), value in zip(self.plant, (out.omega_rad_s, p["pitch_rad"], p["gen_torque_n_m"],
                                                     p["power_w"])):
                 m.values[0] = value
-                self._send(pub, m, t_ns)
+                self._send(pub, m, stamp_ns)
         if self.first_output:
             self.first_output = False
-            self.log.info(f"first output published (sim time {t_ns * 1e-9:.9f} s)")
+            self.log.info(f"first output published (sim time {stamp_ns * 1e-9:.9f} s)")
 
-    def damage(self, t_ns, report):
+    def damage(self, stamp_ns, report, channels):
         from .fatigue_msg import damage_msg
-        self.damage_m = damage_msg(report, self.loop.fatigue.channels, self.damage_m)
+        self.damage_m = damage_msg(report, channels, self.damage_m)
         self.damage_pub.publish(self.damage_m)
-        self.record(self.damage_pub.topic_name, self.damage_m, t_ns)
+        self.record(self.damage_pub.topic_name, self.damage_m, stamp_ns)
 
-    def input(self, item, t_ns):
+    def input(self, item, stamp_ns):
         topic, msg = item
-        self.record(topic, msg, t_ns, INPUT_QOS)
+        self.record(topic, msg, stamp_ns, INPUT_QOS)
 
-    def clock(self, t_ns):
-        if self.clock_msg is not None:
-            self.record("/clock", self.clock_msg, t_ns, CLOCK_QOS)
+    def clock(self, item, stamp_ns):
+        if item is not None:
+            self.record("/clock", item, stamp_ns, CLOCK_QOS)
 
-    def ack(self, t_ns, record):
-        self.status(t_ns, record)
-
-    def warn(self, message):
-        self.log.warning(message)
-
-    # -- status ------------------------------------------------------------------------------
-    def matched_inputs(self):
-        return sum(1 for sub in self.input_subs if sub.get_publisher_count() > 0)
-
-    def status(self, t_ns, record=False, idle=False):
-        """twin/status for time ``t_ns`` [ns]; ``idle``: before the first /clock, sim time -1 s."""
-        self.status_m.values[:] = self.loop.status_values(t_ns, self.matched_inputs(), idle)
+    def status(self, stamp_ns, values, record):
+        """twin/status ``values`` (:data:`~rotor_twin.twin.sink.STATUS_FIELDS`) for ``stamp_ns`` [ns]."""
+        if self.status_pub is None:
+            return
+        self.status_m.values[:] = values
         data = self.status_m.data()
         self.status_pub.publish(data)
         if record and self.recorder is not None:
-            self.recorder.write_serialized(self.status_pub.topic_name, self.status_m.type_name, data, t_ns, STATUS_QOS)
+            self.recorder.write_serialized(self.status_pub.topic_name, self.status_m.type_name, data, stamp_ns,
+                                           STATUS_QOS)
+
+    def warn(self, message):
+        self.log.warning(message)

@@ -6,6 +6,8 @@
 | ``modes`` | the operating modes and controller choices (``Mode``, ``Controller``) |
 | ``core`` | the fixed-step integration in integer-ns time (``TwinCore.advance``) |
 | ``sim_inputs`` | on sim time: which /clock an input belongs to, the wind ramp between samples |
-| ``build``, ``cache`` | building the model, forecast table, core and health once, with a disk cache |
+| ``build``, ``cache`` | the model, forecast table, core, health and loop, once (``build_loop``); a disk cache |
 | ``health`` | the monitors (alarm, forecast, input, clock and loop health) behind one object |
+| ``loop`` | the running twin (``LiveLoop``): inputs in, ticks, every policy, what it reports |
+| ``sink`` | what the loop hands out (``LoopSink`` protocol) and twin/status's ``STATUS_FIELDS`` |
 """

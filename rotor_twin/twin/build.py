@@ -1,5 +1,10 @@
 """Build everything a live twin needs from a model spec and its settings (once, at start-up).
 
+:func:`build_loop` is the one call that makes a running twin without ROS: the model (from the
+cache when possible), forecast table, core, health monitors and fatigue counter, and the
+:class:`~rotor_twin.twin.loop.LiveLoop` over them with its sink.  :func:`build_twin` is its first
+half (everything but the loop and the fatigue counter), for benchmarks and tests.
+
 (Not to be confused with :mod:`rotor_twin.model.assembly`, which assembles the rotor's matrices.)
 """
 import time
@@ -13,9 +18,10 @@ from ..reduction import ReducedModel, build_reduced
 from ..units import RPM_TO_RAD_S
 from .cache import ModelCache
 from .core import TwinCore
+from .modes import Mode
 from .settings import TwinSettings
 
-__all__ = ["Twin", "build_twin", "forecast_table"]
+__all__ = ["Twin", "build_twin", "build_loop", "forecast_table"]
 
 
 @dataclass
@@ -43,7 +49,7 @@ def build_twin(spec: ModelSpec, settings: TwinSettings, log=None, sim_time=False
     """Model (from the cache when possible), forecast table, core and health monitor."""
     from .health import TwinHealth
     t0 = time.perf_counter()
-    if settings.mode == "plant" and spec.driveline is None:
+    if settings.mode == Mode.PLANT and spec.driveline is None:
         raise ConfigError(f"{spec.source}: mode plant needs a driveline section in the model file")
     from ..limits import check_dof
     dof = check_dof(spec, settings.method, settings.dof or None, key="dof", discretize=True)
@@ -56,7 +62,7 @@ def build_twin(spec: ModelSpec, settings: TwinSettings, log=None, sim_time=False
                                lambda: build_reduced(spec, settings.method, dof))
     speeds, amp = cache.get_or_build(("forecast", spec.sha256, settings.method, dof, settings.max_speed_rpm),
                                      lambda: forecast_table(model, max_speed))
-    core = TwinCore(model, settings.dt_s, max_speed, driveline=spec if settings.mode == "plant" else None,
+    core = TwinCore(model, settings.dt_s, max_speed, driveline=spec if settings.mode == Mode.PLANT else None,
                     mode=settings.mode, wind_filter_time_constant_s=settings.wind_filter_time_constant_s,
                     initial_speed_rad_s=settings.initial_speed_rpm * RPM_TO_RAD_S)
     names = tuple(model.bearing_labels[2 * b].split(".")[0] for b in range(len(model.bearing_z_m)))
@@ -67,3 +73,34 @@ def build_twin(spec: ModelSpec, settings: TwinSettings, log=None, sim_time=False
     if log:
         log(f"twin built in {time.perf_counter() - t0:.2f} s; {note}")
     return Twin(spec, model, core, health, names, speeds, amp, time.perf_counter() - t0, note)
+
+
+def build_loop(spec: ModelSpec, settings: TwinSettings, make_sink, sim_time=False, log=None):
+    """A running twin without ROS: :func:`build_twin`, the fatigue counter (``fatigue.enabled``) and
+    the :class:`~rotor_twin.twin.loop.LiveLoop` over them.
+
+    Parameters
+    ----------
+    spec : ModelSpec
+    settings : TwinSettings
+    make_sink : callable
+        ``make_sink(twin) -> LoopSink``, called once the model is built (the sink's messages are
+        sized from ``twin.bearing_names``, ``twin.core.n`` and the fatigue channels).
+    sim_time : bool
+        Ticks come from /clock (else: wall time, anchored to ROS time by :meth:`LiveLoop.start`).
+    log : callable, optional
+        ``log(str)`` for the build's progress.
+
+    Returns
+    -------
+    LiveLoop
+        With ``core``, ``health``, ``fatigue`` (or None) and ``twin`` (the :class:`Twin`); the
+        kernels are not compiled yet (:meth:`LiveLoop.warm_up`).
+    """
+    from .loop import LiveLoop
+    twin = build_twin(spec, settings, log=log, sim_time=sim_time)
+    fatigue = None
+    if settings.fatigue_enabled:                    # online rainflow of every step (rotor_twin.fatigue)
+        from .fatigue_hook import TwinFatigue
+        fatigue = TwinFatigue(spec, settings, twin.bearing_names, settings.dt_s)
+    return LiveLoop(twin.core, twin.health, settings, make_sink(twin), sim_time, fatigue, twin=twin)

@@ -21,6 +21,7 @@ from ..reduction import ReducedModel
 from ..sim.discrete import discretize
 from ..sim.stepper import TWO_PI, ShaftStepper
 from ..sim.transient import warm_up
+from .modes import Mode
 
 __all__ = ["TickOutput", "TwinCore"]
 
@@ -85,8 +86,8 @@ class TwinCore:
         Highest speed the tables cover (faster inputs are rejected upstream).
     driveline : DrivelineSpec or ModelSpec, optional
         Needed for plant mode.
-    mode : str
-        'follow' or 'plant'.
+    mode : Mode or str
+        :class:`~rotor_twin.twin.modes.Mode`: ``follow`` or ``plant``.
     max_catch_up_s : float
         A larger jump of the target time is not integrated step by step: the twin restarts its
         clock at the target (and reports it) instead of stalling.
@@ -99,14 +100,14 @@ class TwinCore:
         Plant mode: the driveline state, run tick by tick (:class:`rotor_twin.driveline.DrivelineBatch`).
     """
 
-    def __init__(self, model: ReducedModel, dt_s, max_speed_rad_s, driveline=None, mode="follow",
+    def __init__(self, model: ReducedModel, dt_s, max_speed_rad_s, driveline=None, mode=Mode.FOLLOW,
                  wind_filter_time_constant_s=5.0, max_catch_up_s=10.0, initial_speed_rad_s=0.0):
         self.model = model
         self.dt_ns = int(round(float(dt_s) * 1e9))
         if self.dt_ns < 1 or abs(self.dt_ns * 1e-9 - float(dt_s)) > 1e-15:
             raise ValueError(f"dt_s: {dt_s!r} s is not a whole number of nanoseconds >= 1 ns")
         self.dt_s = self.dt_ns * 1e-9
-        self.mode = mode
+        self.mode = Mode(mode)
         self.disc = discretize(model, self.dt_s, max_speed_rad_s, 0.0)
         warm_up(self.disc)
         self.n = self.disc.n
@@ -117,7 +118,7 @@ class TwinCore:
         self._qdot = self.shaft.x[self.n:]
         self.params = None
         self.driveline_batch = None
-        if mode == "plant":
+        if self.mode == Mode.PLANT:
             if driveline is None:
                 raise ValueError("plant mode needs the model file's driveline section")
             spec = getattr(driveline, "driveline", driveline)
@@ -147,8 +148,17 @@ class TwinCore:
         self.omega_rad_s = float(omega_rad_s)
         self.theta_rad = 0.0
         self.plant_out = None
-        if self.mode == "plant":
+        if self.mode == Mode.PLANT:
             self.driveline_batch.reset(self.omega_rad_s, wind_m_s, 0.0, self.t_s)
+
+    def skip_to(self, t_ns):
+        """Move the twin's time to the last step-grid instant at or before ``t_ns`` [ns] without
+        integrating: the state is held (a pause, or a jump beyond the catch-up)."""
+        n = self.steps_due(t_ns)
+        if n > 0:
+            self.t0_ns += n * self.dt_ns
+            if self.mode == Mode.PLANT:
+                self.driveline_batch.time_s = self.t_s
 
     def outputs(self):
         """Bearing forces [N] of the current state, shape (m,)."""
@@ -186,19 +196,17 @@ class TwinCore:
         n = self.steps_due(t_target_ns)
         if n > self.max_steps:
             self.resets += 1
-            self.t0_ns += (n - self.max_steps) * self.dt_ns      # skip ahead on the same grid
+            self.skip_to(self.t_ns + (n - self.max_steps) * self.dt_ns)     # ahead on the same grid
             n = self.max_steps
-            if self.mode == "plant":
-                self.driveline_batch.time_s = self.t_s
         shaft = self.shaft
         shaft.peak_abs_n.fill(0.0)
-        at_rest = (n > 0 and self.mode == "follow" and shaft.at_rest and self.omega_rad_s == 0.0
+        at_rest = (n > 0 and self.mode == Mode.FOLLOW and shaft.at_rest and self.omega_rad_s == 0.0
                    and (omega_rad_s is None or omega_rad_s == 0.0))
         if not at_rest:
             self._rest_out = None
         if n > 0:
             ys = self._ysteps[:n] if self.record_steps else None
-            if self.mode == "plant":
+            if self.mode == Mode.PLANT:
                 self._run_plant(n, wind_m_s, gen_torque_cmd_n_m, pitch_cmd_rad, ys)
             else:
                 w = float(omega_rad_s if omega_rad_s is not None else self.omega_rad_s)

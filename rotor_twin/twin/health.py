@@ -30,6 +30,7 @@ from ..monitor import (
     wind_input,
 )
 from ..units import RPM_TO_RAD_S
+from .modes import Controller, Mode
 from .settings import TwinSettings
 
 __all__ = ["TwinHealth", "channel_limits"]
@@ -72,9 +73,9 @@ class TwinHealth:
         self.sim_time = sim_time
         s = settings
         self.inputs = {"speed": SpeedInput(s.max_speed_rpm * RPM_TO_RAD_S, s.speed_timeout_s)}
-        if s.mode == "plant":
+        if s.mode == Mode.PLANT:
             self.inputs["wind"] = wind_input(max(s.speed_timeout_s, MIN_WIND_TIMEOUT_S))
-            if s.controller != "builtin":
+            if s.controller != Controller.BUILTIN:
                 self.inputs["torque"] = torque_command_input(MAX_TORQUE_COMMAND_N_M, s.command_timeout_s)
                 self.inputs["pitch"] = pitch_command_input(MIN_PITCH_COMMAND_RAD, MAX_PITCH_COMMAND_RAD,
                                                            s.command_timeout_s)
@@ -188,7 +189,7 @@ class TwinHealth:
         ls = self.loop.status(wall_s)
         out.append((PREFIX + "loop", ls.level, ls.message, ls.values))
         for key, inp in self.inputs.items():
-            if key == "speed" and self.settings.mode == "plant":
+            if key == "speed" and self.settings.mode == Mode.PLANT:
                 continue
             st = inp.status(t_s)
             out.append((f"{PREFIX}input {self.topics[key]}", st.level, st.message, st.values))

@@ -8,17 +8,12 @@ envelope.  It reads no clock: the caller passes the twin's time (``now_ns``: sim
 clock since start) and a steady wall clock (``wall_ns``, for lateness and loop health) into every
 call, so plain tests drive it through silence, bursts, clock jumps and late ticks without DDS.
 
-What it produces goes to a *sink* (the node, or a test's recorder), called during the tick in
-time order:
-
-- ``output(stamp_ns, out, peaks)``: one output instant (a :class:`~rotor_twin.twin.core.TickOutput`
-  and, when due, the moving-window peak |force| per channel, else None); ``out`` is valid during
-  the call only;
-- ``damage(stamp_ns, report)``: a fatigue report (when fatigue counting is on);
-- ``input(item, stamp_ns)``: an input that should be recorded, with its stamp (ROS time);
-- ``clock(stamp_ns)``: sim time only, the /clock being processed (not a re-sent stamp);
-- ``ack(stamp_ns, record)``: the time reached, for ``twin/status`` (replay_node's lock-step);
-- ``warn(message)``: a one-off warning for the log.
+What it produces goes one way to a *sink* (:class:`~rotor_twin.twin.sink.LoopSink`: the node's
+publishers, or a test's recorder) as plain values, during the tick in time order: output instants,
+fatigue reports with their channel names, inputs and /clock items to record, the status numbers
+(:data:`~rotor_twin.twin.sink.STATUS_FIELDS`) and warnings.  The sink never calls back.  What only
+the middleware knows comes in like an input: the number of input topics with a matched publisher
+(:meth:`LiveLoop.set_matched_inputs`).
 
 Time is integer nanoseconds of ROS time; ``stamp0_ns`` is the ROS time of the twin's time 0 on
 wall time (0 on sim time, where the twin's time is ROS time).
@@ -28,9 +23,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .modes import Controller, Mode
 from .sim_inputs import NEVER_NS, SimTimeInputs, wind_ramp
+from .sink import STATUS_FIELDS, LoopSink
 
-__all__ = ["LiveLoop", "TickReport", "COMMAND_KEYS", "LATE_FACTOR"]
+__all__ = ["LiveLoop", "TickReport", "COMMAND_KEYS", "LATE_FACTOR", "STATUS_FIELDS"]
 
 COMMAND_KEYS = ("torque", "pitch")
 """External plant commands: generator torque [N m] and collective pitch [rad]."""
@@ -66,22 +63,27 @@ class LiveLoop:
     core : TwinCore
     health : TwinHealth
     settings : TwinSettings
-    sink : object
-        Receives the outputs (see the module docstring).
+    sink : LoopSink
+        Receives the outputs (:class:`~rotor_twin.twin.sink.LoopSink`).
     sim_time : bool
         Ticks come from /clock (each ``tick`` is one /clock stamp); else from a fixed-rate timer.
     fatigue : TwinFatigue, optional
     stamp0_ns : int
         Wall time: ROS time of the twin's time 0 [ns] (the output stamps are ``stamp0_ns + t_ns``).
+    twin : Twin, optional
+        What was built (model, bearing names, cache note; :func:`~rotor_twin.twin.build.build_loop`
+        sets it), for the node's log.
     """
 
-    def __init__(self, core, health, settings, sink, sim_time=False, fatigue=None, stamp0_ns=0):
+    def __init__(self, core, health, settings, sink: LoopSink, sim_time=False, fatigue=None, stamp0_ns=0,
+                 twin=None):
         self.core, self.health, self.sink, self.fatigue = core, health, sink, fatigue
-        self.settings = settings
+        self.settings, self.twin = settings, twin
         self.sim_time = bool(sim_time)
         self.stamp0_ns = 0 if self.sim_time else int(stamp0_ns)
-        dt_ns = core.dt_ns                              # output instants lie on the step grid
-        self.period_ns = max(dt_ns, int(round(1e9 / settings.publish_rate_hz / dt_ns)) * dt_ns)
+        if core.dt_ns != settings.dt_ns:
+            raise ValueError(f"dt_s: the core steps {core.dt_ns} ns, the settings say {settings.dt_ns} ns")
+        self.period_ns = settings.tick_period_ns      # output instants lie on the step grid
         self.peaks_every = max(1, int(round(settings.publish_rate_hz / settings.peaks_rate_hz)))
         self.anchored = not self.sim_time             # sim time: the first /clock starts the twin's time
         self.pending = SimTimeInputs()                # sim time: inputs not yet taken by a /clock
@@ -94,6 +96,7 @@ class LiveLoop:
         self.cmd = dict.fromkeys(COMMAND_KEYS)
         self.cmd_t_s = dict.fromkeys(COMMAND_KEYS, -np.inf)
         self.ticks = self.late = self.inputs = self.outputs = 0
+        self.matched_inputs = 0                       # input topics with a matched publisher (from the node)
         self._work = (0, 0, False)                    # (wall_ns at the tick's start, steps, late)
         if fatigue is not None:
             core.record_steps = True
@@ -102,7 +105,7 @@ class LiveLoop:
         """Run the tick path once (compiling, or loading from numba's cache, every kernel), then rewind."""
         core = self.core
         omega = core.omega_rad_s
-        if self.settings.mode == "follow":
+        if self.settings.mode == Mode.FOLLOW:
             core.advance(3 * core.dt_ns, omega_rad_s=omega)
         else:
             core.advance(3 * core.dt_ns, wind_m_s=10.0, gen_torque_cmd_n_m=None, pitch_cmd_rad=None)
@@ -125,6 +128,11 @@ class LiveLoop:
         self._use(key, self._check(key, value, now_ns), now_ns)
         if item is not None:
             self.sink.input(item, self.stamp0_ns + int(now_ns))
+
+    def set_matched_inputs(self, count):
+        """What only the middleware knows: the number of input topics with a matched publisher
+        (reported in twin/status; the node updates it on its subscriptions' matched events)."""
+        self.matched_inputs = int(count)
 
     def _check(self, key, value, t_ns):
         """The value to use (range checks, hold-last-good), or None when rejected."""
@@ -164,21 +172,22 @@ class LiveLoop:
         falls back to built-in when a command is older than ``command_timeout_s``.
         """
         s = self.settings
-        if s.controller == "builtin":
+        if s.controller == Controller.BUILTIN:
             return None, None
         now_s = self.core.seconds(t_ns)
         out = []
         for key in COMMAND_KEYS:
             stale = now_s - self.cmd_t_s[key] > s.command_timeout_s
-            out.append(None if s.controller == "external_with_fallback" and stale else self.cmd[key])
+            out.append(None if s.controller == Controller.EXTERNAL_WITH_FALLBACK and stale else self.cmd[key])
         return tuple(out)
 
     # -- ticks ---------------------------------------------------------------------------------
-    def tick(self, now_ns, wall_ns, source_ns=NEVER_NS) -> TickReport:
+    def tick(self, now_ns, wall_ns, source_ns=NEVER_NS, item=None) -> TickReport:
         """Integrate up to ``now_ns`` [ns] and emit what falls due; ``wall_ns``: steady wall clock [ns].
 
-        Sim time: ``now_ns`` is a /clock stamp and ``source_ns`` its publisher's source timestamp.
-        Call :meth:`finish` when the tick's work (publishing included) is done.
+        Sim time: ``now_ns`` is a /clock stamp, ``source_ns`` its publisher's source timestamp and
+        ``item`` (the /clock message to record, or None) is handed to ``sink.clock`` unless the
+        stamp is a re-sent one.  Call :meth:`finish` when the tick's work (publishing included) is done.
         """
         now_ns = int(now_ns)
         core = self.core
@@ -188,7 +197,7 @@ class LiveLoop:
                 self._ack(now_ns, record=False)
                 self._work = (wall_ns, 0, False)
                 return _NOTHING
-            self.sink.clock(now_ns)
+            self.sink.clock(item, now_ns)
         if not self.anchored:                              # the first /clock: the twin's time starts here
             wind = [v for _, v in self.pending.peek("wind", self.clock_source_ns)]
             w0 = wind[0] if wind and self.health.wind_ok(wind[0]) else 0.0
@@ -252,7 +261,7 @@ class LiveLoop:
         ``wind(t_ns)`` (plant mode, sim time) gives the wind at each step's start; default: held.
         """
         core = self.core
-        if self.settings.mode == "follow":
+        if self.settings.mode == Mode.FOLLOW:
             out = core.advance(t_ns, omega_rad_s=self.speed if self.speed is not None else 0.0)
         else:
             torque, pitch = self.commands(t_ns)
@@ -263,7 +272,7 @@ class LiveLoop:
             core.reset(t_ns, 0.0)
             return None
         if self.fatigue is not None and (report := self.fatigue.after_tick(out)) is not None:
-            self.sink.damage(out.t_ns if self.sim_time else self.stamp0_ns + out.t_ns, report)
+            self.sink.damage(out.t_ns if self.sim_time else self.stamp0_ns + out.t_ns, report, self.fatigue.channels)
         return out
 
     def _emit(self, out, stamp_ns):
@@ -279,11 +288,37 @@ class LiveLoop:
 
     def _ack(self, t_ns, record=True):
         self.acked_ns = t_ns
-        self.sink.ack(t_ns, record and self.sim_time)
+        self.sink.status(t_ns, self.status_values(t_ns, self.matched_inputs), record and self.sim_time)
+
+    def idle_status(self):
+        """Sim time, before the first /clock: hand the sink the idle status (sim time -1 s), so a
+        replay sees which inputs are matched; returns False (and does nothing) once the twin's
+        time has started."""
+        if self.anchored:
+            return False
+        self.sink.status(0, self.status_values(0, self.matched_inputs, idle=True), False)
+        return True
+
+    def start(self, stamp0_ns):
+        """Wall time: the ROS time [ns] of the twin's time 0, told when ticking starts (the node's
+        steady clock counts from then); the output stamps are ``stamp0_ns + t_ns``."""
+        if not self.sim_time:
+            self.stamp0_ns = int(stamp0_ns)
+
+    def resume(self, now_ns):
+        """After a pause (a managed node deactivated, then activated again), before the next tick.
+
+        Wall time: the state is held and the twin's time skips to ``now_ns`` [ns] on the step grid
+        without integrating the pause; the next tick is not counted late.  Sim time: nothing to
+        do (the next /clock continues, a jump as any other).
+        """
+        if not self.sim_time:
+            self.core.skip_to(now_ns)
+            self.last_wall_ns = None
 
     # -- reports -------------------------------------------------------------------------------
     def status_values(self, t_ns, matched_inputs, idle=False):
-        """twin/status's numbers for time ``t_ns`` [ns], in the order of ``STATUS_FIELDS``: sim time
+        """twin/status's numbers for time ``t_ns`` [ns], in the order of :data:`STATUS_FIELDS`: sim time
         [s], ticks, late ticks, inputs received, sec, nanosec, matched inputs, outputs emitted.
         ``idle`` (sim time, before the first /clock): sim time -1 s, sec -1, nanosec 0."""
         t_s, (sec, nsec) = (-1.0, (-1, 0)) if idle else (t_ns * 1e-9, divmod(int(t_ns), 1_000_000_000))

@@ -21,6 +21,7 @@ from ..config.scenario import WIND_FILTER_TIME_CONSTANT_S
 from ..fatigue.settings import FatigueSettings
 from ..methods import METHOD_HELP, METHODS
 from .modes import Controller, Mode, choices
+from .sink import status_description
 
 __all__ = ["ParamDef", "PARAMS", "TwinSettings", "param", "param_table", "validate", "defaults", "load_params_yaml",
            "check_overrides", "check_type", "check_paths", "unknown_message", "ROS_BUILTIN", "KINDS"]
@@ -128,8 +129,7 @@ class TwinSettings:
     bearing_peaks_topic: str = param("bearing_force_peaks", "prefix: moving-window peak |force| per bearing and "
                                      "axis, WrenchStamped at <prefix>/<bearing>")
     modal_states_topic: str = param("modal_states", "Float64MultiArray, 2 x n: q then qdot")
-    status_topic: str = param("twin/status", "Float64MultiArray [sim_time_s, ticks, late_ticks, inputs_received] "
-                              "after every tick (replay_node's lock-step acknowledgement)")
+    status_topic: str = param("twin/status", status_description())
     initial_speed_rpm: float = param(0.0, "plant mode: initial rotor speed [rpm]", 0.0, 100.0)
     wind_filter_time_constant_s: float = param(WIND_FILTER_TIME_CONSTANT_S, "plant mode: rotor-effective wind "
                                                "filter 1/(tau s + 1) [s] (the paper's 5 s)", 0.0, 600.0)
@@ -178,9 +178,22 @@ class TwinSettings:
                                          0.1, 86400.0, group="fatigue")
 
     @property
+    def dt_ns(self):
+        """The integration step in integer nanoseconds (as :class:`~rotor_twin.twin.core.TwinCore` holds it)."""
+        return int(round(self.dt_s * 1e9))
+
+    @property
+    def tick_period_ns(self):
+        """The tick and output period [ns]: ``1 / publish_rate_hz`` rounded to whole steps (at least one),
+        so the output instants lie on the step grid.  The one place the period is derived (the live
+        loop, the node's timer or deadline and the benchmarks use it)."""
+        dt_ns = self.dt_ns
+        return max(dt_ns, int(round(1e9 / self.publish_rate_hz / dt_ns)) * dt_ns)
+
+    @property
     def steps_per_tick(self):
         """Integration steps per tick at the nominal rate (the loop integrates whatever is due)."""
-        return max(int(round(1.0 / (self.publish_rate_hz * self.dt_s))), 1)
+        return self.tick_period_ns // self.dt_ns
 
 
 PARAMS = param_table(TwinSettings)
