@@ -25,6 +25,7 @@ ROS_WHEELS = [
     "ros-geometry-msgs",
     "ros-sensor-msgs",
     "ros-diagnostic-msgs",
+    "ros-lifecycle-msgs",
 ]
 
 # load-case sweeps (rotor-twin sweep): tasks on dask.distributed, results as Parquet
@@ -62,6 +63,7 @@ setup(
         "console_scripts": [
             "rotor-twin = rotor_twin.entry:cli",
             "twin_node = rotor_twin.entry:twin_node",
+            "twin_lifecycle_node = rotor_twin.entry:twin_lifecycle_node",
             "twin_farm = rotor_twin.entry:twin_farm",
             "replay_node = rotor_twin.entry:replay_node",
             "controller_node = rotor_twin.entry:controller_node",

@@ -9,7 +9,7 @@ import os
 import signal
 import sys
 
-__all__ = ["cli", "twin_node", "twin_farm", "replay_node", "controller_node"]
+__all__ = ["cli", "twin_node", "twin_lifecycle_node", "twin_farm", "replay_node", "controller_node"]
 
 
 def _single_thread_blas():
@@ -64,6 +64,13 @@ def twin_node():
     sys.exit(_one_line("twin_node", main))
 
 
+def twin_lifecycle_node():
+    _quiet_exit_on_signals()
+    _single_thread_blas()
+    from .ros.twin_lifecycle_node import main
+    sys.exit(_one_line("twin_lifecycle_node", main))
+
+
 def twin_farm():
     _quiet_exit_on_signals()
     _single_thread_blas()
@@ -85,8 +92,8 @@ def controller_node():
     sys.exit(_one_line("controller_node", main))
 
 
-_COMMANDS = {"rotor-twin": cli, "twin_node": twin_node, "twin_farm": twin_farm, "replay_node": replay_node,
-             "controller_node": controller_node}
+_COMMANDS = {"rotor-twin": cli, "twin_node": twin_node, "twin_lifecycle_node": twin_lifecycle_node,
+             "twin_farm": twin_farm, "replay_node": replay_node, "controller_node": controller_node}
 
 if __name__ == "__main__":
     # python -m rotor_twin.entry twin_node --ros-args ...  (what the demo and the tests start)
