@@ -6,7 +6,8 @@ publishers exist but are silent, twin/status is absent), outputs after, none whi
 outputs again after a second activate; cleanup removes the twin's topics and shutdown ends the
 process with status 0 and no traceback.  Silence is checked over an observation window of the
 steady clock (as the full-disk test of test_twin_node does), with the subscriptions matched first,
-and against the output stamps (ROS time).
+and against the output stamps (ROS time).  On sim time, a lock-step replay_node started beside the
+inactive twin waits for it (twin/status appears only on activate), then replays.
 """
 import time
 
@@ -163,3 +164,41 @@ def test_the_plain_twin_node_is_ready_on_its_own(tmp_path):
             assert not any("change_state" in n or "get_state" in n for n in services), services
     finally:
         assert stop(twin) == 0, (tmp_path / "twin.log").read_text()
+
+
+def test_a_lock_step_replay_waits_for_the_active_state(tmp_path):
+    """Readiness on sim time: replay_node (lock-step) started beside a configured, inactive twin waits
+    (twin/status does not exist yet); after activate it replays 2 s of the wind bag (100 Hz) with every
+    /clock acknowledged."""
+    from lifecycle_msgs.msg import Transition
+    domain_id = fresh_domain_id()
+    twin = start_entry("twin_lifecycle_node", domain_id, {"use_sim_time": True, "mode": "plant", "dt_s": 1e-3,
+                                                          "dof": 20, "fatigue.enabled": False},
+                       log_path=tmp_path / "twin.log")
+    replay = None
+    try:
+        with Peer(domain_id) as peer:
+            node = peer.node
+            life = Lifecycle(node)
+            life.wait_for_services()
+            assert life.transition(Transition.TRANSITION_CONFIGURE, timeout_s=300.0)
+            replay = start_entry("replay_node", domain_id, {"rate": 0.0, "topics": ["/wind_speed"], "duration_s": 2.0,
+                                                            "wait_for_subscribers_s": 60.0},
+                                 log_path=tmp_path / "replay.log")
+            wait_until(lambda: node.count_publishers("/wind_speed") > 0 and node.count_subscribers("/twin/status") > 0,
+                       60.0, "replay_node up beside the inactive twin")
+            t0 = time.monotonic()
+            wait_until(lambda: time.monotonic() - t0 >= WINDOW_S, WINDOW_S + 5.0, "a while inactive")
+            assert replay.poll() is None and node.count_publishers("/twin/status") == 0    # waiting, not replaying
+            assert life.transition(Transition.TRANSITION_ACTIVATE)
+            assert replay.wait(300) == 0, (tmp_path / "replay.log").read_text()
+            assert life.transition(Transition.TRANSITION_ACTIVE_SHUTDOWN)
+        assert twin.wait(30) == 0
+    finally:
+        if replay is not None:
+            stop(replay)
+        code = stop(twin)
+    log = (tmp_path / "twin.log").read_text()
+    assert code == 0 and "Traceback" not in log, log
+    assert "201 clocks" in (tmp_path / "replay.log").read_text() and "0 ack timeouts" in (
+        tmp_path / "replay.log").read_text()
