@@ -120,7 +120,7 @@ def test_minimal_loop_is_the_same_product(spec):
 
 
 def test_the_accuracy_tool_prints_its_table(tmp_path):
-    """``tools/bench/kernel_accuracy.py`` (docs/validation.md quotes it) runs: old kernel on two targets, new, extended."""
+    """``tools/bench/kernel_accuracy.py`` (docs/validation.md quotes it): old kernel on two targets, new, extended."""
     import subprocess
     import sys
     from pathlib import Path

@@ -33,8 +33,8 @@ from geometry_msgs.msg import WrenchStamped
 from rclpy.executors import SingleThreadedExecutor
 from std_msgs.msg import Float64, Float64MultiArray
 
-from ..ros.convert import STATUS_FIELDS
 from ..ros.qos import INPUT_QOS, PROBE_QOS
+from ..twin.sink import STATUS_FIELDS
 from ..units import RPM_TO_RAD_S
 
 __all__ = ["run_bench", "cpu_seconds", "check_twin_params"]
