@@ -12,6 +12,16 @@ from rotor_twin.twin.sink import STATUS_FIELDS
 RNG = np.random.default_rng(3)
 
 
+def _padding_after_frame_id(frame):
+    """Byte range of the CDR alignment padding between WrenchStamped's frame_id and its first double.
+
+    4 bytes of encapsulation header, then (offsets from its end) stamp sec and nanosec (8), the
+    string's length (4) and its bytes with the NUL; the doubles align to 8.
+    """
+    end = 8 + 4 + len(frame.encode()) + 1
+    return range(4 + end, 4 + -(-end // 8) * 8)
+
+
 @pytest.mark.parametrize("frame", ["bearing_1", "b", "main_bearing_rotor_side", ""])
 def test_wrench_bytes_equal_rclpy_serialization(frame):
     raw = wrench_raw(frame)
@@ -23,7 +33,10 @@ def test_wrench_bytes_equal_rclpy_serialization(frame):
         m.header.frame_id = frame
         m.header.stamp.sec, m.header.stamp.nanosec = divmod(t_ns, 1_000_000_000)
         m.wrench.force.x, m.wrench.force.y = float(fx), float(fy)
-        assert raw.data() == serialize_message(m)
+        ours, theirs = raw.data(), serialize_message(m)
+        assert len(ours) == len(theirs)
+        pad = _padding_after_frame_id(frame)        # alignment bytes: unspecified, rclpy leaves them as found
+        assert ours[:pad.start] == theirs[:pad.start] and ours[pad.stop:] == theirs[pad.stop:]
         back = deserialize_message(raw.data(), WrenchStamped)
         assert (back.wrench.force.x, back.wrench.force.y, back.header.frame_id) == (fx, fy, frame)
 
