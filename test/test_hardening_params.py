@@ -1,13 +1,15 @@
 """Issue 8: a bad start-up parameter of twin_node / controller_node is one line and exit 2.
 
 Each case starts the real node process (``python -m rotor_twin.entry twin_node --ros-args -p ...``),
-which exits at once on a bad parameter, before it builds a model; exit status and the whole stderr
-are checked.  At run time the same validation answers set-parameters requests
+which exits at once on a bad parameter, before it builds a model and before it creates a DDS
+participant (issue 18, ``test_startup.py``), so the cases run 8 at once; exit status and the whole
+stderr are checked.  At run time the same validation answers set-parameters requests
 (``test_twin_params_live.py``).
 """
 import os
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 from hardening_cases import TWIN_CASES
@@ -20,6 +22,12 @@ from rotor_twin.twin.settings import PARAMS, check_overrides
 def start_and_fail(node, domain_id, args):
     cmd = [sys.executable, "-m", "rotor_twin.entry", node, "--ros-args", *args]
     return subprocess.run(cmd, capture_output=True, text=True, timeout=120, env=ros_env(domain_id))
+
+
+def start_all(node, domain_id, arg_lists, parallel=8):
+    """Start one process per argument list, ``parallel`` at once; the results in order."""
+    with ThreadPoolExecutor(parallel) as pool:
+        return list(pool.map(lambda args: start_and_fail(node, domain_id, args), arg_lists))
 
 
 def check_one_line(r, node, key):
@@ -39,11 +47,7 @@ def quiet_domain():
 
 
 def test_bad_twin_node_parameters_are_one_line_and_exit_2():
-    domain = quiet_domain()
-    # One at a time, as every test of nodes failing at start-up: young participants whose peers exit
-    # during their first announcements can deadlock or crash Fast DDS 3.2 (see the README's ROS 2
-    # section); run four at once, a twin_node once died of it (-11) before printing its error.
-    results = [start_and_fail("twin_node", domain, ["-p", c[0]]) for c in TWIN_CASES]
+    results = start_all("twin_node", quiet_domain(), [["-p", c[0]] for c in TWIN_CASES])
     problems = []
     for (arg, key, part), r in zip(TWIN_CASES, results):
         p = check_one_line(r, "twin_node", key) or ("" if part in r.stderr else f"no {part!r}: {r.stderr}")
@@ -56,7 +60,7 @@ def test_bad_controller_node_parameters_are_one_line_and_exit_2():
     domain = quiet_domain()
     cases = [("max_step_s:=0.0", "max_step_s"), ("wind_filter_time_constant_s:=5", "wind_filter_time_constant_s"),
              ("max_stp_s:=0.1", "max_stp_s")]
-    results = [start_and_fail("controller_node", domain, ["-p", c[0]]) for c in cases]   # one at a time (above)
+    results = start_all("controller_node", domain, [["-p", c[0]] for c in cases])
     problems = [f"{a}: {p}" for (a, k), r in zip(cases, results) if (p := check_one_line(r, "controller_node", k))]
     assert not problems, "\n".join(problems)
 

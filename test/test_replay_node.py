@@ -6,6 +6,7 @@ that acknowledges every /clock after a delay.
 """
 import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
@@ -267,14 +268,14 @@ def _error_cases(tmp_path):
 
 
 def test_bad_bags_and_settings_give_one_line_and_status_2(tmp_path, domain_id):
-    """One at a time: thirteen participants starting and exiting together once deadlocked Fast DDS
-    3.2 in one of them (its event thread waiting for the PDP mutex that a receive thread held while
-    waiting for the event thread, as an exiting peer's endpoints were removed during the initial
-    announcements; see the README's ROS 2 section). That hang is the middleware's; this test is
-    about replay_node's errors."""
+    """8 at once: the bag and the settings are checked before the node joins DDS (issue 18), so no
+    participant is torn down young (that once deadlocked Fast DDS 3.2 when thirteen started and
+    exited together)."""
     cases = _error_cases(tmp_path)
-    for name, (params, _) in cases.items():
-        rc, out, err = _finish(start_replay(domain_id, params))
+    with ThreadPoolExecutor(8) as pool:
+        results = dict(zip(cases, pool.map(lambda c: _finish(start_replay(domain_id, c[0]), timeout_s=120.0),
+                                           cases.values())))
+    for name, (rc, out, err) in results.items():
         lines = err.strip().splitlines()
         assert rc == 2, (name, err)
         assert len(lines) == 1 and "Traceback" not in err, (name, err)

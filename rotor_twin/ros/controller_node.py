@@ -6,9 +6,6 @@ time since the previous one (node clock: wall or /clock) and publishes ``generat
 [N m] and ``pitch_cmd`` [rad] (std_msgs/Float64).  It stands in for a controller under test.
 The node converts and publishes; the loop is :class:`rotor_twin.twin.controller_loop.ControllerLoop`.
 """
-import sys
-
-import rclpy
 from rclpy.node import Node
 from std_msgs.msg import Float64
 
@@ -16,20 +13,28 @@ from ..config import ConfigError, load_model
 from ..driveline.controller import BuiltinController
 from ..resources import default_model_path
 from ..twin.controller_loop import PARAMS, ControllerLoop
-from .params import declare_checked
+from .params import declare_checked, start_values
 from .qos import INPUT_QOS, OUTPUT_QOS
+from .spin import run_nodes
+from .startup import start_overrides
 
-__all__ = ["ControllerNode", "main", "PARAMS"]
+__all__ = ["ControllerNode", "main", "PARAMS", "controller_spec", "check_start"]
+
+
+def controller_spec(values):
+    """The model spec of controller_node's declared ``values``; ConfigError when it has no driveline section."""
+    path = values["model_file"] or str(default_model_path())
+    spec = load_model(path)
+    if spec.driveline is None:
+        raise ConfigError(f"{path}: has no driveline section")
+    return spec
 
 
 class ControllerNode(Node):
     def __init__(self):
         super().__init__("controller_node")
         s = declare_checked(self, PARAMS, ros_read_only=True)
-        path = s["model_file"] or str(default_model_path())
-        spec = load_model(path)
-        if spec.driveline is None:
-            raise ConfigError(f"{path}: has no driveline section")
+        spec = controller_spec(s)
         self.loop = ControllerLoop(BuiltinController(spec, s["wind_filter_time_constant_s"]), s["max_step_s"])
         self.pub_torque = self.create_publisher(Float64, "generator_torque_cmd", OUTPUT_QOS)
         self.pub_pitch = self.create_publisher(Float64, "pitch_cmd", OUTPUT_QOS)
@@ -44,33 +49,11 @@ class ControllerNode(Node):
             self.pub_pitch.publish(Float64(data=commands[1]))
 
 
+def check_start(argv):
+    """controller_node's start-up checks before the node exists (no DDS participant yet): parameters, model file."""
+    controller_spec(start_values(start_overrides(argv, "controller_node"), PARAMS))
+
+
 def main(args=None):
     """Entry point of ``controller_node``; SIGINT/SIGTERM stop it between callbacks with status 0."""
-    import signal
-    import threading
-
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-    from rclpy.signals import SignalHandlerOptions
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    stop = threading.Event()
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, lambda *_: stop.set())
-    node = executor = None
-    try:
-        node = ControllerNode()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        while not stop.is_set():
-            executor.spin_once(timeout_sec=0.1)
-    except ConfigError as exc:
-        print(f"controller_node: error: {exc}", file=sys.stderr)
-        return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if executor is not None:
-            executor.shutdown(timeout_sec=1.0)
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_nodes("controller_node", lambda nodes: nodes.append(ControllerNode()), args, check=check_start)

@@ -31,14 +31,20 @@ def main(args=None):
     """Entry point of ``twin_farm``; returns the exit status."""
     argv = list(sys.argv if args is None else args)
     a = _args(rclpy.utilities.remove_ros_args(argv)[1:])
-    from .twin_node import TwinNode
+    from .twin_node import TwinNode, check_start
     width = max(2, len(str(a.count)))
+    namespaces = [f"/{a.prefix}{k:0{width}d}" for k in range(1, a.count + 1)]
+
+    def check(args):               # every twin's overrides (a parameter file may have a section per turbine)
+        models = {}
+        for ns in namespaces:
+            check_start(args, ns, models)
 
     def make(nodes):
-        for k in range(1, a.count + 1):
-            nodes.append(TwinNode(external_ticks=True, namespace=f"/{a.prefix}{k:0{width}d}"))
+        for ns in namespaces:
+            nodes.append(TwinNode(external_ticks=True, namespace=ns))
 
-    return run_nodes("twin_farm", make, argv)
+    return run_nodes("twin_farm", make, argv, check=check)
 
 
 if __name__ == "__main__":

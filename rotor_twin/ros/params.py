@@ -3,15 +3,17 @@
 Every node (twin_node, replay_node, controller_node) declares through :func:`declare_checked`:
 the start-up overrides are checked first (one line naming the parameter and the allowed range),
 then each parameter is declared with a descriptor that states its type, range, choices and
-unit, and whether it is read-only after start-up.
+unit, and whether it is read-only after start-up.  :func:`start_values` is the same check on the
+overrides read from the ROS arguments before the node exists (:mod:`rotor_twin.ros.startup`),
+which each node's ``main`` runs first.
 """
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 
 from ..config import ConfigError
-from ..twin.settings import PARAMS, TwinSettings, check_overrides, check_paths, validate
+from ..twin.settings import _BY_NAME, PARAMS, TwinSettings, check_overrides, check_paths, defaults, validate
 
 __all__ = ["declare_twin_parameters", "read_twin_parameters", "descriptor", "node_overrides", "declare_checked",
-           "START_UP_ONLY", "live_changes"]
+           "START_UP_ONLY", "live_changes", "start_values", "twin_settings"]
 
 _TYPES = {"double": ParameterType.PARAMETER_DOUBLE, "int": ParameterType.PARAMETER_INTEGER,
           "bool": ParameterType.PARAMETER_BOOL, "string": ParameterType.PARAMETER_STRING,
@@ -58,6 +60,26 @@ def node_overrides(node):
     return {name: _value(param) for name, param in dict(getattr(node, "_parameter_overrides", {}) or {}).items()}
 
 
+def start_values(start, params):
+    """{name: value} a node will declare, from its start-up overrides checked as :func:`declare_checked` checks them.
+
+    Parameters
+    ----------
+    start : rotor_twin.ros.startup.StartNode
+        The node's name and overrides, read from the ROS arguments before the node exists.
+    params : sequence of ParamDef
+        The node's parameter table.
+
+    Raises ConfigError (``<name>: <what is wrong and what is allowed>``), the same line the node's
+    own declaration would raise.  Arrays are lists; names outside the table (``use_sim_time``,
+    ``qos_overrides.*``) are left out.
+    """
+    check_overrides(start.overrides, params, start.name)
+    values = defaults(params)
+    values.update((k, v) for k, v in start.overrides.items() if k in values)
+    return values
+
+
 def declare_checked(node, params, ros_read_only=False):
     """Validate the overrides against ``params`` (ParamDefs), then declare each with its descriptor.
 
@@ -102,11 +124,16 @@ def read_twin_parameters(node) -> TwinSettings:
         if p.kind == "double" and isinstance(values[p.name], int) and not isinstance(values[p.name], bool):
             values[p.name] = float(values[p.name])
     try:
-        settings = validate(values)
-        check_paths(settings)
+        return twin_settings(values)
     except ConfigError:
         node.destroy_node()             # see declare_checked
         raise
+
+
+def twin_settings(values) -> TwinSettings:
+    """Validated twin settings from declared values (also before the node exists): :func:`validate`, output paths."""
+    settings = validate(values)
+    check_paths(settings)
     return settings
 
 
@@ -133,6 +160,3 @@ def live_changes(params, settings, apply):
         except ConfigError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
     return SetParametersResult(successful=True)
-
-
-_BY_NAME = {p.name: p for p in PARAMS}

@@ -31,45 +31,77 @@ replay loop itself, with its pacing, lock-step waits, loop and progress, is the 
 :class:`rotor_twin.replay.player.Player`.
 
 Every problem with the bag or the parameters prints one line ``replay_node: error: ...`` on
-stderr and exits with status 2.  Usage::
+stderr and exits with status 2, before the process joins DDS (:func:`check_start`, run by
+:func:`rotor_twin.ros.spin.run_nodes` before the node exists).  Usage::
 
     replay_node --ros-args -p bag:=run.mcap -p rate:=0.0 -p topics:="[/wind_speed]"
 """
-import signal
 import sys
-import threading
 import time
+from dataclasses import dataclass
 
 import rclpy
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.signals import SignalHandlerOptions
 
 from ..config import ConfigError
-from ..replay.playback import CLOCK_TOPIC, AckTracker, open_plan
+from ..replay.playback import CLOCK_TOPIC, AckTracker, ReplayPlan, open_plan
 from ..replay.player import Player, ReplayStopped, StatusReader, poll
 from ..replay.reader import BagError
 from ..replay.settings import DISCOVERY_GRACE_S, PARAMS, READY_REPORT_S, TWIN_INPUTS_TIMEOUT_S, check_combination
 from ..resources import example_path
-from .params import declare_checked
+from .convert import stamp
+from .params import declare_checked, start_values
 from .qos import CLOCK_QOS, REPLAY_DATA_QOS, STATUS_SUBSCRIPTION_QOS
+from .spin import run_nodes
+from .startup import start_overrides
 from .yaml_msg import MessageFieldError, message_class
 
-__all__ = ["PARAMS", "ReplayNode", "ReplayError", "main"]
+__all__ = ["PARAMS", "ReplayNode", "ReplayError", "Prepared", "prepare", "check_start", "main"]
 
 
 class ReplayError(ValueError):
     """A setting or the bag prevents the replay; the text is one line for the user."""
 
 
-def _ros_time(t_ns):
-    from builtin_interfaces.msg import Time
-    return Time(sec=t_ns // 1_000_000_000, nanosec=t_ns % 1_000_000_000)
+@dataclass(frozen=True)
+class Prepared:
+    """What replay_node checks before it joins DDS: its settings, the opened plan, a message class per topic."""
+
+    settings: dict
+    plan: ReplayPlan
+    classes: dict
+
+
+def prepare(values) -> Prepared:
+    """Check the declared parameter ``values`` and the bag; raises ReplayError (one line) on any problem.
+
+    The same checks whether called by the node's constructor or by ``main`` before the node exists.
+    """
+    s = dict(values)
+    s["topics"] = list(s["topics"] or [])
+    s["bag"] = s["bag"] or str(example_path("paper_wind.mcap"))
+    if (problem := check_combination(s)) is not None:
+        raise ReplayError(problem)
+    try:
+        plan = open_plan(s["bag"], s["topics"], start_offset_s=s["start_offset_s"], duration_s=s["duration_s"],
+                         recover=s["recover"], hint="replay what is readable with -p recover:=true")
+    except BagError as exc:
+        raise ReplayError(str(exc)) from None
+    classes = {}
+    for topic, type_name in plan.topics.items():
+        try:
+            classes[topic] = message_class(type_name)
+        except MessageFieldError as exc:
+            raise ReplayError(f"topic {topic!r} in {plan.path}: {exc}") from None
+    return Prepared(s, plan, classes)
 
 
 class ReplayNode(Node):
     """Declares the parameters, checks the bag and creates the publishers; :meth:`run` replays it.
+
+    ``prepared``: what :func:`prepare` made of the same start-up parameters before the node existed
+    (``main`` does), so the bag is opened once; without it the constructor prepares.
 
     Raises
     ------
@@ -77,29 +109,17 @@ class ReplayNode(Node):
         From the constructor, before anything is published or logged.
     """
 
-    def __init__(self, **kwargs):
+    def __init__(self, prepared: Prepared | None = None, **kwargs):
         super().__init__("replay_node", **kwargs)
         try:
-            s = self.settings = declare_checked(self, PARAMS, ros_read_only=True)   # one line per bad value
+            values = declare_checked(self, PARAMS, ros_read_only=True)   # one line per bad value
         except ConfigError as exc:
             raise ReplayError(str(exc)) from None
-        s["topics"] = list(s["topics"] or [])
-        s["bag"] = s["bag"] or str(example_path("paper_wind.mcap"))
-        if (problem := check_combination(s)) is not None:
-            raise ReplayError(problem)
-        try:
-            self.plan = open_plan(s["bag"], s["topics"], start_offset_s=s["start_offset_s"],
-                                  duration_s=s["duration_s"], recover=s["recover"],
-                                  hint="replay what is readable with -p recover:=true")
-        except BagError as exc:
-            raise ReplayError(str(exc)) from None
-        self._publishers_by_topic = {}
-        for topic, type_name in self.plan.topics.items():
-            try:
-                cls = message_class(type_name)
-            except MessageFieldError as exc:
-                raise ReplayError(f"topic {topic!r} in {self.plan.path}: {exc}") from None
-            self._publishers_by_topic[topic] = self.create_publisher(cls, topic, REPLAY_DATA_QOS)
+        prepared = prepared or prepare(values)
+        s = self.settings = prepared.settings
+        self.plan = prepared.plan
+        self._publishers_by_topic = {topic: self.create_publisher(cls, topic, REPLAY_DATA_QOS)
+                                     for topic, cls in prepared.classes.items()}
         self._clock_pub = None
         if s["publish_clock"]:
             from rosgraph_msgs.msg import Clock
@@ -133,7 +153,7 @@ class ReplayNode(Node):
 
     def _publish_clock(self, t_ns):
         try:
-            self._clock_pub.publish(self._clock_cls(clock=_ros_time(t_ns)))
+            self._clock_pub.publish(self._clock_cls(clock=stamp(t_ns)))
         except Exception:
             if self.context.ok():
                 raise
@@ -241,8 +261,36 @@ def _usage():
     return "\n".join(lines)
 
 
+def check_start(argv):
+    """replay_node's start-up checks before the node exists (no DDS participant yet): parameters, bag, types."""
+    return prepare(start_values(start_overrides(argv, "replay_node"), PARAMS))
+
+
+def _replay(nodes):
+    """The replay in the main thread (the executor spins the node in the background); returns the exit status."""
+    node = nodes[0]
+    lockstep = node.settings["rate"] == 0.0
+    if lockstep and node.wait_for_twin() is None:
+        raise ReplayError(f"lock-step (rate 0): the twin was not ready within {node.settings['wait_for_twin_s']:g} s "
+                          f"(no publisher on {node._status_sub.topic_name}); start twin_node with use_sim_time true "
+                          "first, or replay with rate > 0")
+    missing = node.wait_for_peers()
+    if missing:
+        node.get_logger().warning(f"starting without {', '.join(missing)}")
+    twin_seen = lockstep or node.count_publishers(node._status_sub.topic_name) > 0
+    if twin_seen and not node.wait_for_twin_inputs():
+        node.get_logger().warning(f"the twin did not report every replayed topic matched within "
+                                  f"{TWIN_INPUTS_TIMEOUT_S:g} s; its first messages may be lost")
+    node.run()
+    return 0
+
+
 def main(argv=None):
-    """Entry point of ``replay_node``; returns the exit status (0 done, 2 error)."""
+    """Entry point of ``replay_node``; returns the exit status (0 done, 2 error).
+
+    SIGINT/SIGTERM raise KeyboardInterrupt in the replay (rclpy's handlers would shut the context
+    down under it): it logs its summary and shuts down itself (:func:`rotor_twin.ros.spin.run_nodes`).
+    """
     argv = list(sys.argv if argv is None else argv)
     extra = rclpy.utilities.remove_ros_args(argv)[1:]
     if extra in (["-h"], ["--help"]):
@@ -252,58 +300,9 @@ def main(argv=None):
         print(f"replay_node: error: unexpected argument {extra[0]!r}; set parameters with "
               "--ros-args -p name:=value (see --help)", file=sys.stderr)
         return 2
-    # Our own handlers: rclpy's would shut the context down under the running replay; this way
-    # SIGINT/SIGTERM raise KeyboardInterrupt, the replay logs its summary and shuts down itself.
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-    for signum in (signal.SIGINT, signal.SIGTERM):   # also when started with SIGINT ignored (a shell's '&')
-        signal.signal(signum, _interrupt)
-    node = executor = thread = None
-    try:
-        try:
-            node = ReplayNode()
-        except ReplayError as exc:
-            print(f"replay_node: error: {exc}", file=sys.stderr)
-            return 2
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        thread = threading.Thread(target=_spin, args=(executor,), name="replay_node-spin", daemon=True)
-        thread.start()
-        lockstep = node.settings["rate"] == 0.0
-        if lockstep and node.wait_for_twin() is None:
-            print(f"replay_node: error: lock-step (rate 0): the twin was not ready within "
-                  f"{node.settings['wait_for_twin_s']:g} s (no publisher on {node._status_sub.topic_name}); start "
-                  "twin_node with use_sim_time true first, or replay with rate > 0", file=sys.stderr)
-            return 2
-        missing = node.wait_for_peers()
-        if missing:
-            node.get_logger().warning(f"starting without {', '.join(missing)}")
-        twin_seen = lockstep or node.count_publishers(node._status_sub.topic_name) > 0
-        if twin_seen and not node.wait_for_twin_inputs():
-            node.get_logger().warning(f"the twin did not report every replayed topic matched within "
-                                      f"{TWIN_INPUTS_TIMEOUT_S:g} s; its first messages may be lost")
-        node.run()
-        return 0
-    except KeyboardInterrupt:
-        return 0
-    finally:
-        if executor is not None:
-            executor.shutdown(timeout_sec=1.0)
-        if thread is not None:
-            thread.join(timeout=2.0)
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-
-
-def _interrupt(signum, frame):
-    raise KeyboardInterrupt(signal.Signals(signum).name)
-
-
-def _spin(executor):
-    try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+    prepared = []
+    return run_nodes("replay_node", lambda nodes: nodes.append(ReplayNode(prepared[0])), argv,
+                     check=lambda args: prepared.append(check_start(args)), work=_replay)
 
 
 if __name__ == "__main__":

@@ -31,16 +31,18 @@ from std_msgs.msg import Float64
 
 from ..config import load_model
 from ..resources import default_model_path
-from ..twin.build import build_twin
+from ..twin.build import build_twin, check_twin
 from ..twin.loop import LiveLoop
+from ..twin.settings import PARAMS
 from ..twin.sim_inputs import NEVER_NS
 from .convert import diagnostic_array
-from .params import declare_twin_parameters, live_changes, read_twin_parameters
+from .params import declare_twin_parameters, live_changes, read_twin_parameters, start_values, twin_settings
 from .qos import CLOCK_QOS, DIAGNOSTICS_QOS, INPUT_QOS
 from .spin import run_nodes
+from .startup import start_overrides
 from .twin_io import TwinPublishers, drain
 
-__all__ = ["TwinNode", "main"]
+__all__ = ["TwinNode", "main", "check_start"]
 
 
 class TwinNode(Node):
@@ -171,9 +173,27 @@ def _source_ns(info, default=0):
         return default
 
 
+def check_start(argv, namespace="", models=None):
+    """twin_node's start-up checks before the node exists (no DDS participant yet, see :mod:`rotor_twin.ros.startup`).
+
+    The node's own checks on the overrides ``argv`` gives ``namespace/twin_node``: the parameters
+    (:func:`~rotor_twin.ros.params.start_values`, :func:`~rotor_twin.ros.params.twin_settings`),
+    the model file and what the model can serve (:func:`~rotor_twin.twin.build.check_twin`).
+    ``models``: a dict that keeps each model file loaded once (twin_farm).  Raises ConfigError.
+    """
+    start = start_overrides(argv, "twin_node", namespace)
+    s = twin_settings(start_values(start, PARAMS))
+    path = s.model_file or default_model_path()
+    models = {} if models is None else models
+    if path not in models:
+        models[path] = load_model(path)
+    check_twin(models[path], s)
+
+
 def main(args=None):
     """Entry point of ``twin_node`` (``ros2 run rotor_twin twin_node``); returns the exit status."""
-    return run_nodes("twin_node", lambda nodes: nodes.append(TwinNode(external_ticks=True)), args)
+    return run_nodes("twin_node", lambda nodes: nodes.append(TwinNode(external_ticks=True)), args,
+                     check=check_start)
 
 
 if __name__ == "__main__":

@@ -15,7 +15,7 @@ from .cache import ModelCache
 from .core import TwinCore
 from .settings import TwinSettings
 
-__all__ = ["Twin", "build_twin", "forecast_table"]
+__all__ = ["Twin", "build_twin", "check_twin", "forecast_table"]
 
 
 @dataclass
@@ -39,14 +39,23 @@ def forecast_table(model: ReducedModel, max_speed_rad_s, step_rpm=0.05):
     return speeds, harmonic_response(model, speeds).amplitude_n
 
 
+def check_twin(spec: ModelSpec, settings: TwinSettings):
+    """Refuse settings the model cannot serve before anything is built; returns the DOF asked (None: default).
+
+    Raises ConfigError (one line): plant mode without a driveline section, or a DOF the model or
+    the machine cannot give (:func:`rotor_twin.limits.check_dof`).
+    """
+    if settings.mode == "plant" and spec.driveline is None:
+        raise ConfigError(f"{spec.source}: mode plant needs a driveline section in the model file")
+    from ..limits import check_dof
+    return check_dof(spec, settings.method, settings.dof or None, key="dof", discretize=True)
+
+
 def build_twin(spec: ModelSpec, settings: TwinSettings, log=None, sim_time=False) -> Twin:
     """Model (from the cache when possible), forecast table, core and health monitor."""
     from .health import TwinHealth
     t0 = time.perf_counter()
-    if settings.mode == "plant" and spec.driveline is None:
-        raise ConfigError(f"{spec.source}: mode plant needs a driveline section in the model file")
-    from ..limits import check_dof
-    dof = check_dof(spec, settings.method, settings.dof or None, key="dof", discretize=True)
+    dof = check_twin(spec, settings)
     if log:                                  # after the checks: a refused request logs nothing
         log(f"building the {settings.method} model ({settings.dof or 'default'} DOF) of {spec.source} "
             "(from cold 10-40 s on 2 cores; then loaded from the model cache)")
