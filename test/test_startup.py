@@ -10,6 +10,7 @@ Three things are checked against real rclpy and real processes:
   or crashed, and no port file of their domain created or opened, while the control participant
   started on the same domain is seen (``tools/startup_storm.py``).
 """
+import gc
 import math
 import subprocess
 import sys
@@ -57,6 +58,7 @@ def _args(f):
         ["prog", "--ros-args", "--params-file", f, "-r", "twin_node:__node:=other", "-r", "foo:__ns:=/ns1"],
         ["prog", "--ros-args", "-r", "twin_node:__ns:=/ns1", "--params-file", f, "-p", "dof:=5"],
         ["prog", "--ros-args", "-p", "dof:=5", "--params-file", f],
+        ["prog", "--ros-args", "-p", "twin_node:dof:=5", "-p", "other:dof:=6"],
         ["prog", "unrelated", "--ros-args", "-p", "dof:=7", "--", "more"],
         ["prog"],
     ]
@@ -91,6 +93,49 @@ def test_start_overrides_are_what_rclpy_gives_the_node(tmp_path, namespace):
         finally:
             ctx.try_shutdown()
     assert start_overrides(_args(str(f))[0], "twin_node").overrides["dt_s"] == 1e6      # rcl's typing, not YAML 1.1's
+
+
+NODE_CASES = [
+    ("twin_node", ["-p", "dt_s:=1"]), ("twin_node", ["-p", "publsh_rate_hz:=50.0"]),
+    ("twin_node", ["-p", "record_file:=/nonexistent_dir_rotor_twin/rec.mcap"]), ("twin_node", ["-p", "dof:=300"]),
+    ("twin_node", ["-p", "model_file:=/nonexistent_model.yaml"]), ("twin_node", ["-r", "__node:=t7", "-p", "x:=1"]),
+    ("controller_node", ["-p", "max_step_s:=0.0"]), ("controller_node", ["-p", "model_file:=/nonexistent.yaml"]),
+    ("replay_node", ["-p", "bag:=/nonexistent.mcap"]), ("replay_node", ["-p", "rate:=2"]),
+    ("replay_node", ["-p", "topics:=[/clock]"]),
+]
+
+
+def _nodes():
+    from rotor_twin.ros import controller_node, replay_node, twin_node
+    return {"twin_node": (twin_node.check_start, twin_node.TwinNode),
+            "controller_node": (controller_node.check_start, controller_node.ControllerNode),
+            "replay_node": (replay_node.check_start, replay_node.ReplayNode)}
+
+
+def _refusal(fn, *args, **kwargs):
+    try:
+        fn(*args, **kwargs)
+    except Exception as exc:      # the message is what is compared
+        return str(exc)
+    return None
+
+
+def test_the_check_before_joining_dds_is_the_nodes_own(tmp_path):
+    """The same line whether main refuses the overrides before the node exists or the node's constructor does."""
+    import rclpy
+    domain = fresh_domain_id()
+    for node, args in NODE_CASES:
+        check, cls = _nodes()[node]
+        argv = ["prog", "--ros-args", *args]
+        before = _refusal(check, argv)
+        ctx = rclpy.Context()
+        rclpy.init(args=argv, context=ctx, domain_id=domain)
+        try:
+            inside = _refusal(cls, context=ctx)
+            gc.collect()                  # the half-built node goes while its context is alive
+        finally:
+            ctx.try_shutdown()
+        assert before is not None and before == inside, (node, args, before, inside)
 
 
 def test_unparsable_ros_arguments_are_refused():

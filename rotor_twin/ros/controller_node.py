@@ -31,8 +31,8 @@ def controller_spec(values):
 
 
 class ControllerNode(Node):
-    def __init__(self):
-        super().__init__("controller_node")
+    def __init__(self, **kwargs):
+        super().__init__("controller_node", **kwargs)
         s = declare_checked(self, PARAMS, ros_read_only=True)
         spec = controller_spec(s)
         self.loop = ControllerLoop(BuiltinController(spec, s["wind_filter_time_constant_s"]), s["max_step_s"])
