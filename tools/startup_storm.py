@@ -92,7 +92,7 @@ class ShmWatch:
                 self.events.append((name, "create" if mask & _IN_CREATE else "open"))
 
     def participants(self):
-        """Port files created (each new participant creates its own unless a stale one is left over)."""
+        """Port files created: about one per new participant (a stale file left by a killed one is only opened)."""
         return sum(1 for name, kind in self.events if kind == "create" and _PORT_FILE.fullmatch(name))
 
     def close(self):
@@ -209,7 +209,7 @@ def storm(count=40, parallel=8, domain=None, pythonpath=None, timeout_s=120.0, w
             if with_control:
                 control(env)                          # it has exited: its events are queued
                 watch.drain()
-                seen_control = watch.participants()
+                seen_control = len(watch.events)           # created, or opened if a stale one was left
                 watch.events.clear()
             t0 = time.monotonic()
             with ThreadPoolExecutor(parallel) as pool:
@@ -221,7 +221,7 @@ def storm(count=40, parallel=8, domain=None, pythonpath=None, timeout_s=120.0, w
             "exit_2": sum(1 for r in results if r[0] == 2), "hangs": sum(1 for r in results if r[0] is None),
             "crashes": sum(1 for r in results if r[0] is not None and r[0] < 0),
             "port_file_events": len(watch.events), "participants": watch.participants(),
-            "watch_overflow": watch.overflow, "control_participants": seen_control,
+            "watch_overflow": watch.overflow, "control_events": seen_control,
             "nodes": {n: sum(1 for j in jobs if j[0] == n) for n in ("twin_node", "replay_node", "controller_node")},
             "wall_s": wall_s, "slowest_s": max(r[2] for r in results), "bad": bad}
 
@@ -242,12 +242,13 @@ def main(argv=None):
     print(f"domain {r['domain']}: {r['start_ups']} start-ups ({', '.join(f'{v} {k}' for k, v in r['nodes'].items())}),"
           f" {r['parallel']} at once, {r['wall_s']:.1f} s (slowest {r['slowest_s']:.1f} s)")
     print(f"one-line errors {r['one_line_errors']}, exit 2 {r['exit_2']}, hangs {r['hangs']}, crashes {r['crashes']}")
-    seen = r["control_participants"]
-    control_text = "not run" if seen is None else f"seen {seen} time(s)"
+    seen = r["control_events"]
+    control_text = "not run" if seen is None else f"seen ({seen} port-file events)"
     overflow = ", inotify OVERFLOW: inconclusive" if r["watch_overflow"] else ""
     print(f"DDS participants created {r['participants']} (port-file events in the domain: "
           f"{r['port_file_events']}{overflow}); the control participant was {control_text}")
-    return 0 if not r["bad"] and r["participants"] == 0 and not r["port_file_events"] else 1
+    blind = seen == 0 or r["watch_overflow"]
+    return 0 if not r["bad"] and r["participants"] == 0 and not r["port_file_events"] and not blind else 1
 
 
 if __name__ == "__main__":
