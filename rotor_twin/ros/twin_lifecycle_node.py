@@ -35,7 +35,7 @@ from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 
 from ..config import ConfigError
 from .spin import run_nodes
-from .twin_node import TwinWiring
+from .twin_node import TwinWiring, check_start
 
 __all__ = ["TwinLifecycleNode", "main"]
 
@@ -110,7 +110,7 @@ def _stop_spinning():
 def main(args=None):
     """Entry point of ``twin_lifecycle_node`` (``ros2 run rotor_twin twin_lifecycle_node``); the exit status."""
     return run_nodes("twin_lifecycle_node", lambda nodes: nodes.append(
-        TwinLifecycleNode(external_ticks=True, on_finalized=_stop_spinning)), args)
+        TwinLifecycleNode(external_ticks=True, on_finalized=_stop_spinning)), args, check=check_start)
 
 
 if __name__ == "__main__":
