@@ -8,8 +8,10 @@ manager):
 - **unconfigured** (at start): parameters declared and checked; no model, no topics of the twin.
 - **configure**: build the model (from the cache when possible), the loop, the fatigue counter
   and the recording; create the output publishers (lifecycle publishers, silent until active)
-  and the input and /clock subscriptions; compile the tick kernels.  A bad model file or
-  parameter fails the transition with one line in the log (the node stays unconfigured).
+  and the input and /clock subscriptions; compile the tick kernels.  Bad start-up parameters or
+  model files are refused before the node exists (exit 2, no DDS participant, as every node);
+  what fails while building (a model file changed since) fails the transition with one line in
+  the log, and the node stays unconfigured.
 - **activate**: start ticking and publishing; ``twin/status`` appears last.  *Ready* is mapped
   onto the states this way: the status publisher exists exactly while the node is active, so
   replay_node (which waits for it) starts replaying only into an active twin.  On wall time the
