@@ -1,0 +1,26 @@
+"""State and excitation estimation on a reduced shaft model: no ROS, time passed in.
+
+=====================  ==========================================================================
+module                 what it does
+=====================  ==========================================================================
+:mod:`.plant`          the contract (:class:`Plant`): per speed the one-step maps and the sensor
+                       and force output maps; :class:`ReducedPlant` for any ReducedModel
+:mod:`.observability`  the harmonic (PBH) test of each source's amplitude and its Cramer-Rao std
+:mod:`.tables`         the augmented system [x, b] on a speed grid, process-noise tuning rule,
+                       steady-state gains from the discrete Riccati equation
+:mod:`.filter`         :class:`KalmanEstimator`: ``steady`` (blended steady-state gains, the
+                       default) or ``full`` (covariance update every step)
+:mod:`.consistency`    NIS and NEES statistics against their chi-square bounds
+=====================  ==========================================================================
+
+Layer: may import config, model, reduction and sim; monitor, fatigue and twin may import it.
+"""
+from .consistency import nees, nis_bounds, window_nis_fraction
+from .filter import VARIANTS, EstimateBatch, KalmanEstimator
+from .observability import amplitude_std_after, harmonic_sensor_response
+from .plant import Plant, ReducedPlant, exact_step_maps, rotation
+from .tables import FilterTables, NoiseSettings, build_tables, speed_grid, steady_state_gain
+
+__all__ = ["Plant", "ReducedPlant", "exact_step_maps", "rotation", "amplitude_std_after", "harmonic_sensor_response",
+           "FilterTables", "NoiseSettings", "build_tables", "speed_grid", "steady_state_gain", "KalmanEstimator",
+           "EstimateBatch", "VARIANTS", "nis_bounds", "window_nis_fraction", "nees"]

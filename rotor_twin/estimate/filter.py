@@ -1,0 +1,159 @@
+"""The speed-scheduled Kalman filter on a reduced shaft model, in two variants.
+
+``steady`` (the default): the steady-state gains of each grid speed (:func:`.tables.build_tables`,
+discrete Riccati equation), blended at the running speed as the one-step maps are; the force and
+amplitude covariances are the grid speeds' steady-state ones, blended.  ``full``: the covariance
+P is propagated and updated every step (Joseph form where a source is held), so it is the exact
+time-varying Kalman filter of the blended system, and its covariances follow transients (start-up,
+speed changes).  The state z = [x, b] and the meaning of b are those of :mod:`.tables`.
+
+Time is passed in: each call gets the speeds, shaft angles and samples of K steps.  Per step the
+filter updates with y_k (a row with any NaN is not used: prediction only), reports the a
+posteriori estimates, then predicts to step k + 1.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._kernels import full_run, steady_run
+from .plant import rotation
+from .tables import FilterTables
+
+__all__ = ["KalmanEstimator", "EstimateBatch", "VARIANTS"]
+
+VARIANTS = ("steady", "full")
+
+
+@dataclass(frozen=True)
+class EstimateBatch:
+    """Estimates of K steps (a posteriori, i.e. after the step's sample), S sources, mf forces, m sensors.
+
+    Attributes
+    ----------
+    forces_n, force_std_n : (K, mf)
+        Bearing forces and their standard deviations [N], rows as ``FilterTables.force_labels``.
+    amplitude_n, amplitude_std_n : (K, S)
+        Each source's force amplitude alpha F_s(Omega) and its std [N].
+    amplitude_factor : (K, S)
+        alpha, the amplitude relative to the model file's law [-].
+    phase_rad, phase_std_rad : (K, S)
+        Each source's phase xi_s + delta_s in (-pi, pi] and its std [rad].
+    a : (K, S, 2)
+        The cos/sin amplitude factors [alpha cos delta, alpha sin delta] [-].
+    innovations : (K, m)
+        y_k - H z_k^- [sensor units] (NaN where the sample was not used).
+    nis : (K,)
+        Normalised innovation squared nu^T S^-1 nu [-] (NaN where not used).
+    """
+
+    forces_n: np.ndarray
+    force_std_n: np.ndarray
+    amplitude_n: np.ndarray
+    amplitude_std_n: np.ndarray
+    amplitude_factor: np.ndarray
+    phase_rad: np.ndarray
+    phase_std_rad: np.ndarray
+    a: np.ndarray
+    innovations: np.ndarray
+    nis: np.ndarray
+
+
+class KalmanEstimator:
+    """Kalman filter over :class:`FilterTables` (the one small mutable state: z and, for ``full``, P).
+
+    Parameters
+    ----------
+    tables : FilterTables
+    variant : {"steady", "full"}
+    omega0_rad_s, theta0_rad : float
+        Speed [rad/s] and shaft angle [rad] at the first step, for the initial state: x = 0 and
+        the nominal excitation (a = [1, 0]), P = the steady-state x-covariance there with
+        ``noise.initial_amplitude_std`` on the amplitude factors.
+    """
+
+    def __init__(self, tables: FilterTables, variant="steady", omega0_rad_s=0.0, theta0_rad=0.0):
+        if variant not in VARIANTS:
+            raise ValueError(f"variant: {variant!r} is not one of {', '.join(VARIANTS)}")
+        self.tables = tables
+        self.variant = variant
+        tb = tables
+        N, S = tb.n_x, tb.n_sources
+        self.z = np.zeros(tb.n_aug)
+        for s, (p, xi) in enumerate(zip(tb.orders, tb.phases_rad)):
+            self.z[N + 2 * s:N + 2 * s + 2] = rotation(p * theta0_rad + xi) @ np.array([1.0, 0.0])
+        j, t = tb.weights(omega0_rad_s)
+        P = (1 - t) * tb.P_prior[j] + t * tb.P_prior[j + 1]
+        P[N:, :] = 0.0
+        P[:, N:] = 0.0
+        P[N:, N:] = tb.noise.initial_amplitude_std ** 2 * np.eye(2 * S)
+        self.P = np.ascontiguousarray(P)
+        self._hold = np.repeat(~tb.identified, 2, axis=1)
+        self._hold = np.ascontiguousarray(np.hstack([np.zeros((tb.n_grid, N), dtype=bool), self._hold]))
+        self._fvar = np.einsum("gij,gjk,gik->gi", tb.Hf, tb.P_post, tb.Hf)
+        self._Pb = np.ascontiguousarray(tb.P_post[:, N:, N:])
+        self._c = {k: np.ascontiguousarray(getattr(tb, k)) for k in ("F", "K", "H", "Hf", "S_inv", "Q", "R")}
+
+    def blends(self, omega_rad_s):
+        """(js (K,) int64, ts (K,)) grid blends of the speeds [rad/s]."""
+        tb = self.tables
+        g = (np.asarray(omega_rad_s, dtype=float) - tb.grid_start_rad_s) / tb.grid_step_rad_s
+        g = np.clip(g, 0.0, tb.n_grid - 1)
+        js = np.minimum(g.astype(np.int64), tb.n_grid - 2)
+        return js, g - js
+
+    def run(self, omega_rad_s, theta_rad, y) -> EstimateBatch:
+        """Filter K steps: speeds (K,) [rad/s], shaft angles at the steps (K,) [rad], samples (K, m) [SI]."""
+        tb, c = self.tables, self._c
+        omega = np.atleast_1d(np.asarray(omega_rad_s, dtype=float))
+        theta = np.atleast_1d(np.asarray(theta_rad, dtype=float))
+        Y = np.ascontiguousarray(np.asarray(y, dtype=float).reshape(len(omega), -1))
+        if Y.shape[1] != tb.H.shape[1] or theta.shape != omega.shape:
+            raise ValueError(f"y: expected ({len(omega)}, {tb.H.shape[1]}) samples and {len(omega)} angles, "
+                             f"got {Y.shape} and {theta.shape}")
+        js, ts = self.blends(omega)
+        have = np.all(np.isfinite(Y), axis=1)
+        Kn, m, S = len(omega), Y.shape[1], tb.n_sources
+        nu = np.empty((Kn, m))
+        nis = np.empty(Kn)
+        f = np.empty((Kn, tb.Hf.shape[1]))
+        b = np.empty((Kn, 2 * S))
+        if self.variant == "steady":
+            steady_run(self.z, c["F"], c["K"], c["H"], c["Hf"], c["S_inv"], js, ts, Y, have, nu, nis, f, b, tb.n_x)
+            w = ts[:, None]
+            fvar = (1 - w) * self._fvar[js] + w * self._fvar[js + 1]
+            Pb = (1 - w[:, :, None]) * self._Pb[js] + w[:, :, None] * self._Pb[js + 1]
+        else:
+            fvar = np.empty_like(f)
+            Pb = np.empty((Kn, 2 * S, 2 * S))
+            self.P = full_run(self.z, self.P, c["F"], c["H"], c["Hf"], c["Q"], c["R"], self._hold, js, ts, Y, have,
+                              nu, nis, f, fvar, b, Pb, tb.n_x)
+        return self._batch(omega, theta, f, fvar, b, Pb, nu, nis)
+
+    def _batch(self, omega, theta, f, fvar, b, Pb, nu, nis):
+        tb = self.tables
+        S = tb.n_sources
+        js, ts = self.blends(omega)
+        amp = (1 - ts[:, None]) * tb.amplitudes_n[js] + ts[:, None] * tb.amplitudes_n[js + 1]
+        shape = (len(omega), S)
+        a = np.empty(shape + (2,))
+        alpha, delta, s_alpha, s_delta = (np.empty(shape) for _ in range(4))
+        for s, (p, xi) in enumerate(zip(tb.orders, tb.phases_rad)):
+            phi = p * theta + xi
+            c, sn = np.cos(phi), np.sin(phi)
+            bc, bs = b[:, 2 * s], b[:, 2 * s + 1]
+            a[:, s, 0] = c * bc + sn * bs               # a = R(-phi) b
+            a[:, s, 1] = -sn * bc + c * bs
+            alpha[:, s] = np.hypot(a[:, s, 0], a[:, s, 1])
+            delta[:, s] = np.arctan2(a[:, s, 1], a[:, s, 0])
+            # radial and tangential directions in the b frame: R(phi) [cos d, sin d] = [cos(phi+d), sin(phi+d)]
+            ang = phi + delta[:, s]
+            er = np.stack([np.cos(ang), np.sin(ang)], axis=1)
+            et = np.stack([-np.sin(ang), np.cos(ang)], axis=1)
+            blk = Pb[:, 2 * s:2 * s + 2, 2 * s:2 * s + 2]
+            s_alpha[:, s] = np.sqrt(np.maximum(np.einsum("ki,kij,kj->k", er, blk, er), 0.0))
+            var_t = np.maximum(np.einsum("ki,kij,kj->k", et, blk, et), 0.0)
+            s_delta[:, s] = np.sqrt(var_t) / np.maximum(alpha[:, s], 1e-300)
+        phase = np.angle(np.exp(1j * (np.asarray(tb.phases_rad) + delta)))
+        return EstimateBatch(forces_n=f, force_std_n=np.sqrt(np.maximum(fvar, 0.0)), amplitude_n=alpha * amp,
+                             amplitude_std_n=s_alpha * amp, amplitude_factor=alpha, phase_rad=phase,
+                             phase_std_rad=s_delta, a=a, innovations=nu, nis=nis)

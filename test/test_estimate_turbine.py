@@ -1,0 +1,73 @@
+"""Excitation identification on the 10 MW shaft: an SDE twin against a lumped-mass truth.
+
+Source: the truth is the lumped-mass 200-DOF model's exact harmonic steady state at 8.6 rpm (its
+own state space solved at the 200x frequency), a different model from the twin (SDE 20 with
+reference speeds 5 and 10 rpm, so 8.6 rpm is interpolated as the twin's tables are); the
+accelerometer maps are built from each model's own state space (test/estimate_util.py, until the
+model file has a ``sensors`` section).  Target from issue 17: after 60 s at 8.6 rpm, amplitude
+(truth x 1.3) within 2 % and phase (truth + 45 deg) within 2 deg, with 1e-4 m/s^2 RMS noise on x and
+y at bearings 2 and 3.
+"""
+import numpy as np
+import pytest
+from estimate_util import accelerometer_map, harmonic_truth
+
+from rotor_twin.estimate import KalmanEstimator, ReducedPlant, amplitude_std_after, build_tables, speed_grid
+from rotor_twin.reduction import lumped_model, sde_model
+from rotor_twin.units import RPM_TO_RAD_S
+
+DT = 5e-4
+OMEGA = 8.6 * RPM_TO_RAD_S
+NOISE_STD = 1e-4
+
+
+@pytest.fixture(scope="module")
+def twin(rotor):
+    sde = sde_model(rotor, 20, [5.0 * RPM_TO_RAD_S, 10.0 * RPM_TO_RAD_S])
+    sensors, labels = accelerometer_map(rotor)
+    return ReducedPlant(sde, sensors, labels, [NOISE_STD] * len(labels)), sensors
+
+
+def test_sensor_maps_see_the_truths_accelerations(rotor, twin):
+    """The twin's acceleration phasors at bearings 2 and 3 (x) against the lumped truth's: within the
+    reduction's error; the x channels carry mm/s^2 (issue 17: about 4 and 1.2 mm/s^2), far above 1e-4."""
+    plant, sensors = twin
+    truth = lumped_model(rotor)
+    y_truth, _ = harmonic_truth(truth, sensors, OMEGA, 1.0, 0.0)
+    y_twin, _ = harmonic_truth(plant.model, sensors, OMEGA, 1.0, 0.0)
+    big = [0, 2]                       # b2.ax, b3.ax
+    np.testing.assert_allclose(np.abs(y_twin[big]), np.abs(y_truth[big]), rtol=0.05)
+    assert np.all(np.abs(y_truth[big]) > 1e-3)
+
+
+def test_amplitude_is_observable_at_running_speeds_and_not_at_rest(twin):
+    plant, _ = twin
+    std = [amplitude_std_after(plant, r * RPM_TO_RAD_S, DT, 1.0)[0] for r in (0.0, 1.0, 5.0, 8.6, 10.0)]
+    assert std[0] > 1e3 or np.isinf(std[0])
+    assert max(std[2:]) < 0.01, std         # 1 % of the amplitude from 1 s of data at 5-10 rpm
+    assert std[1] > std[2]                  # weaker at low speed (speed-squared force, low frequency)
+
+
+def test_identifies_amplitude_and_phase_of_a_changed_excitation_in_60_s(rotor, twin):
+    plant, sensors = twin
+    truth = lumped_model(rotor)
+    y_ph, f_ph = harmonic_truth(truth, sensors, OMEGA, 1.3, np.pi / 4)
+    n = int(round(60.0 / DT))
+    theta = OMEGA * DT * np.arange(n)
+    phi = 200 * theta + rotor.spec.excitation.phase_rad
+    rng = np.random.default_rng(2026)
+    Y = np.real(y_ph[None, :] * np.exp(1j * phi)[:, None]) + NOISE_STD * rng.standard_normal((n, len(y_ph)))
+    tb = build_tables(plant, DT, speed_grid(OMEGA - 0.01, OMEGA + 0.01, 0.25 * RPM_TO_RAD_S))
+    assert tb.identified.all()
+    out = KalmanEstimator(tb, "steady", OMEGA, theta[0]).run(np.full(n, OMEGA), theta, Y)
+    alpha = out.amplitude_factor[-1, 0]
+    dphase_deg = np.degrees(out.phase_rad[-1, 0] - rotor.spec.excitation.phase_rad)
+    assert abs(alpha / 1.3 - 1) < 0.02, alpha
+    assert abs(dphase_deg - 45.0) < 2.0, dphase_deg
+    # the open loop (nominal excitation) is 30 % and 45 deg off: the test can tell
+    assert abs(out.amplitude_factor[0, 0] - 1.0) < 0.2
+    # the forces follow: the heavily loaded bearings 2 and 3 (x and y) within 10 % NRMSE over the last 10 s
+    last = slice(n - int(10.0 / DT), n)
+    f_true = np.real(f_ph[None, :] * np.exp(1j * phi)[:, None])[last]
+    err = np.sqrt(np.mean((out.forces_n[last] - f_true) ** 2, axis=0)) / np.sqrt(np.mean(f_true ** 2, axis=0))
+    assert np.all(err[2:6] < 0.1), err
