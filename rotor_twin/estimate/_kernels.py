@@ -10,11 +10,14 @@ import numpy as np
 
 from .._jit import njit
 
-__all__ = ["steady_run", "full_run"]
+__all__ = ["steady_run", "full_run", "readout", "blends", "run_all"]
 
 
-@njit(cache=True)
-def steady_run(z, F, K, H, Hf, S_inv, js, ts, Y, have, nu_out, nis_out, f_out, b_out, n_x):
+@njit
+def steady_run(z, F, K, H, Hf, S_inv, fvar_tab, Pb_tab, js, ts, Y, have, nu_out, nis_out, f_out, fvar_out, b_out,
+               Pb_out, n_x):
+    """``fvar_tab`` (G, mf) and ``Pb_tab`` (G, 2S, 2S): the steady-state force variances and amplitude
+    covariances of the grid speeds, blended into ``fvar_out`` and ``Pb_out``."""
     n = z.shape[0]
     m = H.shape[1]
     mf = Hf.shape[1]
@@ -61,8 +64,12 @@ def steady_run(z, F, K, H, Hf, S_inv, js, ts, Y, have, nu_out, nis_out, f_out, b
                 a0 += Hf[j, i, c] * zp[c]
                 a1 += Hf[j + 1, i, c] * zp[c]
             f_out[k, i] = s * a0 + t * a1
+        for i in range(mf):
+            fvar_out[k, i] = s * fvar_tab[j, i] + t * fvar_tab[j + 1, i]
         for i in range(n - n_x):
             b_out[k, i] = zp[n_x + i]
+            for c in range(n - n_x):
+                Pb_out[k, i, c] = s * Pb_tab[j, i, c] + t * Pb_tab[j + 1, i, c]
         for r in range(n):
             a0 = 0.0
             a1 = 0.0
@@ -72,7 +79,7 @@ def steady_run(z, F, K, H, Hf, S_inv, js, ts, Y, have, nu_out, nis_out, f_out, b
             z[r] = s * a0 + t * a1
 
 
-@njit(cache=True)
+@njit
 def full_run(z, P, F, H, Hf, Q, R, hold, js, ts, Y, have, nu_out, nis_out, f_out, fvar_out, b_out, Pb_out, n_x):
     """``hold[j]`` (n,) bool: amplitude states not updated at grid speed j (gain rows zeroed, Joseph form)."""
     n = z.shape[0]
@@ -120,4 +127,79 @@ def full_run(z, P, F, H, Hf, Q, R, hold, js, ts, Y, have, nu_out, nis_out, f_out
                 Pb_out[k, i, c] = P[n_x + i, n_x + c]
         z[:] = np.dot(Fb, z)
         P = np.dot(np.dot(Fb, P), Fb.T) + Qb
+    return P
+
+
+@njit
+def readout(b, Pb, theta, orders, phases, amp, a_out, alpha_out, delta_out, s_alpha_out, s_delta_out):
+    """Per step and source: a = R(-phi) b, alpha = |a|, delta = atan2(a_s, a_c), and their standard deviations
+    from the radial and tangential variances of P_bb (alpha's std as a factor, delta's in rad)."""
+    for k in range(b.shape[0]):
+        for s in range(orders.shape[0]):
+            phi = orders[s] * theta[k] + phases[s]
+            c = np.cos(phi)
+            sn = np.sin(phi)
+            bc = b[k, 2 * s]
+            bs = b[k, 2 * s + 1]
+            ac = c * bc + sn * bs
+            as_ = -sn * bc + c * bs
+            a_out[k, s, 0] = ac
+            a_out[k, s, 1] = as_
+            al = np.hypot(ac, as_)
+            de = np.arctan2(as_, ac)
+            alpha_out[k, s] = al
+            delta_out[k, s] = de
+            er0 = np.cos(phi + de)
+            er1 = np.sin(phi + de)
+            i0 = 2 * s
+            i1 = 2 * s + 1
+            p00 = Pb[k, i0, i0]
+            p01 = 0.5 * (Pb[k, i0, i1] + Pb[k, i1, i0])
+            p11 = Pb[k, i1, i1]
+            vr = er0 * er0 * p00 + 2.0 * er0 * er1 * p01 + er1 * er1 * p11
+            vt = er1 * er1 * p00 - 2.0 * er0 * er1 * p01 + er0 * er0 * p11
+            s_alpha_out[k, s] = np.sqrt(max(vr, 0.0))
+            s_delta_out[k, s] = np.sqrt(max(vt, 0.0)) / max(al, 1e-300)
+
+
+@njit
+def blends(omega, start, step, n_grid, js, ts):
+    """Grid blends (j, t) of speeds [rad/s], clamped at the grid ends."""
+    for k in range(omega.shape[0]):
+        g = (omega[k] - start) / step
+        if g <= 0.0:
+            g = 0.0
+        if g >= n_grid - 1:
+            g = n_grid - 1.0
+        j = min(int(g), n_grid - 2)
+        js[k] = j
+        ts[k] = g - j
+
+
+@njit
+def run_all(steady, z, P, F, K, H, Hf, S_inv, Q, R, hold, fvar_tab, Pb_tab, amp_tab, start, step, orders, phases,
+            omega, theta, Y, n_x, nu, nis, f, fvar, b, Pb, a, alpha, phase, s_alpha, s_phase, amp):
+    """One call per batch: blends, the variant's loop, the amplitude/phase read-out (amp: F_s(Omega) blended)."""
+    n_steps = omega.shape[0]
+    js = np.empty(n_steps, dtype=np.int64)
+    ts = np.empty(n_steps)
+    blends(omega, start, step, F.shape[0], js, ts)
+    have = np.empty(n_steps, dtype=np.bool_)
+    for k in range(n_steps):
+        ok = True
+        for i in range(Y.shape[1]):
+            if not np.isfinite(Y[k, i]):
+                ok = False
+        have[k] = ok
+        for s in range(amp.shape[1]):
+            amp[k, s] = (1.0 - ts[k]) * amp_tab[js[k], s] + ts[k] * amp_tab[js[k] + 1, s]
+    if steady:
+        steady_run(z, F, K, H, Hf, S_inv, fvar_tab, Pb_tab, js, ts, Y, have, nu, nis, f, fvar, b, Pb, n_x)
+    else:
+        P = full_run(z, P, F, H, Hf, Q, R, hold, js, ts, Y, have, nu, nis, f, fvar, b, Pb, n_x)
+    readout(b, Pb, theta, orders, phases, amp, a, alpha, phase, s_alpha, s_phase)
+    for k in range(n_steps):
+        for s in range(amp.shape[1]):
+            x = phases[s] + phase[k, s]
+            phase[k, s] = np.arctan2(np.sin(x), np.cos(x))
     return P

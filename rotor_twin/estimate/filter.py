@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._kernels import full_run, steady_run
+from ._kernels import run_all
 from .plant import rotation
 from .tables import FilterTables
 
@@ -89,8 +89,11 @@ class KalmanEstimator:
         self.P = np.ascontiguousarray(P)
         self._hold = np.repeat(~tb.identified, 2, axis=1)
         self._hold = np.ascontiguousarray(np.hstack([np.zeros((tb.n_grid, N), dtype=bool), self._hold]))
-        self._fvar = np.einsum("gij,gjk,gik->gi", tb.Hf, tb.P_post, tb.Hf)
+        self._fvar = np.ascontiguousarray(np.einsum("gij,gjk,gik->gi", tb.Hf, tb.P_post, tb.Hf))
         self._Pb = np.ascontiguousarray(tb.P_post[:, N:, N:])
+        self._orders = np.array(tb.orders, dtype=float)
+        self._phases = np.array(tb.phases_rad, dtype=float)
+        self._amp = np.ascontiguousarray(tb.amplitudes_n, dtype=float)
         self._c = {k: np.ascontiguousarray(getattr(tb, k)) for k in ("F", "K", "H", "Hf", "S_inv", "Q", "R")}
 
     def blends(self, omega_rad_s):
@@ -104,56 +107,22 @@ class KalmanEstimator:
     def run(self, omega_rad_s, theta_rad, y) -> EstimateBatch:
         """Filter K steps: speeds (K,) [rad/s], shaft angles at the steps (K,) [rad], samples (K, m) [SI]."""
         tb, c = self.tables, self._c
-        omega = np.atleast_1d(np.asarray(omega_rad_s, dtype=float))
-        theta = np.atleast_1d(np.asarray(theta_rad, dtype=float))
-        Y = np.ascontiguousarray(np.asarray(y, dtype=float).reshape(len(omega), -1))
-        if Y.shape[1] != tb.H.shape[1] or theta.shape != omega.shape:
-            raise ValueError(f"y: expected ({len(omega)}, {tb.H.shape[1]}) samples and {len(omega)} angles, "
-                             f"got {Y.shape} and {theta.shape}")
-        js, ts = self.blends(omega)
-        have = np.all(np.isfinite(Y), axis=1)
-        Kn, m, S = len(omega), Y.shape[1], tb.n_sources
-        nu = np.empty((Kn, m))
-        nis = np.empty(Kn)
-        f = np.empty((Kn, tb.Hf.shape[1]))
-        b = np.empty((Kn, 2 * S))
-        if self.variant == "steady":
-            steady_run(self.z, c["F"], c["K"], c["H"], c["Hf"], c["S_inv"], js, ts, Y, have, nu, nis, f, b, tb.n_x)
-            w = ts[:, None]
-            fvar = (1 - w) * self._fvar[js] + w * self._fvar[js + 1]
-            Pb = (1 - w[:, :, None]) * self._Pb[js] + w[:, :, None] * self._Pb[js + 1]
-        else:
-            fvar = np.empty_like(f)
-            Pb = np.empty((Kn, 2 * S, 2 * S))
-            self.P = full_run(self.z, self.P, c["F"], c["H"], c["Hf"], c["Q"], c["R"], self._hold, js, ts, Y, have,
-                              nu, nis, f, fvar, b, Pb, tb.n_x)
-        return self._batch(omega, theta, f, fvar, b, Pb, nu, nis)
-
-    def _batch(self, omega, theta, f, fvar, b, Pb, nu, nis):
-        tb = self.tables
-        S = tb.n_sources
-        js, ts = self.blends(omega)
-        amp = (1 - ts[:, None]) * tb.amplitudes_n[js] + ts[:, None] * tb.amplitudes_n[js + 1]
-        shape = (len(omega), S)
-        a = np.empty(shape + (2,))
-        alpha, delta, s_alpha, s_delta = (np.empty(shape) for _ in range(4))
-        for s, (p, xi) in enumerate(zip(tb.orders, tb.phases_rad)):
-            phi = p * theta + xi
-            c, sn = np.cos(phi), np.sin(phi)
-            bc, bs = b[:, 2 * s], b[:, 2 * s + 1]
-            a[:, s, 0] = c * bc + sn * bs               # a = R(-phi) b
-            a[:, s, 1] = -sn * bc + c * bs
-            alpha[:, s] = np.hypot(a[:, s, 0], a[:, s, 1])
-            delta[:, s] = np.arctan2(a[:, s, 1], a[:, s, 0])
-            # radial and tangential directions in the b frame: R(phi) [cos d, sin d] = [cos(phi+d), sin(phi+d)]
-            ang = phi + delta[:, s]
-            er = np.stack([np.cos(ang), np.sin(ang)], axis=1)
-            et = np.stack([-np.sin(ang), np.cos(ang)], axis=1)
-            blk = Pb[:, 2 * s:2 * s + 2, 2 * s:2 * s + 2]
-            s_alpha[:, s] = np.sqrt(np.maximum(np.einsum("ki,kij,kj->k", er, blk, er), 0.0))
-            var_t = np.maximum(np.einsum("ki,kij,kj->k", et, blk, et), 0.0)
-            s_delta[:, s] = np.sqrt(var_t) / np.maximum(alpha[:, s], 1e-300)
-        phase = np.angle(np.exp(1j * (np.asarray(tb.phases_rad) + delta)))
-        return EstimateBatch(forces_n=f, force_std_n=np.sqrt(np.maximum(fvar, 0.0)), amplitude_n=alpha * amp,
-                             amplitude_std_n=s_alpha * amp, amplitude_factor=alpha, phase_rad=phase,
-                             phase_std_rad=s_delta, a=a, innovations=nu, nis=nis)
+        omega = np.ascontiguousarray(omega_rad_s, dtype=float).reshape(-1)
+        theta = np.ascontiguousarray(theta_rad, dtype=float).reshape(-1)
+        Y = np.ascontiguousarray(y, dtype=float)
+        Kn, m, S = len(omega), c["H"].shape[1], tb.n_sources
+        if Y.shape != (Kn, m) or theta.shape != omega.shape:
+            raise ValueError(f"y: expected ({Kn}, {m}) samples and {Kn} angles, got {Y.shape} and {theta.shape}")
+        mf = c["Hf"].shape[1]
+        nu, f, fvar = np.empty((Kn, m)), np.empty((Kn, mf)), np.empty((Kn, mf))
+        nis, b, Pb = np.empty(Kn), np.empty((Kn, 2 * S)), np.empty((Kn, 2 * S, 2 * S))
+        a = np.empty((Kn, S, 2))
+        alpha, phase, s_alpha, s_phase, amp = (np.empty((Kn, S)) for _ in range(5))
+        self.P = run_all(self.variant == "steady", self.z, self.P, c["F"], c["K"], c["H"], c["Hf"], c["S_inv"], c["Q"],
+                         c["R"], self._hold, self._fvar, self._Pb, self._amp, tb.grid_start_rad_s, tb.grid_step_rad_s,
+                         self._orders, self._phases, omega, theta, Y, tb.n_x, nu, nis, f, fvar, b, Pb, a, alpha, phase,
+                         s_alpha, s_phase, amp)
+        np.sqrt(np.maximum(fvar, 0.0, out=fvar), out=fvar)
+        return EstimateBatch(forces_n=f, force_std_n=fvar, amplitude_n=alpha * amp, amplitude_std_n=s_alpha * amp,
+                             amplitude_factor=alpha, phase_rad=phase, phase_std_rad=s_phase, a=a, innovations=nu,
+                             nis=nis)

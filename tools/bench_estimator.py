@@ -1,0 +1,167 @@
+"""Cost and agreement of the estimator's two variants on the 10 MW shaft.
+
+    python tools/bench_estimator.py config/turbine_10mw.yaml [--cases sde:20,cm:40] [--seconds 10] [--rounds 5]
+
+For each twin model (built with table speeds 8.5 and 8.75 rpm only, so it builds in seconds; the
+cost per step does not depend on the number of table speeds), with accelerometers x and y at
+bearings 2 and 3 (the interim map of ``test/estimate_util.py``) and the filter tables on a two-point
+grid around 8.6 rpm, it filters ``--seconds`` of 0.5 ms samples of the lumped-mass truth
+(excitation x 1.3, + 45 deg, noise 1e-4 m/s^2) with both variants and prints:
+
+- ns per step of the compiled loop alone (update + prediction + outputs), min and median of rounds;
+- ns per step through :meth:`KalmanEstimator.run` in batches of 20 steps (one twin tick of 0.5 ms
+  steps at 100 Hz: the node's call), including the amplitude/phase read-out;
+- the variants' largest difference in forces (relative to each channel's RMS), amplitude factor
+  and phase over the run, and each one's final identification;
+- the share of one core at 2000 steps per second.
+
+Not part of the package (it needs the interim sensor map from ``test/``).
+"""
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "test"))
+
+DT = 5e-4
+TICK_STEPS = 20
+
+
+def build_twin(rotor, method, dof):
+    from rotor_twin.reduction import cm_model, sde_model
+    from rotor_twin.units import RPM_TO_RAD_S
+    speeds = [8.5 * RPM_TO_RAD_S, 8.75 * RPM_TO_RAD_S]
+    if method == "sde":
+        return sde_model(rotor, dof, speeds)
+    if method == "cm":
+        return cm_model(rotor, dof, speeds, speeds_rad_s=speeds, force_tol=None, max_inserted=0)
+    raise SystemExit(f"--cases: method must be sde or cm, got {method!r}")
+
+
+def data(rotor, sensors, seconds, seed=1):
+    from estimate_util import harmonic_truth
+
+    from rotor_twin.reduction import lumped_model
+    from rotor_twin.units import RPM_TO_RAD_S
+    omega = 8.6 * RPM_TO_RAD_S
+    y_ph, f_ph = harmonic_truth(lumped_model(rotor), sensors, omega, 1.3, np.pi / 4)
+    n = int(round(seconds / DT))
+    theta = omega * DT * np.arange(n)
+    phi = 200 * theta + rotor.spec.excitation.phase_rad
+    Y = np.real(y_ph[None, :] * np.exp(1j * phi)[:, None])
+    Y += 1e-4 * np.random.default_rng(seed).standard_normal(Y.shape)
+    return np.full(n, omega), theta, Y
+
+
+def time_kernel(est, omega, theta, Y, rounds):
+    """ns per step of the compiled loop alone (a fresh copy of the state each round)."""
+    from rotor_twin.estimate._kernels import full_run, steady_run
+    c, tb = est._c, est.tables
+    js, ts = est.blends(omega)
+    have = np.ones(len(omega), dtype=bool)
+    n, m, mf, nb = len(omega), Y.shape[1], tb.Hf.shape[1], 2 * tb.n_sources
+    nu, nis, f, fv, b, Pb = (np.empty((n, m)), np.empty(n), np.empty((n, mf)), np.empty((n, mf)), np.empty((n, nb)),
+                             np.empty((n, nb, nb)))
+    out = []
+    for _ in range(rounds + 1):                 # the first round compiles / loads the cache
+        z, P = est.z.copy(), est.P.copy()
+        t0 = time.perf_counter_ns()
+        if est.variant == "steady":
+            steady_run(z, c["F"], c["K"], c["H"], c["Hf"], c["S_inv"], est._fvar, est._Pb, js, ts, Y, have, nu, nis, f,
+                       fv, b, Pb, tb.n_x)
+        else:
+            full_run(z, P, c["F"], c["H"], c["Hf"], c["Q"], c["R"], est._hold, js, ts, Y, have, nu, nis, f, fv, b, Pb,
+                     tb.n_x)
+        out.append((time.perf_counter_ns() - t0) / n)
+    return np.array(out[1:]), n
+
+
+def time_ticks(est_factory, omega, theta, Y):
+    """ns per step through run() in ticks of 20 steps, and the batches' outputs concatenated."""
+    est = est_factory()
+    est.run(omega[:TICK_STEPS], theta[:TICK_STEPS], Y[:TICK_STEPS])      # warm
+    est = est_factory()
+    outs = []
+    t0 = time.perf_counter_ns()
+    for k in range(0, len(omega) - TICK_STEPS + 1, TICK_STEPS):
+        sl = slice(k, k + TICK_STEPS)
+        outs.append(est.run(omega[sl], theta[sl], Y[sl]))
+    steps = TICK_STEPS * len(outs)
+    return (time.perf_counter_ns() - t0) / steps, steps, outs
+
+
+def measure(model_file, cases, seconds, rounds):
+    """Rows of the table (one per case and variant) as dicts, with the steps each timing ran."""
+    from estimate_util import accelerometer_map
+
+    from rotor_twin.config import load_model
+    from rotor_twin.estimate import KalmanEstimator, ReducedPlant, build_tables, speed_grid
+    from rotor_twin.model import build_rotor
+    from rotor_twin.units import RPM_TO_RAD_S
+    rotor = build_rotor(load_model(model_file))
+    sensors, labels = accelerometer_map(rotor)
+    rows = []
+    for case in cases:
+        method, dof = case.split(":")
+        t0 = time.perf_counter()
+        model = build_twin(rotor, method, int(dof))
+        plant = ReducedPlant(model, sensors, labels, [1e-4] * len(labels))
+        build_s = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        omega0 = 8.6 * RPM_TO_RAD_S
+        tb = build_tables(plant, DT, speed_grid(omega0 - 0.01, omega0 + 0.01, 0.25 * RPM_TO_RAD_S))
+        tables_s = time.perf_counter() - t0
+        omega, theta, Y = data(rotor, sensors, seconds)
+        res = {}
+        for variant in ("steady", "full"):
+            def fresh(variant=variant, tb=tb, w0=omega[0], th0=theta[0]):
+                return KalmanEstimator(tb, variant, w0, th0)
+            k_ns, k_steps = time_kernel(fresh(), omega, theta, Y, rounds)
+            t_ns, t_steps, outs = time_ticks(fresh, omega, theta, Y)
+            cat = {k: np.concatenate([getattr(o, k) for o in outs]) for k in ("forces_n", "amplitude_factor",
+                                                                              "phase_rad")}
+            res[variant] = cat
+            rows.append(dict(case=case, variant=variant, n_aug=tb.n_aug, build_s=build_s, tables_s=tables_s,
+                             kernel_ns_min=float(k_ns.min()), kernel_ns_median=float(np.median(k_ns)),
+                             kernel_steps=k_steps * rounds, tick_ns=t_ns, tick_steps=t_steps,
+                             alpha=float(cat["amplitude_factor"][-1, 0]),
+                             dphase_deg=float(np.degrees(cat["phase_rad"][-1, 0])),
+                             core_share=t_ns * 2000 / 1e9))
+        a, b = res["steady"], res["full"]
+        rms = np.sqrt(np.mean(b["forces_n"] ** 2, axis=0))
+        rows[-1]["diff_force_rel"] = float(np.max(np.abs(a["forces_n"] - b["forces_n"]) / rms))
+        rows[-1]["diff_alpha"] = float(np.max(np.abs(a["amplitude_factor"] - b["amplitude_factor"])))
+        rows[-1]["diff_phase_deg"] = float(np.degrees(np.max(np.abs(a["phase_rad"] - b["phase_rad"]))))
+        half = len(omega) // 2
+        rows[-1]["diff_force_rel_2nd_half"] = float(np.max(np.abs(a["forces_n"][half:] - b["forces_n"][half:]) / rms))
+    return rows
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("model")
+    ap.add_argument("--cases", default="sde:20,cm:40")
+    ap.add_argument("--seconds", type=float, default=10.0)
+    ap.add_argument("--rounds", type=int, default=5)
+    a = ap.parse_args(argv)
+    rows = measure(a.model, a.cases.split(","), a.seconds, a.rounds)
+    print(f"{'case':8} {'variant':7} {'n':>3} {'kernel ns/step min/med':>23} {'run() ns/step':>14} "
+          f"{'core @2kHz':>10} {'alpha':>7} {'phase deg':>9}")
+    for r in rows:
+        print(f"{r['case']:8} {r['variant']:7} {r['n_aug']:3d} {r['kernel_ns_min']:11.0f} "
+              f"{r['kernel_ns_median']:11.0f} "
+              f"{r['tick_ns']:14.0f} {100 * r['core_share']:9.2f}% {r['alpha']:7.4f} {r['dphase_deg']:9.3f}")
+        if "diff_force_rel" in r:
+            print(f"  {r['case']}: steady vs full: forces {r['diff_force_rel']:.2e} of RMS (second half "
+                  f"{r['diff_force_rel_2nd_half']:.2e}), alpha {r['diff_alpha']:.2e}, "
+                  f"phase {r['diff_phase_deg']:.3f} deg;"
+                  f" model {r['build_s']:.1f} s, tables {r['tables_s']:.1f} s")
+    return rows
+
+
+if __name__ == "__main__":
+    main()
