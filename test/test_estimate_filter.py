@@ -232,3 +232,17 @@ def test_bad_input_is_refused_with_the_key(tables):
         KalmanEstimator(tables, "ukf")
     with pytest.raises(ValueError, match="y: expected"):
         KalmanEstimator(tables).run(np.zeros(3), np.zeros(3), np.zeros((3, 5)))
+
+
+def test_sparse_and_dense_transition_products_agree(tables):
+    """The steady loop's two products of the transition (column form, nonzeros only) give the same estimates."""
+    w = TWO_PI * 2.6
+    n = 400
+    theta = w * DT * np.arange(n)
+    Y = np.random.default_rng(9).normal(0.0, 1e-2, (n, 2))
+    dense = KalmanEstimator(tables, "steady", w, 0.0)
+    sparse = KalmanEstimator(tables, "steady", w, 0.0)
+    sparse.sparse = not dense.sparse
+    a, b = dense.run(np.full(n, w), theta, Y), sparse.run(np.full(n, w), theta, Y)
+    np.testing.assert_allclose(a.forces_n, b.forces_n, rtol=1e-12, atol=1e-12 * np.abs(a.forces_n).max())
+    np.testing.assert_allclose(a.a, b.a, rtol=0, atol=1e-12)

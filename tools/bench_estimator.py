@@ -71,13 +71,34 @@ def time_kernel(est, omega, theta, Y, rounds):
         z, P = est.z.copy(), est.P.copy()
         t0 = time.perf_counter_ns()
         if est.variant == "steady":
-            steady_run(z, c["F"], c["K"], c["H"], c["Hf"], c["S_inv"], est._fvar, est._Pb, js, ts, Y, have, nu, nis, f,
-                       fv, b, Pb, tb.n_x)
+            steady_run(z, est._Ft, c["K"], c["H"], c["Hf"], c["S_inv"], est._fvar, est._Pb, js, ts, Y, have, nu, nis, f,
+                       fv, b, Pb, tb.n_x, est.sparse, est._Fs, est._rowptr, est._cols)
         else:
             full_run(z, P, c["F"], c["H"], c["Hf"], c["Q"], c["R"], est._hold, js, ts, Y, have, nu, nis, f, fv, b, Pb,
                      tb.n_x)
         out.append((time.perf_counter_ns() - t0) / n)
     return np.array(out[1:]), n
+
+
+def time_shaft_kernel(model, omega, theta, rounds):
+    """ns per step of the twin's own shaft kernel (sim.kernel.shaft_steps) on the same model, in the same run."""
+    from rotor_twin.sim.discrete import discretize
+    from rotor_twin.sim.kernel import shaft_steps
+    disc = discretize(model, DT, omega.max() + 0.01, omega.min() - 0.01)
+    n = len(omega)
+    phase = model.excitation.pole_multiple * theta + model.excitation.phase_rad
+    amp = model.excitation.amplitude_at(omega)
+    m = disc.m
+    out = []
+    for _ in range(rounds + 1):
+        x = np.zeros(disc.n_state)
+        y_out, q_out = np.empty((n, m)), np.empty((1, disc.n_state))
+        mx, mn, am = np.full(m, -np.inf), np.full(m, np.inf), np.zeros(m)
+        t0 = time.perf_counter_ns()
+        shaft_steps(disc.W, disc.grid_start_rad_s, disc.grid_step_rad_s, x, omega, phase, amp, y_out, q_out, 1, n,
+                    mx, mn, am, band=disc.band)
+        out.append((time.perf_counter_ns() - t0) / n)
+    return np.array(out[1:])
 
 
 def time_ticks(est_factory, omega, theta, Y):
@@ -117,6 +138,7 @@ def measure(model_file, cases, seconds, rounds):
         tables_s = time.perf_counter() - t0
         omega, theta, Y = data(rotor, sensors, seconds)
         res = {}
+        shaft_ns = time_shaft_kernel(model, omega, theta, rounds)
         for variant in ("steady", "full"):
             def fresh(variant=variant, tb=tb, w0=omega[0], th0=theta[0]):
                 return KalmanEstimator(tb, variant, w0, th0)
@@ -126,6 +148,7 @@ def measure(model_file, cases, seconds, rounds):
                                                                               "phase_rad")}
             res[variant] = cat
             rows.append(dict(case=case, variant=variant, n_aug=tb.n_aug, build_s=build_s, tables_s=tables_s,
+                             shaft_ns_min=float(shaft_ns.min()), sparse=bool(fresh().sparse),
                              kernel_ns_min=float(k_ns.min()), kernel_ns_median=float(np.median(k_ns)),
                              kernel_steps=k_steps * rounds, tick_ns=t_ns, tick_steps=t_steps,
                              alpha=float(cat["amplitude_factor"][-1, 0]),
@@ -150,11 +173,12 @@ def main(argv=None):
     a = ap.parse_args(argv)
     rows = measure(a.model, a.cases.split(","), a.seconds, a.rounds)
     print(f"{'case':8} {'variant':7} {'n':>3} {'kernel ns/step min/med':>23} {'run() ns/step':>14} "
-          f"{'core @2kHz':>10} {'alpha':>7} {'phase deg':>9}")
+          f"{'core @2kHz':>10} {'alpha':>7} {'phase deg':>9} {'shaft kernel ns':>15}")
     for r in rows:
         print(f"{r['case']:8} {r['variant']:7} {r['n_aug']:3d} {r['kernel_ns_min']:11.0f} "
               f"{r['kernel_ns_median']:11.0f} "
-              f"{r['tick_ns']:14.0f} {100 * r['core_share']:9.2f}% {r['alpha']:7.4f} {r['dphase_deg']:9.3f}")
+              f"{r['tick_ns']:14.0f} {100 * r['core_share']:9.2f}% {r['alpha']:7.4f} {r['dphase_deg']:9.3f} "
+              f"{r['shaft_ns_min']:15.0f}")
         if "diff_force_rel" in r:
             print(f"  {r['case']}: steady vs full: forces {r['diff_force_rel']:.2e} of RMS (second half "
                   f"{r['diff_force_rel_2nd_half']:.2e}), alpha {r['diff_alpha']:.2e}, "

@@ -15,8 +15,12 @@ __all__ = ["steady_run", "full_run", "readout", "blends", "run_all"]
 
 @njit
 def steady_run(z, F, K, H, Hf, S_inv, fvar_tab, Pb_tab, js, ts, Y, have, nu_out, nis_out, f_out, fvar_out, b_out,
-               Pb_out, n_x):
-    """``fvar_tab`` (G, mf) and ``Pb_tab`` (G, 2S, 2S): the steady-state force variances and amplitude
+               Pb_out, n_x, sparse, Fs, rowptr, cols):
+    """``F`` is the transposed transition (G, n, n), F[j, c, r] = Phi_aug[r, c], taken column by column.
+
+    With ``sparse``, the transition is taken from its nonzeros ``Fs`` (G, nnz) in rows ``rowptr``
+    (n + 1,), columns ``cols`` (nnz,) (a block-diagonal ``cm`` model: O(n) instead of O(n^2) a step).
+    ``fvar_tab`` (G, mf) and ``Pb_tab`` (G, 2S, 2S): the steady-state force variances and amplitude
     covariances of the grid speeds, blended into ``fvar_out`` and ``Pb_out``."""
     n = z.shape[0]
     m = H.shape[1]
@@ -70,13 +74,23 @@ def steady_run(z, F, K, H, Hf, S_inv, fvar_tab, Pb_tab, js, ts, Y, have, nu_out,
             b_out[k, i] = zp[n_x + i]
             for c in range(n - n_x):
                 Pb_out[k, i, c] = s * Pb_tab[j, i, c] + t * Pb_tab[j + 1, i, c]
-        for r in range(n):
-            a0 = 0.0
-            a1 = 0.0
+        if sparse:
+            for r in range(n):
+                a0 = 0.0
+                a1 = 0.0
+                for e in range(rowptr[r], rowptr[r + 1]):
+                    c = cols[e]
+                    a0 += Fs[j, e] * zp[c]
+                    a1 += Fs[j + 1, e] * zp[c]
+                z[r] = s * a0 + t * a1
+        else:                               # column (axpy) form over Ft = F^T: contiguous, no reduction
+            for r in range(n):
+                z[r] = 0.0
             for c in range(n):
-                a0 += F[j, r, c] * zp[c]
-                a1 += F[j + 1, r, c] * zp[c]
-            z[r] = s * a0 + t * a1
+                wa = s * zp[c]
+                wb = t * zp[c]
+                for r in range(n):
+                    z[r] += wa * F[j, c, r] + wb * F[j + 1, c, r]
 
 
 @njit
@@ -178,8 +192,12 @@ def blends(omega, start, step, n_grid, js, ts):
 
 @njit
 def run_all(steady, z, P, F, K, H, Hf, S_inv, Q, R, hold, fvar_tab, Pb_tab, amp_tab, start, step, orders, phases,
-            omega, theta, Y, n_x, nu, nis, f, fvar, b, Pb, a, alpha, phase, s_alpha, s_phase, amp):
-    """One call per batch: blends, the variant's loop, the amplitude/phase read-out (amp: F_s(Omega) blended)."""
+            omega, theta, Y, n_x, nu, nis, f, fvar, b, Pb, a, alpha, phase, s_alpha, s_phase, amp, sparse, Fs, rowptr,
+            cols):
+    """One call per batch: blends, the variant's loop, the amplitude/phase read-out (amp: F_s(Omega) blended).
+
+    ``F``: the transposed transition for ``steady`` (see :func:`steady_run`), the transition itself for ``full``.
+    """
     n_steps = omega.shape[0]
     js = np.empty(n_steps, dtype=np.int64)
     ts = np.empty(n_steps)
@@ -194,7 +212,8 @@ def run_all(steady, z, P, F, K, H, Hf, S_inv, Q, R, hold, fvar_tab, Pb_tab, amp_
         for s in range(amp.shape[1]):
             amp[k, s] = (1.0 - ts[k]) * amp_tab[js[k], s] + ts[k] * amp_tab[js[k] + 1, s]
     if steady:
-        steady_run(z, F, K, H, Hf, S_inv, fvar_tab, Pb_tab, js, ts, Y, have, nu, nis, f, fvar, b, Pb, n_x)
+        steady_run(z, F, K, H, Hf, S_inv, fvar_tab, Pb_tab, js, ts, Y, have, nu, nis, f, fvar, b, Pb, n_x, sparse, Fs,
+                   rowptr, cols)
     else:
         P = full_run(z, P, F, H, Hf, Q, R, hold, js, ts, Y, have, nu, nis, f, fvar, b, Pb, n_x)
     readout(b, Pb, theta, orders, phases, amp, a, alpha, phase, s_alpha, s_phase)

@@ -19,9 +19,13 @@ from ._kernels import run_all
 from .plant import rotation
 from .tables import FilterTables
 
-__all__ = ["KalmanEstimator", "EstimateBatch", "VARIANTS"]
+__all__ = ["KalmanEstimator", "EstimateBatch", "VARIANTS", "SPARSE_BELOW"]
 
 VARIANTS = ("steady", "full")
+
+SPARSE_BELOW = 0.5
+"""The steady variant takes the transition from its nonzeros when fewer than this share of it are nonzero
+(``cm``'s block-diagonal modal part: the step is then O(n) in the states)."""
 
 
 @dataclass(frozen=True)
@@ -94,6 +98,13 @@ class KalmanEstimator:
         self._orders = np.array(tb.orders, dtype=float)
         self._phases = np.array(tb.phases_rad, dtype=float)
         self._amp = np.ascontiguousarray(tb.amplitudes_n, dtype=float)
+        nz = np.any(tb.F != 0.0, axis=0)                 # the transition's nonzeros at any grid speed
+        self.sparse = bool(nz.mean() < SPARSE_BELOW)
+        rows, cols = np.nonzero(nz)
+        self._rowptr = np.searchsorted(rows, np.arange(tb.n_aug + 1)).astype(np.int64)
+        self._cols = cols.astype(np.int64)
+        self._Fs = np.ascontiguousarray(tb.F[:, rows, cols])
+        self._Ft = np.ascontiguousarray(tb.F.transpose(0, 2, 1))
         self._c = {k: np.ascontiguousarray(getattr(tb, k)) for k in ("F", "K", "H", "Hf", "S_inv", "Q", "R")}
 
     def blends(self, omega_rad_s):
@@ -118,10 +129,11 @@ class KalmanEstimator:
         nis, b, Pb = np.empty(Kn), np.empty((Kn, 2 * S)), np.empty((Kn, 2 * S, 2 * S))
         a = np.empty((Kn, S, 2))
         alpha, phase, s_alpha, s_phase, amp = (np.empty((Kn, S)) for _ in range(5))
-        self.P = run_all(self.variant == "steady", self.z, self.P, c["F"], c["K"], c["H"], c["Hf"], c["S_inv"], c["Q"],
+        F = c["F"] if self.variant == "full" else self._Ft
+        self.P = run_all(self.variant == "steady", self.z, self.P, F, c["K"], c["H"], c["Hf"], c["S_inv"], c["Q"],
                          c["R"], self._hold, self._fvar, self._Pb, self._amp, tb.grid_start_rad_s, tb.grid_step_rad_s,
                          self._orders, self._phases, omega, theta, Y, tb.n_x, nu, nis, f, fvar, b, Pb, a, alpha, phase,
-                         s_alpha, s_phase, amp)
+                         s_alpha, s_phase, amp, self.sparse, self._Fs, self._rowptr, self._cols)
         np.sqrt(np.maximum(fvar, 0.0, out=fvar), out=fvar)
         return EstimateBatch(forces_n=f, force_std_n=fvar, amplitude_n=alpha * amp, amplitude_std_n=s_alpha * amp,
                              amplitude_factor=alpha, phase_rad=phase, phase_std_rad=s_phase, a=a, innovations=nu,

@@ -146,8 +146,16 @@ class ReducedPlant:
         return self.model.bearing_labels
 
     def step_maps(self, omega_rad_s, dt_s):
+        """Exact one-step maps; for a block-diagonal model (``cm``) Phi exactly zero outside the blocks."""
         ss = self.model.state_space(omega_rad_s)
-        return exact_step_maps(ss.A, ss.B, self.orders, omega_rad_s, dt_s)
+        Phi, Gam = exact_step_maps(ss.A, ss.B, self.orders, omega_rad_s, dt_s)
+        blocks = self.model.state_blocks
+        if blocks is not None:              # expm rounding outside the blocks, as sim.discrete removes it
+            mask = np.zeros(Phi.shape, dtype=bool)
+            for a, d in blocks:
+                mask[a:a + d, a:a + d] = True
+            Phi = np.where(mask, Phi, 0.0)
+        return Phi, Gam
 
     def source_amplitudes(self, omega_rad_s):
         return np.array([float(self.model.excitation_amplitude(omega_rad_s))])
