@@ -246,3 +246,21 @@ def test_sparse_and_dense_transition_products_agree(tables):
     a, b = dense.run(np.full(n, w), theta, Y), sparse.run(np.full(n, w), theta, Y)
     np.testing.assert_allclose(a.forces_n, b.forces_n, rtol=1e-12, atol=1e-12 * np.abs(a.forces_n).max())
     np.testing.assert_allclose(a.a, b.a, rtol=0, atol=1e-12)
+
+
+def test_estimate_imports_only_the_layers_below_it():
+    """rotor_twin.estimate sits above config, model, reduction, sim and below monitor, fatigue, twin: no ROS."""
+    import ast
+    from pathlib import Path
+    allowed = {"config", "model", "reduction", "sim", "units", "_jit"}
+    pkg = Path(__file__).resolve().parent.parent / "rotor_twin" / "estimate"
+    for path in sorted(pkg.glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.level >= 2:
+                top = (node.module or "").split(".")[0]
+                assert top in allowed, f"{path.name} imports ..{node.module}"
+            elif isinstance(node, ast.ImportFrom) and node.level == 0:
+                assert not (node.module or "").startswith(("rotor_twin", "rclpy")), f"{path.name}: {node.module}"
+            elif isinstance(node, ast.Import):
+                for a in node.names:
+                    assert a.name.split(".")[0] in {"numpy", "scipy"}, f"{path.name} imports {a.name}"
