@@ -264,3 +264,23 @@ def test_estimate_imports_only_the_layers_below_it():
             elif isinstance(node, ast.Import):
                 for a in node.names:
                     assert a.name.split(".")[0] in {"numpy", "scipy"}, f"{path.name} imports {a.name}"
+
+
+def test_settling_with_the_full_update_then_steady_gains(plant, tables):
+    """settle_steps: the first steps are those of the full variant, the rest steady gains from that state."""
+    w = TWO_PI * 2.6
+    n = 600
+    theta = w * DT * np.arange(n)
+    Y = np.random.default_rng(4).normal(0.0, 1e-2, (n, 2))
+    full = KalmanEstimator(tables, "full", w, 0.0).run(np.full(n, w), theta, Y)
+    hyb = KalmanEstimator(tables, "steady", w, 0.0, settle_steps=250)
+    parts = [hyb.run(np.full(100, w), theta[k:k + 100], Y[k:k + 100]) for k in range(0, n, 100)]
+    a = np.concatenate([p.a for p in parts])
+    np.testing.assert_allclose(a[:250], full.a[:250], rtol=0, atol=1e-12)
+    ref = KalmanEstimator(tables, "full", w, 0.0)
+    ref.run(np.full(250, w), theta[:250], Y[:250])
+    cont = KalmanEstimator(tables, "steady", w, 0.0)
+    cont.z = ref.z.copy()
+    np.testing.assert_allclose(a[250:], cont.run(np.full(n - 250, w), theta[250:], Y[250:]).a, rtol=0, atol=1e-12)
+    with pytest.raises(ValueError, match="settle_steps"):
+        KalmanEstimator(tables, "steady", settle_steps=-1)

@@ -62,6 +62,9 @@ class EstimateBatch:
     nis: np.ndarray
 
 
+FIELDS = tuple(EstimateBatch.__dataclass_fields__)
+
+
 class KalmanEstimator:
     """Kalman filter over :class:`FilterTables` (the one small mutable state: z and, for ``full``, P).
 
@@ -73,11 +76,20 @@ class KalmanEstimator:
         Speed [rad/s] and shaft angle [rad] at the first step, for the initial state: x = 0 and
         the nominal excitation (a = [1, 0]), P = the steady-state x-covariance there with
         ``noise.initial_amplitude_std`` on the amplitude factors.
+    settle_steps : int
+        ``steady`` only: run the full covariance update for this many first steps, then the
+        steady-state gains (keeping z).  The steady-state gain of a converged filter is slow to pull
+        a wrong initial excitation in, and its covariances claim convergence from the first step;
+        the full update locks the phase in about 0.2 s and reports honest covariances meanwhile
+        (10 MW shaft, 8.6 rpm: both variants agree to 1e-4 of the force RMS after 5 s).
     """
 
-    def __init__(self, tables: FilterTables, variant="steady", omega0_rad_s=0.0, theta0_rad=0.0):
+    def __init__(self, tables: FilterTables, variant="steady", omega0_rad_s=0.0, theta0_rad=0.0, settle_steps=0):
         if variant not in VARIANTS:
             raise ValueError(f"variant: {variant!r} is not one of {', '.join(VARIANTS)}")
+        if not (isinstance(settle_steps, (int, np.integer)) and settle_steps >= 0):
+            raise ValueError(f"settle_steps: must be an integer >= 0, got {settle_steps!r}")
+        self.settle_left = int(settle_steps) if variant == "steady" else 0
         self.tables = tables
         self.variant = variant
         tb = tables
@@ -117,6 +129,19 @@ class KalmanEstimator:
 
     def run(self, omega_rad_s, theta_rad, y) -> EstimateBatch:
         """Filter K steps: speeds (K,) [rad/s], shaft angles at the steps (K,) [rad], samples (K, m) [SI]."""
+        if self.settle_left:
+            omega_rad_s, theta_rad = np.atleast_1d(omega_rad_s), np.atleast_1d(theta_rad)
+            y = np.asarray(y, dtype=float).reshape(len(omega_rad_s), -1)
+            k = min(self.settle_left, len(omega_rad_s))
+            self.settle_left -= k
+            first = self._run(omega_rad_s[:k], theta_rad[:k], y[:k], full=True)
+            if k == len(omega_rad_s):
+                return first
+            rest = self._run(omega_rad_s[k:], theta_rad[k:], y[k:], full=False)
+            return EstimateBatch(*(np.concatenate([getattr(first, f), getattr(rest, f)]) for f in FIELDS))
+        return self._run(omega_rad_s, theta_rad, y, full=self.variant == "full")
+
+    def _run(self, omega_rad_s, theta_rad, y, full):
         tb, c = self.tables, self._c
         omega = np.ascontiguousarray(omega_rad_s, dtype=float).reshape(-1)
         theta = np.ascontiguousarray(theta_rad, dtype=float).reshape(-1)
@@ -129,8 +154,8 @@ class KalmanEstimator:
         nis, b, Pb = np.empty(Kn), np.empty((Kn, 2 * S)), np.empty((Kn, 2 * S, 2 * S))
         a = np.empty((Kn, S, 2))
         alpha, phase, s_alpha, s_phase, amp = (np.empty((Kn, S)) for _ in range(5))
-        F = c["F"] if self.variant == "full" else self._Ft
-        self.P = run_all(self.variant == "steady", self.z, self.P, F, c["K"], c["H"], c["Hf"], c["S_inv"], c["Q"],
+        F = c["F"] if full else self._Ft
+        self.P = run_all(not full, self.z, self.P, F, c["K"], c["H"], c["Hf"], c["S_inv"], c["Q"],
                          c["R"], self._hold, self._fvar, self._Pb, self._amp, tb.grid_start_rad_s, tb.grid_step_rad_s,
                          self._orders, self._phases, omega, theta, Y, tb.n_x, nu, nis, f, fvar, b, Pb, a, alpha, phase,
                          s_alpha, s_phase, amp, self.sparse, self._Fs, self._rowptr, self._cols)
