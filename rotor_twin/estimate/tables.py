@@ -29,6 +29,8 @@ Noise (the tuning rule, :class:`NoiseSettings`):
   SDE 20 twin, lumped-mass 200-DOF truth, 8.6 rpm, four accelerometers of 1e-4 m/s^2: 0.04 gives a
   mean NIS of 0.66, 0.01 gives 1.99, 0.003 (the default) 3.3 of 4; the reduction's own steady
   force error (a bias at the excitation frequency, not white) is what the rest of the NIS shows.
+  With a cm 40 twin (tables at 8.5 and 8.75 rpm) the default gives 4.03 of 4, and 92.6 % of 0.1 s
+  windows inside the 95 % band (60 % of 10 s windows, whose band is +-1 %).
 
 Identifiability (:mod:`.observability`): where the noise-limited standard deviation of an amplitude
 factor after ``identify_horizon_s`` exceeds ``identify_max_std`` (near 0 rpm, where the harmonic
