@@ -1,0 +1,172 @@
+"""The speed-scheduled Kalman filter on a reduced shaft model, in two variants.
+
+``steady`` (the default): the steady-state gains of each grid speed (:func:`.tables.build_tables`,
+discrete Riccati equation), blended at the running speed as the one-step maps are; the force and
+amplitude covariances are the grid speeds' steady-state ones, blended.  ``full``: the covariance
+P is propagated and updated every step (Joseph form where a source is held), so it is the exact
+time-varying Kalman filter of the blended system, and its covariances follow transients (start-up,
+speed changes).  The state z = [x, b] and the meaning of b are those of :mod:`.tables`.
+
+Why ``steady`` is the default (``python tools/bench_estimator.py``, 2-core AMD EPYC at load 7-14):
+a step (update, prediction, outputs) takes 1.0-2.1 us on SDE 20 and 0.9-1.3 us on cm 40 (dense
+column products; the cm transition from its nonzeros), against 27-90 us for ``full``, while the
+estimates agree to 1e-4 of each force's RMS and 1e-4 in amplitude once settled (after about 5 s at
+8.6 rpm).  ``full`` costs 10-20 % of a core at 2000 steps/s, ``steady`` under 1.5 %.  Its
+covariances are the converged ones from the first step, so start it with ``settle_steps``.
+
+Time is passed in: each call gets the speeds, shaft angles and samples of K steps.  Per step the
+filter updates with y_k (a row with any NaN is not used: prediction only), reports the a
+posteriori estimates, then predicts to step k + 1.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._kernels import run_all
+from .plant import rotation
+from .tables import FilterTables
+
+__all__ = ["KalmanEstimator", "EstimateBatch", "VARIANTS", "SPARSE_BELOW"]
+
+VARIANTS = ("steady", "full")
+
+SPARSE_BELOW = 0.5
+"""The steady variant takes the transition from its nonzeros when fewer than this share of it are nonzero
+(``cm``'s block-diagonal modal part: the step is then O(n) in the states)."""
+
+
+@dataclass(frozen=True)
+class EstimateBatch:
+    """Estimates of K steps (a posteriori, i.e. after the step's sample), S sources, mf forces, m sensors.
+
+    Attributes
+    ----------
+    forces_n, force_std_n : (K, mf)
+        Bearing forces and their standard deviations [N], rows as ``FilterTables.force_labels``.
+    amplitude_n, amplitude_std_n : (K, S)
+        Each source's force amplitude alpha F_s(Omega) and its std [N].
+    amplitude_factor : (K, S)
+        alpha, the amplitude relative to the model file's law [-].
+    phase_rad, phase_std_rad : (K, S)
+        Each source's phase xi_s + delta_s in (-pi, pi] and its std [rad].
+    a : (K, S, 2)
+        The cos/sin amplitude factors [alpha cos delta, alpha sin delta] [-].
+    innovations : (K, m)
+        y_k - H z_k^- [sensor units] (NaN where the sample was not used).
+    nis : (K,)
+        Normalised innovation squared nu^T S^-1 nu [-] (NaN where not used).
+    """
+
+    forces_n: np.ndarray
+    force_std_n: np.ndarray
+    amplitude_n: np.ndarray
+    amplitude_std_n: np.ndarray
+    amplitude_factor: np.ndarray
+    phase_rad: np.ndarray
+    phase_std_rad: np.ndarray
+    a: np.ndarray
+    innovations: np.ndarray
+    nis: np.ndarray
+
+
+FIELDS = tuple(EstimateBatch.__dataclass_fields__)
+
+
+class KalmanEstimator:
+    """Kalman filter over :class:`FilterTables` (the one small mutable state: z and, for ``full``, P).
+
+    Parameters
+    ----------
+    tables : FilterTables
+    variant : {"steady", "full"}
+    omega0_rad_s, theta0_rad : float
+        Speed [rad/s] and shaft angle [rad] at the first step, for the initial state: x = 0 and
+        the nominal excitation (a = [1, 0]), P = the steady-state x-covariance there with
+        ``noise.initial_amplitude_std`` on the amplitude factors.
+    settle_steps : int
+        ``steady`` only: run the full covariance update for this many first steps, then the
+        steady-state gains (keeping z).  The steady-state gain of a converged filter is slow to pull
+        a wrong initial excitation in, and its covariances claim convergence from the first step;
+        the full update locks the phase in about 0.2 s and reports honest covariances meanwhile
+        (10 MW shaft, 8.6 rpm: both variants agree to 1e-4 of the force RMS after 5 s).
+    """
+
+    def __init__(self, tables: FilterTables, variant="steady", omega0_rad_s=0.0, theta0_rad=0.0, settle_steps=0):
+        if variant not in VARIANTS:
+            raise ValueError(f"variant: {variant!r} is not one of {', '.join(VARIANTS)}")
+        if not (isinstance(settle_steps, (int, np.integer)) and settle_steps >= 0):
+            raise ValueError(f"settle_steps: must be an integer >= 0, got {settle_steps!r}")
+        self.settle_left = int(settle_steps) if variant == "steady" else 0
+        self.tables = tables
+        self.variant = variant
+        tb = tables
+        N, S = tb.n_x, tb.n_sources
+        self.z = np.zeros(tb.n_aug)
+        for s, (p, xi) in enumerate(zip(tb.orders, tb.phases_rad)):
+            self.z[N + 2 * s:N + 2 * s + 2] = rotation(p * theta0_rad + xi) @ np.array([1.0, 0.0])
+        j, t = tb.weights(omega0_rad_s)
+        P = (1 - t) * tb.P_prior[j] + t * tb.P_prior[j + 1]
+        P[N:, :] = 0.0
+        P[:, N:] = 0.0
+        P[N:, N:] = tb.noise.initial_amplitude_std ** 2 * np.eye(2 * S)
+        self.P = np.ascontiguousarray(P)
+        self._hold = np.repeat(~tb.identified, 2, axis=1)
+        self._hold = np.ascontiguousarray(np.hstack([np.zeros((tb.n_grid, N), dtype=bool), self._hold]))
+        self._fvar = np.ascontiguousarray(np.einsum("gij,gjk,gik->gi", tb.Hf, tb.P_post, tb.Hf))
+        self._Pb = np.ascontiguousarray(tb.P_post[:, N:, N:])
+        self._orders = np.array(tb.orders, dtype=float)
+        self._phases = np.array(tb.phases_rad, dtype=float)
+        self._amp = np.ascontiguousarray(tb.amplitudes_n, dtype=float)
+        nz = np.any(tb.F != 0.0, axis=0)                 # the transition's nonzeros at any grid speed
+        self.sparse = bool(nz.mean() < SPARSE_BELOW)
+        rows, cols = np.nonzero(nz)
+        self._rowptr = np.searchsorted(rows, np.arange(tb.n_aug + 1)).astype(np.int64)
+        self._cols = cols.astype(np.int64)
+        self._Fs = np.ascontiguousarray(tb.F[:, rows, cols])
+        self._Ft = np.ascontiguousarray(tb.F.transpose(0, 2, 1))
+        self._c = {k: np.ascontiguousarray(getattr(tb, k)) for k in ("F", "K", "H", "Hf", "S_inv", "Q", "R")}
+
+    def blends(self, omega_rad_s):
+        """(js (K,) int64, ts (K,)) grid blends of the speeds [rad/s]."""
+        tb = self.tables
+        g = (np.asarray(omega_rad_s, dtype=float) - tb.grid_start_rad_s) / tb.grid_step_rad_s
+        g = np.clip(g, 0.0, tb.n_grid - 1)
+        js = np.minimum(g.astype(np.int64), tb.n_grid - 2)
+        return js, g - js
+
+    def run(self, omega_rad_s, theta_rad, y) -> EstimateBatch:
+        """Filter K steps: speeds (K,) [rad/s], shaft angles at the steps (K,) [rad], samples (K, m) [SI]."""
+        if self.settle_left:
+            omega_rad_s, theta_rad = np.atleast_1d(omega_rad_s), np.atleast_1d(theta_rad)
+            y = np.asarray(y, dtype=float).reshape(len(omega_rad_s), -1)
+            k = min(self.settle_left, len(omega_rad_s))
+            self.settle_left -= k
+            first = self._run(omega_rad_s[:k], theta_rad[:k], y[:k], full=True)
+            if k == len(omega_rad_s):
+                return first
+            rest = self._run(omega_rad_s[k:], theta_rad[k:], y[k:], full=False)
+            return EstimateBatch(*(np.concatenate([getattr(first, f), getattr(rest, f)]) for f in FIELDS))
+        return self._run(omega_rad_s, theta_rad, y, full=self.variant == "full")
+
+    def _run(self, omega_rad_s, theta_rad, y, full):
+        tb, c = self.tables, self._c
+        omega = np.ascontiguousarray(omega_rad_s, dtype=float).reshape(-1)
+        theta = np.ascontiguousarray(theta_rad, dtype=float).reshape(-1)
+        Y = np.ascontiguousarray(y, dtype=float)
+        Kn, m, S = len(omega), c["H"].shape[1], tb.n_sources
+        if Y.shape != (Kn, m) or theta.shape != omega.shape:
+            raise ValueError(f"y: expected ({Kn}, {m}) samples and {Kn} angles, got {Y.shape} and {theta.shape}")
+        mf = c["Hf"].shape[1]
+        nu, f, fvar = np.empty((Kn, m)), np.empty((Kn, mf)), np.empty((Kn, mf))
+        nis, b, Pb = np.empty(Kn), np.empty((Kn, 2 * S)), np.empty((Kn, 2 * S, 2 * S))
+        a = np.empty((Kn, S, 2))
+        alpha, phase, s_alpha, s_phase, amp = (np.empty((Kn, S)) for _ in range(5))
+        F = c["F"] if full else self._Ft
+        self.P = run_all(not full, self.z, self.P, F, c["K"], c["H"], c["Hf"], c["S_inv"], c["Q"],
+                         c["R"], self._hold, self._fvar, self._Pb, self._amp, tb.grid_start_rad_s, tb.grid_step_rad_s,
+                         self._orders, self._phases, omega, theta, Y, tb.n_x, nu, nis, f, fvar, b, Pb, a, alpha, phase,
+                         s_alpha, s_phase, amp, self.sparse, self._Fs, self._rowptr, self._cols)
+        np.sqrt(np.maximum(fvar, 0.0, out=fvar), out=fvar)
+        return EstimateBatch(forces_n=f, force_std_n=fvar, amplitude_n=alpha * amp, amplitude_std_n=s_alpha * amp,
+                             amplitude_factor=alpha, phase_rad=phase, phase_std_rad=s_phase, a=a, innovations=nu,
+                             nis=nis)
