@@ -1,16 +1,14 @@
-"""Smoke test of tools/bench_estimator.py: a tiny case runs, every timing did the work it reports."""
-import sys
+"""Smoke test of tools/bench/estimator.py: a tiny case runs, every timing did the work it reports."""
+import importlib.util
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_bench_estimator_runs_both_variants_and_the_shaft_kernel():
-    sys.path.insert(0, str(ROOT / "tools"))
-    try:
-        import bench_estimator
-    finally:
-        sys.path.remove(str(ROOT / "tools"))
+    spec = importlib.util.spec_from_file_location("bench_estimator", ROOT / "tools" / "bench" / "estimator.py")
+    bench_estimator = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench_estimator)
     rows = bench_estimator.measure(ROOT / "config" / "turbine_10mw.yaml", ["sde:6"], seconds=0.05, rounds=1)
     assert [r["variant"] for r in rows] == ["steady", "full"]
     for r in rows:

@@ -24,6 +24,7 @@ module            what it measures, against what limit          how to run it
 ================  ===========================================  ======================================
 
 Developer probes that need files from ``test/`` or that check rather than measure live in
-``tools/bench/`` (``kernel_accuracy.py``, ``shutdown_check.py``).
+``tools/bench/`` (``kernel_accuracy.py``, ``shutdown_check.py``, ``estimator.py``: the Kalman filter per step
+against the shaft kernel, with sensor maps from ``test/``).
 """
 __all__ = []

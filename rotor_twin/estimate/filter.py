@@ -7,7 +7,7 @@ P is propagated and updated every step (Joseph form where a source is held), so 
 time-varying Kalman filter of the blended system, and its covariances follow transients (start-up,
 speed changes).  The state z = [x, b] and the meaning of b are those of :mod:`.tables`.
 
-Why ``steady`` is the default (``python tools/bench_estimator.py``, 2-core AMD EPYC at load 7-14):
+Why ``steady`` is the default (``python tools/bench/estimator.py``, 2-core AMD EPYC at load 7-14):
 a step (update, prediction, outputs) takes 1.0-2.1 us on SDE 20 and 0.9-1.3 us on cm 40 (dense
 column products; the cm transition from its nonzeros), against 27-90 us for ``full``, while the
 estimates agree to 1e-4 of each force's RMS and 1e-4 in amplitude once settled (after about 5 s at

@@ -1,6 +1,6 @@
 """Cost and agreement of the estimator's two variants on the 10 MW shaft.
 
-    python tools/bench_estimator.py config/turbine_10mw.yaml [--cases sde:20,cm:40] [--seconds 10] [--rounds 5]
+    python tools/bench/estimator.py config/turbine_10mw.yaml [--cases sde:20,cm:40] [--seconds 10] [--rounds 5]
 
 For each twin model (built with table speeds 8.5 and 8.75 rpm only, so it builds in seconds; the
 cost per step does not depend on the number of table speeds), with accelerometers x and y at
@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "test"))
 
 DT = 5e-4
