@@ -12,6 +12,7 @@ The packages, low layer to high (``docs/architecture.md`` gives the order that
 - ``sim``: exact discretisation, the numba kernel, the stepper, transient runs and writers;
 - ``analysis``, ``monitor``, ``fatigue``: Campbell and harmonic analysis, the alarm and forecast,
   rainflow counting;
+- ``estimate``: the speed-scheduled Kalman filter on a reduced model (states and excitation);
 - ``twin``: the live twin without ROS (settings, core, loop and its sink protocol, health);
 - ``sweep``: load-case sweeps on Dask;
 - ``ros``: the nodes; ``bench``: the ``rotor-twin bench-*`` benchmarks. Only these two import

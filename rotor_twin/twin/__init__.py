@@ -1,4 +1,4 @@
-"""The live twin without ROS: settings, the fixed-step core, model cache and health monitoring.
+"""The live twin without ROS: settings, the fixed-step core, the loop and its sink, model cache, health.
 
 | module | what |
 |---|---|
@@ -10,4 +10,6 @@
 | ``health`` | the monitors (alarm, forecast, input, clock and loop health) behind one object |
 | ``loop`` | the running twin (``LiveLoop``): inputs in, ticks, every policy, what it reports |
 | ``sink`` | what the loop hands out (``LoopSink`` protocol) and twin/status's ``STATUS_FIELDS`` |
+| ``fatigue_hook`` | the online rainflow counter fed by every step of a tick (``TwinFatigue``) |
+| ``controller_loop`` | controller_node's loop: the built-in controllers on topics, time passed in |
 """
