@@ -1,1 +1,1 @@
-"""ROS 2 adapters: the nodes; with ``rotor_twin.bench`` (which measures them), the only part that imports rclpy or *_msgs."""
+"""ROS 2 adapters, the nodes: with ``rotor_twin.bench``, the only part that imports rclpy or *_msgs."""
