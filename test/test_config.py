@@ -15,8 +15,8 @@ ROOT = Path(__file__).resolve().parent.parent
 def test_shipped_models_load():
     a = load_model(ROOT / "config/turbine_10mw.yaml")
     b = load_model(ROOT / "config/paper_table1.yaml")
-    assert a.shaft.n_elements == 50 and len(a.bearings) == 4 and a.excitation.law == "speed_squared"
-    assert b.excitation.law == "constant" and all(x.model == "short_bearing" for x in b.bearings)
+    assert a.shaft.n_elements == 50 and len(a.bearings) == 4 and a.excitation[0].law == "speed_squared"
+    assert b.excitation[0].law == "constant" and all(x.model == "short_bearing" for x in b.bearings)
     assert a.reductions.static_nominal_speed_rpm == 4.3
     assert len(a.sha256) == 64 and a.sha256 != b.sha256
 

@@ -44,8 +44,8 @@ def trajectory(spec):
 
 
 def inputs(disc, om, theta):
-    e = disc.model.excitation
-    return np.mod(e.pole_multiple * theta + e.phase_rad, 2 * np.pi), disc.model.excitation_amplitude(om)
+    (e,) = disc.model.excitation                  # the shipped model's one source: the old kernel's (k,) inputs
+    return np.mod(e.pole_multiple * theta + e.phase_rad, 2 * np.pi), disc.model.excitation_amplitude(om)[:, 0]
 
 
 def run(kernel, disc, om, theta, levels, decimate=3, decimate_q=5, **kw):

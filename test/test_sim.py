@@ -17,7 +17,7 @@ def sdof(omega0, zeta, amplitude):
     """x'' + 2 zeta w0 x' + w0^2 x = F_x, output y = x (a one-coordinate ReducedModel)."""
     e = ExcitationSpec(z_m=0.0, pole_multiple=1, amplitude_n=amplitude, law="constant", reference_speed_rpm=1.0)
     one = np.ones((1, 1, 1))
-    return ReducedModel.build(method="lumped", excitation=e, bearings=[("b", 0.0)], dof_labels=["x"],
+    return ReducedModel.build(method="lumped", excitation=(e,), bearings=[("b", 0.0)], dof_labels=["x"],
                               speeds_rad_s=np.array([0.0]), M=np.eye(1), C=2 * zeta * omega0 * one, K=omega0**2 * one,
                               G=0 * one, F=np.array([[[1.0, 0.0]]]), Yq=np.array([[[1.0], [0.0]]]),
                               Yv=np.zeros((1, 2, 1)))

@@ -33,7 +33,7 @@ def setup(spec):
 def kernel_outputs(disc, x, omega, phase):
     """Bearing forces of a state, as the live core computed them before the stepper."""
     i, t = locate(omega, disc.grid_start_rad_s, disc.grid_step_rad_s, disc.n_grid)
-    a = float(disc.model.excitation_amplitude(omega))
+    a = float(disc.model.excitation_amplitude(omega)[0])
     z = np.concatenate([x, [a * np.cos(phase), a * np.sin(phase)]])
     n2 = 2 * disc.n
     ya = disc.W[i, n2:, :] @ z
@@ -49,7 +49,7 @@ def test_simulate_is_the_kernels_along_the_driveline(spec, setup):
                            params.tables, np.empty(0), np.empty(0))
     om = np.ascontiguousarray(out[Y_OMEGA])
     disc = discretize(model, 1e-3, om.max(), om.min(), elastic=True)
-    e = model.excitation
+    (e,) = model.excitation
     ph = np.ascontiguousarray(np.mod(e.pole_multiple * out[Y_THETA] + e.phase_rad, TWO_PI))
     x = np.zeros(2 * disc.n)
     y, q = np.zeros((om.size, disc.m)), np.zeros((om.size, 2 * disc.n))
@@ -67,7 +67,7 @@ def test_simulate_is_the_kernels_along_the_driveline(spec, setup):
 def test_live_core_follow_is_the_kernel_at_held_speed(setup):
     _, model = setup
     core = TwinCore(model, 5e-4, 20 * RPM)
-    disc, p, dt = core.disc, model.excitation.pole_multiple, core.dt_s
+    disc, p, dt = core.disc, model.excitation[0].pole_multiple, core.dt_s
     x, phase, target = np.zeros(2 * disc.n), 0.0, 0
     for j in range(1, 400):
         w = (2 + 5 * np.sin(j / 40) ** 2) * RPM
@@ -91,7 +91,7 @@ def test_live_core_plant_is_the_kernels_tick_by_tick(spec, setup):
     wind, model = setup
     core = TwinCore(model, 1e-3, 25.7 * RPM, driveline=spec, mode="plant", initial_speed_rad_s=4 * RPM)
     core.record_steps = True
-    disc, p = core.disc, model.excitation.pole_multiple
+    disc, p = core.disc, model.excitation[0].pole_multiple
     params = DrivelineParams.from_spec(spec.driveline, 5.0)
     xd = params.initial_state(4 * RPM, 0.0, 0.0, 0.0)
     x, phase = np.zeros(2 * disc.n), 0.0
@@ -116,7 +116,7 @@ def test_live_core_plant_is_the_kernels_tick_by_tick(spec, setup):
 
 def test_live_core_starts_at_the_phase_offset(spec):
     """The live twin applies the model's xi as the offline run does (before the stepper it started at 0)."""
-    model = build_reduced(replace(spec, excitation=replace(spec.excitation, phase_rad=0.7)), "static", 4)
+    model = build_reduced(replace(spec, excitation=(replace(spec.excitation[0], phase_rad=0.7),)), "static", 4)
     core = TwinCore(model, 1e-3, 10 * RPM)
     w = 6 * RPM
     out = core.advance(200_000_000, omega_rad_s=w)

@@ -45,13 +45,12 @@ def trajectory(model_file, steps=None):
 def case_inputs(spec, om, theta, method, dof):
     from rotor_twin.reduction import build_reduced
     from rotor_twin.sim.discrete import discretize
-    from rotor_twin.sim.stepper import excitation_phase
+    from rotor_twin.sim.stepper import excitation_phases
     model = build_reduced(spec, method, dof)
     disc = discretize(model, 1e-3, float(om.max()), float(om.min()), elastic=True)
-    e = model.excitation
-    ph = np.ascontiguousarray(excitation_phase(e.pole_multiple, theta, e.phase_rad))
+    ph = excitation_phases(model.excitation, theta)
     amp = np.ascontiguousarray(model.excitation_amplitude(om), dtype=float)
-    return disc, ph, amp
+    return disc, np.ascontiguousarray(ph[:, 0]), np.ascontiguousarray(amp[:, 0])   # one source: the old kernel's (k,)
 
 
 def run_kernel(which, disc, om, ph, amp):

@@ -25,7 +25,7 @@ from ..driveline import simulate_driveline
 from ..reduction import build_reduced
 from ..sim.discrete import discretize
 from ..sim.kernel import aligned_copy, band_arrays, minimal_steps, shaft_steps_c
-from ..sim.stepper import excitation_phase
+from ..sim.stepper import excitation_phases
 
 __all__ = ["bench_kernel", "DEFAULT_CASES"]
 
@@ -82,15 +82,14 @@ def bench_kernel(spec, wind, t_end_s, cases=DEFAULT_CASES, dt_s=1e-3, repeats=5,
     for method, dof in cases:
         model = build_reduced(spec, method, dof)
         disc = discretize(model, dt_s, float(om.max()), float(om.min()), elastic=elastic)
-        e = model.excitation
-        ph = np.ascontiguousarray(excitation_phase(e.pole_multiple, dl.theta_rad, e.phase_rad))
+        ph = excitation_phases(model.excitation, dl.theta_rad)
         amp = np.ascontiguousarray(model.excitation_amplitude(om), dtype=float)
-        lo, hi = band_arrays(disc.band, disc.n_state)
+        lo, hi = band_arrays(disc.band, disc.n_state, disc.n_inputs)
         Wc = disc.Wc
         T = aligned_copy(Wc[Wc.shape[0] // 2])           # as the kernel's blended table
         Wrow = np.ascontiguousarray(T.T)
         z0 = np.zeros(T.shape[0])
-        z0[-2:] = 1.0e4
+        z0[disc.n_state:] = 1.0e4
         m = disc.m
 
         def kernel(disc=disc, Wc=Wc, ph=ph, amp=amp, m=m, lo=lo, hi=hi):
@@ -100,7 +99,7 @@ def bench_kernel(spec, wind, t_end_s, cases=DEFAULT_CASES, dt_s=1e-3, repeats=5,
                           128, lo, hi)
 
         loops = {"kernel": kernel,
-                 "minimal": lambda T=T, z0=z0, lo=lo, hi=hi: minimal_steps(T, z0, k, lo, hi),
+                 "minimal": lambda T=T, z0=z0, lo=lo, hi=hi, ni=disc.n_inputs: minimal_steps(T, z0, k, lo, hi, ni),
                  "row_dot": lambda W=Wrow, z0=z0: _row_dot_steps(W, z0, k),
                  "numpy_dot": lambda W=Wrow, z0=z0: _numpy_dot_steps(W, z0, k)}
         for f in loops.values():                 # compile / load from cache

@@ -117,7 +117,7 @@ def campbell(rotor: RotorModel, speeds_rad_s, n_modes=20, damped=True, mac_thres
     CampbellResult
     """
     speeds = np.asarray(speeds_rad_s, dtype=float)
-    p = rotor.spec.excitation.pole_multiple
+    p = rotor.spec.excitation[0].pole_multiple            # the first source's p x speed line
     if not damped:
         with Progress(len(speeds), "campbell", enabled=None if progress else False) as bar:
             def solve(w, n):

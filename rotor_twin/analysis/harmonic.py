@@ -1,11 +1,15 @@
 """Steady-state response to the rotating excitation at fixed speeds (frequency-domain solve).
 
-At constant speed Omega the force F_x = F cos(p Omega t + xi), F_y = F sin(p Omega t + xi) is the
-real part of ``F e^{i xi} [1, -i] e^{i w t}`` with w = p Omega, so the steady state of any
-:class:`~rotor_twin.reduction.ReducedModel`, in its first-order form x' = A x + B u, is
-``x = (i w I - A)^-1 B u`` and the bearing force phasors are ``C x + D u`` (for a second-order
-model this is ``q = (K - w^2 M + i w (C + Omega G))^-1 F u`` and ``(Yq + i w Yv) q``).  Their
-moduli are the amplitudes (peak values over a cycle) that a transient run at that speed settles to.
+At constant speed Omega the force of source s, F_x = F_s cos(p_s Omega t + xi_s),
+F_y = F_s sin(p_s Omega t + xi_s), is the real part of ``F_s e^{i xi_s} [1, -i] e^{i w t}`` with
+w = p_s Omega, so the steady state of any :class:`~rotor_twin.reduction.ReducedModel`, in its
+first-order form x' = A x + B u, is ``x_s = (i w I - A)^-1 B_s u_s`` (B_s: the source's two input
+columns) and the bearing force phasors are ``C x_s + D_s u_s`` (for a second-order model this is
+``q = (K - w^2 M + i w (C + Omega G))^-1 F_s u_s`` and ``(Yq + i w Yv) q``).  With one order their
+moduli are the amplitudes (peak values over a cycle) that a transient run at that speed settles
+to.  The system is linear, so sources of one order add as phasors; sources of different orders
+add in time, and :attr:`HarmonicResult.amplitude_n` then sums the orders' moduli (the peak
+a long run reaches when the orders' phases line up, an upper bound otherwise).
 """
 from dataclasses import dataclass
 
@@ -14,7 +18,7 @@ import numpy as np
 from ..reduction import ReducedModel
 from ..units import RAD_S_TO_RPM
 
-__all__ = ["HarmonicResult", "harmonic_response"]
+__all__ = ["HarmonicResult", "harmonic_response", "state_phasors", "source_input"]
 
 
 @dataclass(frozen=True)
@@ -28,6 +32,10 @@ class HarmonicResult:
         Total transmitted force amplitude |K x + (D + beta K) x'| [N]; columns b1 fx, b1 fy, b2 fx, ...
     elastic_amplitude_n : ndarray, shape (s, 2 n_bearings)
         Amplitude of the elastic part |K x| alone [N].
+    orders : tuple of int
+        The distinct source orders p, in first-appearance order.
+    phasors_n : ndarray, shape (s, n_orders, 2 n_bearings), complex
+        Total bearing force phasor of each order [N]: the force is Re(phasor e^{i p Omega t}).
     """
 
     speeds_rad_s: np.ndarray
@@ -35,6 +43,8 @@ class HarmonicResult:
     elastic_amplitude_n: np.ndarray
     bearing_labels: tuple
     bearing_z_m: tuple
+    orders: tuple = (1,)
+    phasors_n: np.ndarray | None = None
 
     def bearing(self, index):
         """(fx, fy) amplitude arrays of bearing ``index`` (0-based, z order), each shape (s,)."""
@@ -52,17 +62,47 @@ class HarmonicResult:
         return out
 
 
+def source_input(source, omega_rad_s):
+    """Input phasor u_s = F_s(Omega) e^{i xi_s} [1, -i] of one source at a speed [rad/s], shape (2,)."""
+    return source.amplitude_at(omega_rad_s) * np.exp(1j * source.phase_rad) * np.array([1.0, -1.0j])
+
+
+def state_phasors(model: ReducedModel, omega_rad_s, ss=None):
+    """Steady-state phasors of each order at one speed [rad/s].
+
+    Returns (orders, x, u): the distinct orders (tuple), the state phasors x (n_orders, N) and the
+    input phasors u (n_orders, 2 S) (each order's sources only, zero elsewhere), so that the
+    state is Re(x e^{i p Omega t}) and any output map ``C x + D u`` gives an output's phasors.
+    """
+    ss = model.state_space(omega_rad_s) if ss is None else ss
+    orders = tuple(dict.fromkeys(e.pole_multiple for e in model.excitation))
+    xs = np.zeros((len(orders), ss.A.shape[0]), dtype=complex)
+    us = np.zeros((len(orders), ss.B.shape[1]), dtype=complex)
+    for j, p in enumerate(orders):
+        lhs = 1j * (p * omega_rad_s) * np.eye(ss.A.shape[0]) - ss.A
+        for s, e in enumerate(model.excitation):
+            if e.pole_multiple != p:
+                continue
+            cols = slice(2 * s, 2 * s + 2)
+            u = source_input(e, omega_rad_s)
+            xs[j] += np.linalg.solve(lhs, ss.B[:, cols] @ u)
+            us[j, cols] = u
+    return orders, xs, us
+
+
 def harmonic_response(model: ReducedModel, speeds_rad_s) -> HarmonicResult:
-    """Steady-state bearing-force amplitudes of ``model`` at each speed [rad/s]."""
+    """Steady-state bearing-force amplitudes of ``model`` at each speed [rad/s], every source."""
     speeds = np.atleast_1d(np.asarray(speeds_rad_s, dtype=float))
-    p = model.excitation.pole_multiple
-    xi = model.excitation.phase_rad
-    amp, ela = [], []
+    amp, ela, pha = [], [], []
+    orders = ()
     for w in speeds:
         ss = model.state_space(w)
-        om = p * w
-        u = model.excitation_amplitude(w) * np.exp(1j * xi) * np.array([1.0, -1.0j])
-        x = np.linalg.solve(1j * om * np.eye(ss.A.shape[0]) - ss.A, ss.B @ u)
-        amp.append(np.abs(ss.C @ x + ss.D @ u))
-        ela.append(np.abs(ss.Ce @ x + ss.De @ u))
-    return HarmonicResult(speeds, np.array(amp), np.array(ela), model.bearing_labels, model.bearing_z_m)
+        orders, xs, us = state_phasors(model, w, ss)
+        y = np.array([ss.C @ x + ss.D @ u for x, u in zip(xs, us)])
+        ye = np.array([ss.Ce @ x + ss.De @ u for x, u in zip(xs, us)])
+        pha.append(y)
+        amp.append(np.abs(y).sum(axis=0))
+        ela.append(np.abs(ye).sum(axis=0))
+    return HarmonicResult(speeds, np.array(amp), np.array(ela), model.bearing_labels, model.bearing_z_m,
+                          orders=orders, phasors_n=np.array(pha))
+

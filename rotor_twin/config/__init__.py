@@ -30,7 +30,7 @@ from .rotor import (
     parse_bearings,
     parse_damping,
     parse_disks,
-    parse_excitation,
+    parse_excitations,
     parse_reductions,
     parse_shaft,
 )
@@ -55,7 +55,7 @@ class ModelSpec:
     disks: tuple
     bearings: tuple
     damping: DampingSpec
-    excitation: ExcitationSpec
+    excitation: tuple               # of ExcitationSpec, one per source, in file order
     reductions: ReductionSpec
     driveline: DrivelineSpec | None
     gravity_m_s2: float = 9.81
@@ -165,7 +165,7 @@ def parse_model(data, source="", sha256="") -> ModelSpec:
     disks = parse_disks(top.children("disks") if top.has("disks") else [], length)
     bearings = parse_bearings(top.children("bearings"), length)
     damping = parse_damping(top.child("damping"))
-    excitation = parse_excitation(top.child("excitation"), length)
+    excitation = parse_excitations(top, length)
     reductions = parse_reductions(top.child("reductions"))
     driveline = parse_driveline(top.child("driveline")) if top.has("driveline") else None
     fatigue = (parse_fatigue(top.child("fatigue"), len(bearings)) if top.has("fatigue")

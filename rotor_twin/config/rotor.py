@@ -14,11 +14,14 @@ __all__ = [
     "Profile", "MaterialSpec", "ShaftSpec", "DiskSpec", "BearingTableSpec", "ShortBearingSpec",
     "BearingSpec", "DampingSpec", "ExcitationSpec", "ReductionSpec",
     "MAX_ELEMENTS", "parse_shaft", "parse_disks", "parse_bearings",
-    "parse_damping", "parse_excitation", "parse_reductions",
+    "parse_damping", "parse_excitation", "parse_excitations", "parse_reductions", "MAX_SOURCES",
 ]
 
 MAX_ELEMENTS = 2000
 """Largest ``shaft.n_elements``; what fits in memory for each analysis is checked by :mod:`rotor_twin.limits`."""
+
+MAX_SOURCES = 64
+"""Most excitation sources in one model file (each adds two inputs to every table)."""
 
 TABLE_KEYS = ("kxx", "kxy", "kyx", "kyy", "dxx", "dxy", "dyx", "dyy")
 
@@ -137,10 +140,13 @@ class DampingSpec:
 
 @dataclass(frozen=True)
 class ExcitationSpec:
-    """Rotating force F_x = F cos(p theta + phase), F_y = F sin(p theta + phase) at node z (eq. (10)).
+    """One excitation source: F_x = F cos(p theta + phase), F_y = F sin(p theta + phase) at node z (eq. (10)).
 
-    ``law``: ``constant`` (F = amplitude) or ``speed_squared`` (F = amplitude (Omega/Omega_ref)^2,
-    as the published model's static unbalance turning at p times shaft speed).
+    ``pole_multiple`` is the order p of the source (1: once-per-revolution unbalance, 3: blade
+    passing, 200: the generator's pole passing).  ``law``: ``constant`` (F = amplitude) or
+    ``speed_squared`` (F = amplitude (Omega/Omega_ref)^2, as the published model's static
+    unbalance turning at p times shaft speed).  A model holds a tuple of them
+    (``ModelSpec.excitation``); the forces of all sources add.
     """
 
     z_m: float
@@ -149,6 +155,7 @@ class ExcitationSpec:
     law: str
     reference_speed_rpm: float
     phase_rad: float = 0.0
+    name: str = "excitation"
 
     def amplitude_at(self, omega_rad_s):
         """Force amplitude [N] at shaft speed ``omega_rad_s`` [rad/s] (scalar or array)."""
@@ -284,15 +291,35 @@ def parse_damping(d: Node) -> DampingSpec:
     return spec
 
 
-def parse_excitation(e: Node, length_m: float) -> ExcitationSpec:
+def parse_excitation(e: Node, length_m: float, name="excitation") -> ExcitationSpec:
+    """One source from a mapping (the keys of :class:`ExcitationSpec`; ``name`` optional)."""
     law = e.text("law", choices=("constant", "speed_squared"))
     spec = ExcitationSpec(
+        name=e.text("name", name),
         z_m=_on_shaft(e, "z_m", length_m), pole_multiple=e.number("pole_multiple", lo=1, hi=10000, integer=True),
         amplitude_n=e.number("amplitude_n", lo=0.0), law=law,
         reference_speed_rpm=e.number("reference_speed_rpm", 1.0, lo=0.0, lo_open=True, hi=1e5),
         phase_rad=e.number("phase_rad", 0.0))
     e.reject_unknown()
     return spec
+
+
+def parse_excitations(top: Node, length_m: float) -> tuple:
+    """The ``excitation`` key: a list of sources, or one mapping (the older form, read as one source).
+
+    Returns a tuple of :class:`ExcitationSpec` in file order (the order of the model's inputs).
+    """
+    if not isinstance(top.raw("excitation"), list):
+        return (parse_excitation(top.child("excitation"), length_m),)
+    nodes = top.children("excitation")
+    if not 1 <= len(nodes) <= MAX_SOURCES:
+        raise top.err("excitation", f"{len(nodes)} sources given; allowed 1 to {MAX_SOURCES}")
+    out = tuple(parse_excitation(e, length_m, f"source_{i + 1}") for i, e in enumerate(nodes))
+    names = [s.name for s in out]
+    for i, n in enumerate(names):
+        if n in names[:i]:
+            raise nodes[i].err("name", f"{n!r} names two sources; every source needs its own name")
+    return out
 
 
 def parse_reductions(r: Node) -> ReductionSpec:

@@ -56,8 +56,11 @@ class RotorModel:
         Node positions [m].
     M, K_shaft, G : ndarray, shape (n, n)
         Mass [kg, kg m^2], shaft stiffness (no bearings), gyroscopic matrix per unit speed.
-    force_map : ndarray, shape (n, 2)
-        Generalised force of a unit (F_x, F_y) at the forced node.
+    force_map : ndarray, shape (n, 2 S)
+        Generalised force of a unit (F_x, F_y) of each of the S excitation sources at its node
+        (columns 2 s, 2 s + 1 for source s).
+    forced_nodes : tuple of int
+        Node of each source; ``forced_node`` is the first's.
     bearing_nodes : tuple of int
         Node index of each bearing, in z order.
     bearings : tuple of BearingCoefficients
@@ -73,6 +76,7 @@ class RotorModel:
     bearing_nodes: tuple
     bearings: tuple
     static_loads_n: tuple = field(default=())
+    forced_nodes: tuple = field(default=())
 
     @property
     def n_dof(self):
@@ -143,8 +147,8 @@ class RotorModel:
         return [f"{b.name}.{a}" for b in self.bearings for a in ("fx", "fy")]
 
     def excitation_amplitude(self, omega_rad_s):
-        """Excitation force amplitude F(Omega) [N]."""
-        return self.spec.excitation.amplitude_at(omega_rad_s)
+        """Force amplitude of each source F_s(Omega) [N], shape omega's + (S,)."""
+        return np.stack([e.amplitude_at(omega_rad_s) for e in self.spec.excitation], axis=-1)
 
 
 def _assemble(spec: ModelSpec, z):
@@ -205,7 +209,7 @@ def build_rotor(spec: ModelSpec, n_elements=None) -> RotorModel:
     if n_elements is not None and n_elements != spec.shaft.n_elements:
         from dataclasses import replace
         spec = replace(spec, shaft=replace(spec.shaft, n_elements=int(n_elements)))
-    feats = [d.z_m for d in spec.disks] + [b.z_m for b in spec.bearings] + [spec.excitation.z_m]
+    feats = [d.z_m for d in spec.disks] + [b.z_m for b in spec.bearings] + [e.z_m for e in spec.excitation]
     z = node_positions(spec.shaft.length_m, spec.shaft.n_elements, feats)
     M, K, G = _assemble(spec, z)
     bnodes = tuple(int(np.argmin(np.abs(z - b.z_m))) for b in spec.bearings)
@@ -213,10 +217,11 @@ def build_rotor(spec: ModelSpec, n_elements=None) -> RotorModel:
     if any(b.model == "short_bearing" for b in spec.bearings):
         loads = static_bearing_loads(spec, z, M, K, bnodes, [b.tilt_stiffness_n_m_rad for b in spec.bearings])
     bearings = tuple(bearing_coefficients(b, loads[i] if loads else None) for i, b in enumerate(spec.bearings))
-    fnode = int(np.argmin(np.abs(z - spec.excitation.z_m)))
-    fmap = np.zeros((4 * len(z), 2))
-    fmap[4 * fnode, 0] = 1.0
-    fmap[4 * fnode + 1, 1] = 1.0
-    return RotorModel(spec=spec, z_m=z, M=M, K_shaft=K, G=G, force_map=fmap, forced_node=fnode,
-                      bearing_nodes=bnodes, bearings=bearings, static_loads_n=loads)
+    fnodes = tuple(int(np.argmin(np.abs(z - e.z_m))) for e in spec.excitation)
+    fmap = np.zeros((4 * len(z), 2 * len(fnodes)))
+    for s, fnode in enumerate(fnodes):
+        fmap[4 * fnode, 2 * s] = 1.0
+        fmap[4 * fnode + 1, 2 * s + 1] = 1.0
+    return RotorModel(spec=spec, z_m=z, M=M, K_shaft=K, G=G, force_map=fmap, forced_node=fnodes[0],
+                      bearing_nodes=bnodes, bearings=bearings, static_loads_n=loads, forced_nodes=fnodes)
 

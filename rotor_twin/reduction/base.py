@@ -4,11 +4,12 @@ The four second-order methods (lumped mass, static eigenmodes, speed-dependent e
 Craig-Bampton) give a second-order system in their own coordinates q (n of them)::
 
     M q'' + (C(Omega) + Omega G(Omega)) q' + (K(Omega) + Omega' G(Omega)) q = F(Omega) u,
-    u = F_amp(Omega) [cos(p theta + xi), sin(p theta + xi)]
+    u = [u_1, ..., u_S],  u_s = F_s(Omega) [cos(p_s theta + xi_s), sin(p_s theta + xi_s)]
     bearing forces = Yq(Omega) q + Yv(Omega) q'          (rows: b1 fx, b1 fy, b2 fx, ...)
 
-where C, K, G, F, Yq, Yv are tabulated at speeds ``speeds_rad_s`` and interpolated linearly in
-speed, held constant outside the table (paper eq. (30)).  For the lumped-mass and Craig-Bampton
+with one pair of inputs per excitation source s (:attr:`ReducedModel.excitation`, in model-file
+order; F has 2 S columns), where C, K, G, F, Yq, Yv are tabulated at speeds ``speeds_rad_s`` and
+interpolated linearly in speed, held constant outside the table (paper eq. (30)).  For the lumped-mass and Craig-Bampton
 models the table speeds are the bearing-table speeds, where linear interpolation is exact (the
 bearing coefficients are themselves linear in between); for the static-eigenmode model the table
 has one speed (the nominal one); for the SDE model it holds the reference speeds.  The integrator
@@ -56,11 +57,11 @@ class StateSpace:
 
     Attributes
     ----------
-    A : (N, N), B : (N, 2)
-        State and input matrices; u = F_amp [cos(p theta + xi), sin(p theta + xi)] [N].
-    C, D : (m, N), (m, 2)
+    A : (N, N), B : (N, 2 S)
+        State and input matrices; u = [u_1 .. u_S], u_s = F_s [cos(p_s theta + xi_s), sin(...)] [N].
+    C, D : (m, N), (m, 2 S)
         Total bearing forces [N].
-    Ce, De : (m, N), (m, 2)
+    Ce, De : (m, N), (m, 2 S)
         Their elastic part (bearing stiffness times displacement) [N].
     """
 
@@ -108,12 +109,14 @@ class ReducedModel:
         Constant mass matrix (identity for the eigenmode methods, whose modes are bi-orthonormal).
     C, K, G : ndarray, shape (k, n, n)
         Damping without gyroscopics, stiffness, gyroscopic matrix per unit speed.
-    F : ndarray, shape (k, n, 2)
-        Input map of a unit force (F_x, F_y) at the forced node.
+    F : ndarray, shape (k, n, 2 S)
+        Input map of a unit force (F_x, F_y) of each source at its node (columns 2 s, 2 s + 1).
     Yq, Yv : ndarray, shape (k, 2 n_bearings, n)
         Bearing-force output maps [N per unit q, N per unit q'].
     dof_count : int
         DOF as the paper counts them (4 x elements for lumped mass, modes otherwise).
+    excitation : tuple of ExcitationSpec
+        The S sources, in input order.
     """
 
     method: str
@@ -146,7 +149,8 @@ class ReducedModel:
         ----------
         method : str
             One of :data:`rotor_twin.reduction.METHODS`.
-        excitation : ExcitationSpec
+        excitation : tuple of ExcitationSpec
+            The sources, one pair of input columns each.
         bearings : sequence of (str, float)
             (name, z [m]) of each bearing in output order; the output rows are labelled
             ``name.fx``, ``name.fy``.
@@ -160,7 +164,7 @@ class ReducedModel:
             own fields).
         """
         labels = tuple(dof_labels)
-        return cls(method=method, excitation=excitation,
+        return cls(method=method, excitation=tuple(excitation),
                    bearing_labels=tuple(f"{name}.{a}" for name, _ in bearings for a in ("fx", "fy")),
                    bearing_z_m=tuple(float(z) for _, z in bearings), dof_labels=labels,
                    dof_count=len(labels) if dof_count is None else int(dof_count), info={} if info is None else info,
@@ -174,6 +178,16 @@ class ReducedModel:
     @property
     def n_outputs(self):
         return self.Yq.shape[1]
+
+    @property
+    def n_sources(self):
+        """Number of excitation sources S (the model has 2 S inputs)."""
+        return len(self.excitation)
+
+    @property
+    def pole_multiples(self):
+        """Order p_s of each source, shape (S,)."""
+        return np.array([e.pole_multiple for e in self.excitation], dtype=float)
 
     @property
     def n_states(self):
@@ -203,11 +217,11 @@ class ReducedModel:
         return np.linalg.inv(self.M)
 
     def excitation_amplitude(self, omega_rad_s):
-        """F_amp(Omega) [N]."""
-        return self.excitation.amplitude_at(omega_rad_s)
+        """F_s(Omega) of each source [N], shape omega's + (S,) (one ufunc per source)."""
+        return np.stack([e.amplitude_at(omega_rad_s) for e in self.excitation], axis=-1)
 
     def first_order(self, omega_rad_s, omega_dot_rad_s2=0.0):
-        """State-space matrices (A, B) of x = [q, q'] at a speed: x' = A x + B u, shapes (2n, 2n), (2n, 2)."""
+        """State-space matrices (A, B) of x = [q, q'] at a speed: x' = A x + B u, shapes (2n, 2n), (2n, 2 S)."""
         s = self.at(omega_rad_s)
         n = self.n
         Minv = self.M_inv
@@ -215,7 +229,7 @@ class ReducedModel:
         A[:n, n:] = np.eye(n)
         A[n:, :n] = -Minv @ (s.K + omega_dot_rad_s2 * s.G)
         A[n:, n:] = -Minv @ (s.C + omega_rad_s * s.G)
-        B = np.zeros((2 * n, 2))
+        B = np.zeros((2 * n, s.F.shape[1]))
         B[n:] = Minv @ s.F
         return A, B
 
@@ -224,5 +238,5 @@ class ReducedModel:
         A, B = self.first_order(omega_rad_s)
         s = self.at(omega_rad_s)
         z = np.zeros_like(s.Yq)
-        d = np.zeros((s.Yq.shape[0], 2))
+        d = np.zeros((s.Yq.shape[0], s.F.shape[1]))
         return StateSpace(A, B, np.hstack([s.Yq, s.Yv]), d, np.hstack([s.Yq, z]), d.copy())

@@ -50,9 +50,9 @@ class ComplexModesModel(ReducedModel):
     ----------
     Lam : ndarray, shape (k, N, N)
         Block-diagonal state matrices at the table speeds [1/s].
-    Bz : ndarray, shape (k, N, 2)
-        Input maps.
-    Cz, Dz, Cez, Dez : ndarray, shapes (k, m, N), (k, m, 2)
+    Bz : ndarray, shape (k, N, 2 S)
+        Input maps (two columns per excitation source).
+    Cz, Dz, Cez, Dez : ndarray, shapes (k, m, N), (k, m, 2 S)
         Total and elastic bearing-force maps and their residual feedthrough [N].
     blocks : tuple of (int, int)
         (start, size) of each diagonal block.
@@ -133,7 +133,7 @@ def _tables(rotor, w, P, Q, L):
     """(Lam, Bz, C, D, Ce, De) at speed ``w`` from a cluster basis (see module docstring)."""
     n = rotor.n_dof
     F = rotor.force_map
-    b = np.zeros((2 * n, 2))
+    b = np.zeros((2 * n, F.shape[1]))
     b[n:] = np.linalg.solve(rotor.M, F)
     Bs = Q @ b
     yq, yv = rotor.bearing_output_maps(w)
@@ -144,25 +144,30 @@ def _tables(rotor, w, P, Q, L):
     return L, Bs, C, static_full - C @ z_static, Ce, static_full - Ce @ z_static
 
 
-def _response(t, w, excitation):
-    """Bearing-force phasors at the excitation frequency p w of the tables ``t`` = (Lam, Bz, C, D, ...)."""
+def _response(t, w, excitation, s=0):
+    """Bearing-force phasors at the frequency p w of source ``s`` of the tables ``t`` = (Lam, Bz, C, D, ...)."""
     L, B, C, D = t[:4]
+    cols = slice(2 * s, 2 * s + 2)
     u = excitation.amplitude_at(w) * np.exp(1j * excitation.phase_rad) * np.array([1.0, -1.0j])
-    x = np.linalg.solve(1j * excitation.pole_multiple * w * np.eye(L.shape[0]) - L, B @ u)
-    return C @ x + D @ u
+    x = np.linalg.solve(1j * excitation.pole_multiple * w * np.eye(L.shape[0]) - L, B[:, cols] @ u)
+    return C @ x + D[:, cols] @ u
 
 
 def _response_errors(rotor, tab, tables, solve):
     """Per interval: how far the linearly interpolated tables miss the exact ones at the midpoint,
-    in steady-state bearing force at the excitation frequency (relative, floored at 5 % of the largest)."""
+    in steady-state bearing force at each source's frequency (relative, floored at 5 % of the largest;
+    the worst source)."""
     errs = []
     for i in range(len(tab.speeds_rad_s) - 1):
         mid = 0.5 * (tab.speeds_rad_s[i] + tab.speeds_rad_s[i + 1])
         exact = _tables(rotor, mid, *continue_to(tab, i, solve(mid)))
         blend = [0.5 * (a + b) for a, b in zip(tables[i], tables[i + 1])]
-        ye, yi = _response(exact, mid, rotor.spec.excitation), _response(blend, mid, rotor.spec.excitation)
-        scale = np.maximum(np.abs(ye), 0.05 * np.abs(ye).max() + 1e-300)
-        errs.append(float(np.max(np.abs(yi - ye) / scale)))
+        worst = 0.0
+        for s, e in enumerate(rotor.spec.excitation):
+            ye, yi = _response(exact, mid, e, s), _response(blend, mid, e, s)
+            scale = np.maximum(np.abs(ye), 0.05 * np.abs(ye).max() + 1e-300)
+            worst = max(worst, float(np.max(np.abs(yi - ye) / scale)))
+        errs.append(worst)
     return np.array(errs)
 
 
@@ -209,7 +214,7 @@ def cm_model(rotor: RotorModel, n_states, reference_speeds_rad_s, mac_threshold=
     m = Cz.shape[1]
     return ComplexModesModel.from_rotor(
         rotor, method="cm", speeds_rad_s=tab.speeds_rad_s, M=np.eye(N // 2), C=empty, K=empty, G=empty,
-        F=np.zeros((k, 0, 2)), Yq=np.zeros((k, m, 0)), Yv=np.zeros((k, m, 0)),
+        F=np.zeros((k, 0, Bz.shape[2])), Yq=np.zeros((k, m, 0)), Yv=np.zeros((k, m, 0)),
         dof_labels=[f"state_{i + 1}" for i in range(N)],
         info={"eigenvalues": tab.lam, "mac_min": tab.mac_min, "clusters": tab.clusters,
               "cluster_sizes": [len(c) for c in tab.clusters]},

@@ -1,8 +1,8 @@
 """Craig-Bampton reduction (paper section 2.4).
 
-Interface (primary) nodes are the bearing nodes and the forced node, all four DOFs each; the
-static modes are ``S = [I; -K_ss^-1 K_sp]`` of the shaft stiffness without bearings and the inner
-modes are the fixed-interface modes of (K_ss, M_ss).  The bearings act on the interface
+Interface (primary) nodes are the bearing nodes and the forced nodes (one per excitation source),
+all four DOFs each; the static modes are ``S = [I; -K_ss^-1 K_sp]`` of the shaft stiffness
+without bearings and the inner modes are the fixed-interface modes of (K_ss, M_ss).  The bearings act on the interface
 coordinates, which are physical DOFs of the reduced model: the support forces
 ``-K_b(Omega) x_b - (D_b + beta K_b)(Omega) x_b'`` from the speed-interpolated table are the
 paper's external support loads, written here as the equivalent speed-dependent terms of the
@@ -21,8 +21,8 @@ __all__ = ["craig_bampton_model", "interface_nodes", "craig_bampton_basis"]
 
 
 def interface_nodes(rotor: RotorModel):
-    """Primary nodes: bearing nodes and the forced node, sorted."""
-    return tuple(sorted(set(rotor.bearing_nodes) | {rotor.forced_node}))
+    """Primary nodes: bearing nodes and the forced nodes, sorted."""
+    return tuple(sorted(set(rotor.bearing_nodes) | set(rotor.forced_nodes or (rotor.forced_node,))))
 
 
 def craig_bampton_basis(rotor: RotorModel, n_inner):

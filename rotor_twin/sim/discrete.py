@@ -1,13 +1,16 @@
 """Exact discretisation of a shaft model on a uniform speed grid.
 
-Over one step of length dt the speed is held (zero-order hold) and the excitation phase advances
-exactly: with x = [q, q'] and u = F(Omega) [cos phi, sin phi], phi = p theta + xi,
+Over one step of length dt the speed is held (zero-order hold) and each excitation source's phase
+advances exactly: with x = [q, q'] and u = [u_1, ..., u_S], u_s = F_s(Omega) [cos phi_s, sin phi_s],
+phi_s = p_s theta + xi_s,
 
-    d/dt [x; u] = [[A(Omega), B(Omega)], [0, p Omega J]] [x; u],   J = [[0, -1], [1, 0]],
+    d/dt [x; u] = [[A(Omega), B(Omega)], [0, blockdiag(p_1 Omega J, ..., p_S Omega J)]] [x; u],
+    J = [[0, -1], [1, 0]],
 
 so ``expm`` of that augmented matrix times dt gives x_{k+1} = Phi x_k + Gamma u_k exactly for a
 constant speed over the step: no stability limit from the stiff bearing modes and no phase error
-from the 200x excitation.  Phi and Gamma are tabulated at grid speeds 0, h, 2h, ... and
+from the 200x excitation, for every order at once (each source's rotation is its own 2 x 2 block;
+Gamma has 2 S columns).  Phi and Gamma are tabulated at grid speeds 0, h, 2h, ... and
 interpolated linearly in speed; the bearing-force output maps [Yq | Yv] are tabulated alongside
 so that one matrix-vector product per grid point gives both the next state and the outputs.
 The model enters only through its first-order form (:meth:`ReducedModel.state_space`), so the
@@ -50,8 +53,9 @@ class DiscreteShaft:
         Step length [s].
     grid_start_rad_s, grid_step_rad_s : float
         Grid speeds are ``grid_start + j * grid_step`` for j in range(n_grid) [rad/s].
-    Wc : ndarray, shape (n_grid, N + 2, N + m), C-contiguous
-        Column-major tables; ``W`` (property) is the (n_grid, N + m, N + 2) view: rows 0..N-1 are
+    Wc : ndarray, shape (n_grid, N + 2 S, N + m), C-contiguous
+        Column-major tables (S excitation sources); ``W`` (property) is the (n_grid, N + m, N + 2 S)
+        view: rows 0..N-1 are
         [Phi | Gamma]; rows N..N+m-1 the outputs of x_k and u_k: [C | D] (total bearing forces,
         [Yq | Yv | 0 0] for a second-order model) and, with ``elastic``, [Ce | De] (the elastic
         part alone, [Yq | 0 | 0 0]).
@@ -85,11 +89,17 @@ class DiscreteShaft:
         return self.Wc.shape[0]
 
     @property
+    def n_inputs(self):
+        """Input columns 2 S (two per excitation source)."""
+        return self.Wc.shape[1] - 2 * self.n
+
+    @property
     def nbytes(self):
         return self.Wc.nbytes
 
 
-def default_grid_step(n_state, n_rows, speed_span_rad_s, budget_bytes=TABLE_BUDGET_BYTES, finest_rpm=GRID_STEP_RPM):
+def default_grid_step(n_state, n_rows, speed_span_rad_s, budget_bytes=TABLE_BUDGET_BYTES, finest_rpm=GRID_STEP_RPM,
+                      n_inputs=2):
     """Grid step [rad/s]: :data:`GRID_STEP_RPM`, coarsened (to multiples of it) to keep the tables within budget.
 
     The coarsening divides the number of intervals; the two end points stay, so a coarsened grid
@@ -98,14 +108,14 @@ def default_grid_step(n_state, n_rows, speed_span_rad_s, budget_bytes=TABLE_BUDG
     Parameters
     ----------
     n_state : int
-        State size N (the tables have N + 2 columns).
+        State size N (the tables have N + ``n_inputs`` columns, 2 per excitation source).
     n_rows : int
         Table rows N + m: the state and the m output rows (2 per bearing, doubled with the elastic
         part: 16 for 4 bearings with ``elastic``).
     speed_span_rad_s : float
         Speed range the grid covers [rad/s].
     """
-    per_point = 8.0 * n_rows * (n_state + 2)
+    per_point = 8.0 * n_rows * (n_state + n_inputs)
     h = finest_rpm * RPM_TO_RAD_S
     points = speed_span_rad_s / h + 2
     if points * per_point > budget_bytes:
@@ -117,10 +127,13 @@ def _augmented(model: ReducedModel, omega):
     ss = model.state_space(omega)
     A, B = ss.A, ss.B
     n2 = A.shape[0]
-    aug = np.zeros((n2 + 2, n2 + 2))
+    ni = B.shape[1]
+    aug = np.zeros((n2 + ni, n2 + ni))
     aug[:n2, :n2] = A
     aug[:n2, n2:] = B
-    aug[n2:, n2:] = model.excitation.pole_multiple * omega * J
+    for s, e in enumerate(model.excitation):
+        c = n2 + 2 * s
+        aug[c:c + 2, c:c + 2] = e.pole_multiple * omega * J
     return aug
 
 
@@ -142,11 +155,12 @@ def discretize(model: ReducedModel, dt_s, max_speed_rad_s, min_speed_rad_s=0.0, 
     m = 2 * nb2 if elastic else nb2
     lo = max(float(min_speed_rad_s), 0.0)
     hi = max(float(max_speed_rad_s), lo)
-    h = grid_step_rad_s or default_grid_step(n2, n2 + m, hi - lo)
+    ni = 2 * model.n_sources
+    h = grid_step_rad_s or default_grid_step(n2, n2 + m, hi - lo, n_inputs=ni)
     j0 = int(np.floor(lo / h + 1e-9))
     j1 = max(int(np.ceil(hi / h - 1e-9)), j0 + 1)
     speeds = h * np.arange(j0, j1 + 1)
-    W = np.zeros((len(speeds), n2 + m, n2 + 2))
+    W = np.zeros((len(speeds), n2 + m, n2 + ni))
     for s0 in range(0, len(speeds), batch):
         chunk = speeds[s0:s0 + batch]
         E = sla.expm(np.stack([_augmented(model, w) for w in chunk]) * dt_s)

@@ -21,7 +21,7 @@ EXTENDED_MANTISSA_BITS = np.finfo(np.longdouble).nmant
 def extended_steps(W, start_rad_s, step_rad_s, omega_rad_s, phase_rad, amp_n, levels=128, progress=None):
     """States (k, N) and bearing forces (k, m) of ``k`` kernel steps from rest, in extended precision.
 
-    ``W`` (g, N+m, N+2): :attr:`DiscreteShaft.W`; the other arguments as for
+    ``W`` (g, N+m, N+2S): :attr:`DiscreteShaft.W`; the other arguments as for
     :func:`~rotor_twin.sim.kernel.shaft_steps` (``levels`` = 0: the exact weight at every step).
     Row k of the states is the state at the start of step k (the kernel's ``q_out`` with
     ``decimate_q`` = 1); row k of the forces is step k's output.  ``progress(k)`` is called every
@@ -30,9 +30,12 @@ def extended_steps(W, start_rad_s, step_rad_s, omega_rad_s, phase_rad, amp_n, le
     L = np.longdouble
     Wl = np.asarray(W).astype(L)
     g, rows, cols = Wl.shape
-    n2 = cols - 2
-    u0 = amp_n * np.cos(phase_rad)
-    u1 = amp_n * np.sin(phase_rad)
+    ph = np.asarray(phase_rad, dtype=float).reshape(len(omega_rad_s), -1)
+    am = np.asarray(amp_n, dtype=float).reshape(len(omega_rad_s), -1)
+    n2 = cols - 2 * ph.shape[1]
+    u = np.empty((len(omega_rad_s), 2 * ph.shape[1]))
+    u[:, 0::2] = am * np.cos(ph)
+    u[:, 1::2] = am * np.sin(ph)
     z = np.zeros(cols, dtype=L)
     k_steps = len(omega_rad_s)
     q = np.zeros((k_steps, n2))
@@ -45,8 +48,7 @@ def extended_steps(W, start_rad_s, step_rad_s, omega_rad_s, phase_rad, amp_n, le
             cur = (i, w)
             T = Wl[i] + w * (Wl[i + 1] - Wl[i])
         q[k] = z[:n2]
-        z[n2] = u0[k]
-        z[n2 + 1] = u1[k]
+        z[n2:] = u[k]
         new = T @ z
         y[k] = new[n2:]
         z[:n2] = new[:n2]

@@ -1,7 +1,8 @@
 """The hot loop: advance the discrete shaft model over many steps (numba, falls back to Python).
 
-One step: locate the speed on the uniform grid, form z = [x_k; F(Omega) cos phi_k, F sin phi_k]
-and multiply by the table matrix interpolated linearly in speed.  The first N rows of the product
+One step: locate the speed on the uniform grid, form z = [x_k; u_k] with two inputs per
+excitation source, u_s = F_s(Omega) [cos phi_s, sin phi_s], and multiply by the table matrix
+interpolated linearly in speed.  The first N rows of the product
 are x_{k+1}; the last m rows are the bearing forces of x_k.  Nothing is allocated per step.
 
 The interpolation weight t in [0, 1] between grid speeds is quantised to 1/``levels`` and the
@@ -49,14 +50,14 @@ def locate(omega, start, step, n_grid):
     return i, s - i
 
 
-def band_arrays(blocks, n_state):
-    """Row ranges (lo, hi), shape (n_state + 2,) each, of the nonzero state rows of every column.
+def band_arrays(blocks, n_state, n_inputs=2):
+    """Row ranges (lo, hi), shape (n_state + n_inputs,) each, of the nonzero state rows of every column.
 
-    ``blocks`` = ((start, size), ...) of a block-diagonal state map, or None (dense).  The two
-    input columns (Gamma) are dense.
+    ``blocks`` = ((start, size), ...) of a block-diagonal state map, or None (dense).  The input
+    columns (Gamma, two per excitation source) are dense.
     """
-    lo = np.zeros(n_state + 2, dtype=np.int64)
-    hi = np.full(n_state + 2, n_state, dtype=np.int64)
+    lo = np.zeros(n_state + n_inputs, dtype=np.int64)
+    hi = np.full(n_state + n_inputs, n_state, dtype=np.int64)
     if blocks is not None:
         for a, d in blocks:
             lo[a:a + d] = a
@@ -170,14 +171,17 @@ def shaft_steps_c(Wc, start, step, x, omega, phase, amp, y_out, q_out, decimate,
 
     Parameters
     ----------
-    Wc : (g, N+2, N+m) float64, C-contiguous
-        Column-major discrete tables (:attr:`~rotor_twin.sim.discrete.DiscreteShaft.Wc`).
+    Wc : (g, N+2S, N+m) float64, C-contiguous
+        Column-major discrete tables (:attr:`~rotor_twin.sim.discrete.DiscreteShaft.Wc`) of a
+        model with S excitation sources.
     start, step : float
         Grid of speeds [rad/s].
     x : (N,) float64
         State at the first step; overwritten with the state after the last step.
-    omega, phase, amp : (k,) float64
-        Speed [rad/s], excitation phase p theta + xi [rad], and amplitude [N] at each step.
+    omega : (k,) float64
+        Speed [rad/s] at each step.
+    phase, amp : (k, S) float64, C-contiguous (or (k,) for one source)
+        Each source's phase p_s theta + xi_s [rad] and amplitude [N] at each step.
     y_out : (k_out, m) float64
         Bearing forces of every ``decimate``-th step (k_out = ceil(k / decimate)); may have 0 rows.
     q_out : (k_q, N) float64
@@ -186,7 +190,7 @@ def shaft_steps_c(Wc, start, step, x, omega, phase, amp, y_out, q_out, decimate,
         Running maximum, minimum and maximum magnitude of each output, updated in place.
     levels : int
         Quantisation of the interpolation weight (0: exact blend at every step).
-    lo, hi : (N+2,) int64
+    lo, hi : (N+2S,) int64
         Nonzero state rows of each column (:func:`band_arrays`); all 0 and N: dense.
 
     Notes
@@ -200,6 +204,7 @@ def shaft_steps_c(Wc, start, step, x, omega, phase, amp, y_out, q_out, decimate,
     361 ns instead of 322 (one run, AMD EPYC).  Only the copy a model needs is compiled.
     """
     kernel = _compiled_for(lo, hi, x.shape[0])
+    phase, amp = _per_source(phase, amp)
     return kernel(Wc, start, step, x, omega, phase, amp, y_out, q_out, decimate, decimate_q, y_max, y_min, y_absmax,
                   levels, lo, hi)
 
@@ -214,18 +219,19 @@ def _steps(Wc, start, step, x, omega, phase, amp, y_out, q_out, decimate, decima
     m = rows - n2
     g = Wc.shape[0]
     nk = omega.shape[0]
+    ns = phase.shape[1]                      # excitation sources: inputs z[n2 + 2 s], z[n2 + 2 s + 1]
     seg = np.empty(nk, dtype=np.int64)
     wgt = np.empty(nk)
-    u0 = np.empty(nk)
-    u1 = np.empty(nk)
+    u = np.empty((nk, 2 * ns))
     for k in range(nk):
         i, t = locate(omega[k], start, step, g)
         seg[k] = i
         wgt[k] = t
-        u0[k] = amp[k] * math.cos(phase[k])
-        u1[k] = amp[k] * math.sin(phase[k])
+        for s in range(ns):
+            u[k, 2 * s] = amp[k, s] * math.cos(phase[k, s])
+            u[k, 2 * s + 1] = amp[k, s] * math.sin(phase[k, s])
     # two buffers [x (N) | outputs (m) | spare]: the product of one reads [x_k, u_k] and writes
-    # [x_k+1, y_k] into the other, whose first two output slots then take u_k+1 (no state copies)
+    # [x_k+1, y_k] into the other, whose first 2 S output slots then take u_k+1 (no state copies)
     size = max(rows, cols)
     za = _aligned_zeros(size)
     zb = _aligned_zeros(size)
@@ -253,15 +259,15 @@ def _steps(Wc, start, step, x, omega, phase, amp, y_out, q_out, decimate, decima
             z = zb
             new = za
         if k > 0:                            # the extremes of the previous step's outputs, which z
-            for r in range(m):               # holds until its first two slots take u_k: done here, off
+            for r in range(m):               # holds until its first slots take u_k: done here, off
                 v = z[n2 + r]                # the path from one product to the next, they cost about
                                              # half the 27 ns a step they took after the product
                 lmax[r] = v if v > lmax[r] else lmax[r]
                 lmin[r] = v if v < lmin[r] else lmin[r]
         i = seg[k]
         t = wgt[k]
-        z[n2] = u0[k]
-        z[n2 + 1] = u1[k]
+        for c in range(2 * ns):
+            z[n2 + c] = u[k, c]
         if levels > 0:
             tq = int(t * levels + 0.5)
             if i != cur_i or tq != cur_q:
@@ -322,6 +328,15 @@ def _steps_banded(Wc, start, step, x, omega, phase, amp, y_out, q_out, decimate,
                   levels, lo, hi, False)
 
 
+def _per_source(phase, amp):
+    """Phases and amplitudes as (k, S) arrays: a (k,) array (one source) becomes a (k, 1) view."""
+    if phase.ndim == 1:
+        phase = phase.reshape(-1, 1)
+    if amp.ndim == 1:
+        amp = amp.reshape(-1, 1)
+    return phase, amp
+
+
 def _compiled_for(lo, hi, n_state):
     """The compiled copy of the loop for tables with these row ranges."""
     return _steps_dense if is_dense(lo, hi, n_state) else _steps_banded
@@ -343,29 +358,31 @@ def shaft_steps(W, start, step, x, omega, phase, amp, y_out, q_out, decimate, de
     if not Wc.flags.c_contiguous:
         Wc = np.ascontiguousarray(Wc)
     n2 = x.shape[0]
-    key = (n2, band)
+    key = (n2, Wc.shape[1], band)
     if key not in _DENSE:
-        lo, hi = band_arrays(band, n2)
+        lo, hi = band_arrays(band, n2, Wc.shape[1] - n2)
         _DENSE[key] = lo, hi, _compiled_for(lo, hi, n2)
     lo, hi, kernel = _DENSE[key]
+    phase, amp = _per_source(phase, amp)
     return kernel(Wc, float(start), float(step), x, omega, phase, amp, y_out, q_out, int(decimate), int(decimate_q),
                   y_max, y_min, y_absmax, int(levels), lo, hi)
 
 
 @njit
-def minimal_steps(T, z0, n_steps, lo, hi):
+def minimal_steps(T, z0, n_steps, lo, hi, n_inputs=2):
     """The limit the kernel is measured against: the same product with a fixed table, nothing else.
 
-    ``T`` (N+2, N+m) is one column-major grid table (pass it through :func:`aligned_copy`, as the
+    ``T`` (N+2S, N+m) is one column-major grid table (pass it through :func:`aligned_copy`, as the
     kernel aligns its blended table); each step is ``new = T^T z`` (banded as the kernel does it)
-    and the state part is fed back, so the steps cannot be overlapped or skipped.  Returns the
-    final z.  Of the forms tried this is the fastest (AMD EPYC, ns a step, SDE-20 / cm-40): 188-192
-    / 303-305 here; 190 / 339 compiled once per table kind, as the kernel is; 202 / 333 with the
-    kernel's two alternating buffers instead of the copy of the state.
+    and the state part is fed back (``n_inputs`` = 2 S input columns follow the N state
+    columns), so the steps cannot be overlapped or skipped.  Returns the final z.  Of the forms
+    tried this is the fastest (AMD EPYC, ns a step, SDE-20 / cm-40): 188-192 / 303-305 here;
+    190 / 339 compiled once per table kind, as the kernel is; 202 / 333 with the kernel's two
+    alternating buffers instead of the copy of the state.
     """
     cols = T.shape[0]
     rows = T.shape[1]
-    n2 = cols - 2
+    n2 = cols - n_inputs
     dense = True
     for c in range(n2):
         if lo[c] != 0 or hi[c] != n2:

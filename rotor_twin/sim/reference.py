@@ -67,8 +67,8 @@ def reference_transient(model: ReducedModel, t_s, omega_rad_s, theta_rad, t_wind
     th = np.asarray(theta_rad, dtype=float)
     alpha = np.gradient(om, t_s) if include_angular_acceleration else np.zeros_like(om)
     t0, t1 = (t_s[0], t_s[-1]) if t_window is None else t_window
-    p = model.excitation.pole_multiple
-    xi = model.excitation.phase_rad
+    p = model.pole_multiples
+    xi = np.array([e.phase_rad for e in model.excitation])
     n2 = model.n_states
     cache = {}
 
@@ -82,11 +82,15 @@ def reference_transient(model: ReducedModel, t_s, omega_rad_s, theta_rad, t_wind
             cache[key] = model.first_order(w, a) + (w,)
         return cache[key]
 
+    def inputs(t, w):
+        """u = [F_s cos phi_s, F_s sin phi_s for each source s] at time t and speed w."""
+        phi = p * float(np.interp(t, t_s, th)) + xi
+        amp = model.excitation_amplitude(w)
+        return np.column_stack([amp * np.cos(phi), amp * np.sin(phi)]).ravel()
+
     def rhs(t, x):
         A, B, w = matrices(t)
-        phi = p * float(np.interp(t, t_s, th)) + xi
-        amp = float(model.excitation_amplitude(w))
-        return A @ x + B @ (amp * np.array([np.cos(phi), np.sin(phi)]))
+        return A @ x + B @ inputs(t, w)
 
     def jac(t, x):
         return matrices(t)[0]
@@ -98,7 +102,7 @@ def reference_transient(model: ReducedModel, t_s, omega_rad_s, theta_rad, t_wind
     t_eval = t_s[keep]
     t_start = time.perf_counter()
     sol = solve_ivp(rhs, (t0, t1), x0, method=method, t_eval=t_eval, rtol=rtol, atol=atol, jac=jac,
-                    max_step=1.0 / (4.0 * max(p * om.max() / (2 * np.pi), 1.0)))
+                    max_step=1.0 / (4.0 * max(p.max() * om.max() / (2 * np.pi), 1.0)))
     wall = time.perf_counter() - t_start
     if not sol.success:
         raise RuntimeError(f"solve_ivp failed: {sol.message}")
@@ -106,6 +110,5 @@ def reference_transient(model: ReducedModel, t_s, omega_rad_s, theta_rad, t_wind
     for k, (t, x) in enumerate(zip(sol.t, sol.y.T)):
         w = float(np.interp(t, t_s, om))
         ss = model.state_space(w)
-        phi = p * float(np.interp(t, t_s, th)) + xi
-        forces[k] = ss.C @ x + ss.D @ (float(model.excitation_amplitude(w)) * np.array([np.cos(phi), np.sin(phi)]))
+        forces[k] = ss.C @ x + ss.D @ inputs(t, w)
     return ReferenceResult(sol.t, forces, forces.max(axis=0), wall, sol.nfev, sol.njev)

@@ -7,8 +7,9 @@ transient run (:func:`rotor_twin.sim.transient.run_shaft`, and through it
 x = [q, q'], the excitation phase of the current state and the working buffers, and calls the
 kernel (:func:`rotor_twin.sim.kernel.shaft_steps`) as it is.
 
-The excitation phase is phi = p theta + xi (p the pole multiple, xi the phase offset, paper eq.
-(10)), kept modulo 2 pi: :func:`excitation_phase` is the only place that formula is written.  An
+Each excitation source s has the phase phi_s = p_s theta + xi_s (p_s its order, xi_s its phase
+offset, paper eq. (10)), kept modulo 2 pi: :func:`excitation_phase` is the only place that formula
+is written (:func:`excitation_phases` applies it to every source of a model).  An
 offline run applies it to the driveline's absolute shaft angle with xi; the live stepper carries
 phi from tick to tick and applies it to the angle travelled since the current state, which stays
 small however long the twin runs.
@@ -29,7 +30,7 @@ import numpy as np
 from .discrete import DiscreteShaft
 from .kernel import locate, shaft_steps
 
-__all__ = ["ShaftStepper", "excitation_phase", "TWO_PI", "REST_STATE_FLOOR"]
+__all__ = ["ShaftStepper", "excitation_phase", "excitation_phases", "TWO_PI", "REST_STATE_FLOOR"]
 
 TWO_PI = 2.0 * math.pi
 
@@ -61,6 +62,19 @@ def excitation_phase(pole_multiple, theta_rad, phase0_rad, out=None):
     return np.mod(out, TWO_PI, out=out)
 
 
+def excitation_phases(sources, theta_rad):
+    """Phase p_s theta + xi_s modulo 2 pi of every source [rad], shape theta's + (S,), C-contiguous.
+
+    ``sources``: a model's ``excitation`` (tuple of ExcitationSpec); ``theta_rad`` the absolute
+    shaft angle [rad].  Column s is :func:`excitation_phase` of source s.
+    """
+    theta = np.asarray(theta_rad, dtype=float)
+    out = np.empty(theta.shape + (len(sources),))
+    for s, e in enumerate(sources):
+        out[..., s] = excitation_phase(e.pole_multiple, theta, e.phase_rad)
+    return out
+
+
 class ShaftStepper:
     """A discretised shaft model with its state, advanced any number of steps at a time.
 
@@ -76,8 +90,8 @@ class ShaftStepper:
     ----------
     x : ndarray, shape (2 n,)
         The state [q, q'] (first-order modal states for ``cm``), advanced in place.
-    phase_rad : float
-        Excitation phase of the current state [rad], in [0, 2 pi).
+    phase_rad : ndarray, shape (S,)
+        Phase of each excitation source at the current state [rad], in [0, 2 pi).
     peak_max_n, peak_min_n, peak_abs_n : ndarray, shape (m,)
         Running maximum, minimum and largest magnitude of each output over the steps taken since
         :meth:`reset_peaks`.
@@ -88,7 +102,8 @@ class ShaftStepper:
         self.model = disc.model
         self.n = disc.n
         self.m = disc.m
-        self.pole_multiple = self.model.excitation.pole_multiple
+        self.sources = self.model.excitation
+        ns = len(self.sources)
         k = max(int(max_steps), 1)
         self.max_steps = k
         self._W = disc.W                        # (grid, rows, columns) view, fetched once
@@ -96,13 +111,14 @@ class ShaftStepper:
         self._Wy = [self._W[g, n2:, :] for g in range(disc.n_grid)]    # output rows [C | D] per grid speed
         self._grid = (disc.grid_start_rad_s, disc.grid_step_rad_s, disc.n_grid)
         self._omega = np.empty(k)
-        self._amp = np.empty(k)
-        self._theta = np.empty(k + 1)           # angles (phases) from the current state to each step and the end
+        self._amp = np.empty((k, ns))
+        self._theta = np.empty(k + 1)           # angles from the current state to each step and the end
+        self._phases = np.empty((k + 1, ns))    # each source's phase at each step and the end
         self._ramp = np.arange(k + 1, dtype=float)
-        self._held = (None, 0.0)                # (speed, amplitude) of the last held-speed advance
+        self._held = (None, np.zeros(ns))       # (speed, amplitudes) of the last held-speed advance
         self._y0 = np.zeros((0, self.m))
         self._q0 = np.zeros((0, 2 * self.n))
-        self._z = np.zeros(2 * self.n + 2)
+        self._z = np.zeros(2 * self.n + 2 * ns)
         self._ya = np.empty(self.m)
         self._yb = np.empty(self.m)
         self.peak_max_n = np.empty(self.m)
@@ -122,7 +138,7 @@ class ShaftStepper:
             self.x[:] = 0.0
         else:
             self.x[:] = x0
-        self.phase_rad = float(self.model.excitation.phase_rad)
+        self.phase_rad = np.array([float(e.phase_rad) for e in self.sources])
         self.reset_peaks()
 
     @property
@@ -140,10 +156,11 @@ class ShaftStepper:
                   amplitude_n=None):
         """Take ``len(omega_rad_s)`` steps with the given speeds [rad/s] and excitation phases [rad].
 
-        ``y_out`` (k_out, m) receives the outputs of every ``decimate``-th step and ``q_out``
-        (k_q, 2 n) the states of every ``decimate_states``-th step (None: not kept); the peaks are
-        updated.  ``amplitude_n`` (k,) is the excitation amplitude at each step [N] (default: from
-        the speeds).  The phase attribute is left alone (the caller gave the phases).
+        ``phase_rad`` is (k, S) (or (k,) for one source).  ``y_out`` (k_out, m) receives the
+        outputs of every ``decimate``-th step and ``q_out`` (k_q, 2 n) the states of every
+        ``decimate_states``-th step (None: not kept); the peaks are updated.  ``amplitude_n`` (k, S)
+        is each source's amplitude at each step [N] (default: from the speeds).  The phase
+        attribute is left alone (the caller gave the phases).
         """
         self._rest = None
         d = self.disc
@@ -170,9 +187,11 @@ class ShaftStepper:
         th = self._theta[:k + 1]
         np.subtract(theta_rad, theta_rad[0], out=th[:k])
         th[k] = theta_end_rad - theta_rad[0]
-        ph = excitation_phase(self.pole_multiple, th, self.phase_rad, out=th)
+        ph = self._phases[:k + 1]
+        for s, e in enumerate(self.sources):
+            excitation_phase(e.pole_multiple, th, self.phase_rad[s], out=ph[:, s])
         self.integrate(omega_rad_s, ph[:k], y_out)
-        self.phase_rad = float(ph[k])
+        self.phase_rad = ph[k].copy()
 
     def advance_held(self, omega_rad_s, k, y_out=None):
         """Take ``k`` steps at the speed ``omega_rad_s`` [rad/s] (held), the angle advancing omega dt per step.
@@ -196,13 +215,15 @@ class ShaftStepper:
         om = self._omega[:k]
         om.fill(omega_rad_s)
         amp = self._amp[:k]
-        amp.fill(self._held_amplitude(omega_rad_s))
-        # theta_j = j omega dt, so p theta_j = j (p omega dt): the phase step is formed once
-        ph = excitation_phase(self.pole_multiple * omega_rad_s * self.disc.dt_s, self._ramp[:k + 1], self.phase_rad,
-                              out=self._theta[:k + 1])
+        amp[:] = self._held_amplitude(omega_rad_s)
+        # theta_j = j omega dt, so p theta_j = j (p omega dt): each source's phase step is formed once
+        ph = self._phases[:k + 1]
+        for s, e in enumerate(self.sources):
+            excitation_phase(e.pole_multiple * omega_rad_s * self.disc.dt_s, self._ramp[:k + 1], self.phase_rad[s],
+                             out=ph[:, s])
         if not rest:
             self.integrate(om, ph[:k], y_out, amplitude_n=amp)
-            self.phase_rad = float(ph[k])
+            self.phase_rad = ph[k].copy()
             return
         if k > 1:                               # at rest: all but the last step, then the last on its own
             self.integrate(om[:k - 1], ph[:k - 1], None if y_out is None else y_out[:k - 1], amplitude_n=amp[:k - 1])
@@ -210,19 +231,19 @@ class ShaftStepper:
         self.integrate(om[k - 1:], ph[k - 1:k], self._y_last, amplitude_n=amp[k - 1:])
         if y_out is not None:
             y_out[k - 1] = self._y_last[0]
-        self.phase_rad = float(ph[k])
+        self.phase_rad = ph[k].copy()
         if np.array_equal(self._x_last.view(np.int64), self.x.view(np.int64)):   # bit for bit: a fixed point
             y = self._y_last[0].copy()
             self._rest = (y, np.abs(y))
-        elif amp[0] == 0.0 and np.abs(self.x).max() < REST_STATE_FLOOR:          # decayed: zero from the next step
+        elif not amp[0].any() and np.abs(self.x).max() < REST_STATE_FLOOR:          # decayed: zero from the next step
             self.x[:] = 0.0
 
     def _held_amplitude(self, omega_rad_s):
-        """F_amp at a held speed, evaluated once per speed (the same ufunc, so the same bits)."""
+        """Each source's amplitude (S,) at a held speed, evaluated once per speed (the same ufunc, so the same bits)."""
         w, a = self._held
         if w != omega_rad_s:
             self._omega[0] = omega_rad_s
-            a = float(self.model.excitation_amplitude(self._omega[:1])[0])
+            a = np.array(self.model.excitation_amplitude(self._omega[:1])[0], dtype=float)
             self._held = (omega_rad_s, a)
         return a
 
@@ -238,8 +259,10 @@ class ShaftStepper:
         a = self._held_amplitude(omega_rad_s)
         z = self._z
         z[:n2] = self.x
-        z[n2] = a * np.cos(self.phase_rad)
-        z[n2 + 1] = a * np.sin(self.phase_rad)
+        for s in range(len(self.sources)):           # scalar ufuncs per source, as for one source
+            ph = float(self.phase_rad[s])
+            z[n2 + 2 * s] = a[s] * np.cos(ph)
+            z[n2 + 2 * s + 1] = a[s] * np.sin(ph)
         ya = self._ya
         np.matmul(self._Wy[i], z, out=ya)
         if t != 0.0:

@@ -21,7 +21,7 @@ from ..driveline import WindSeries
 from ..reduction import ReducedModel
 from ..units import RAD_S_TO_RPM
 from .discrete import DiscreteShaft
-from .stepper import ShaftStepper, excitation_phase
+from .stepper import ShaftStepper, excitation_phases
 
 __all__ = ["TransientResult", "ShaftRun", "run_shaft", "simulate", "warm_up"]
 
@@ -55,16 +55,15 @@ def run_shaft(disc: DiscreteShaft, omega_rad_s, theta_rad, x0=None, decimate=1, 
               levels=128, progress=None, stepper: ShaftStepper = None) -> ShaftRun:
     """Integrate a discretised shaft model along (omega_k, theta_k) samples on its time step.
 
-    ``theta_rad`` is the absolute shaft angle (the excitation phase is p theta + xi,
-    :func:`~rotor_twin.sim.stepper.excitation_phase`).  ``progress`` (a
+    ``theta_rad`` is the absolute shaft angle (each source's phase is p_s theta + xi_s,
+    :func:`~rotor_twin.sim.stepper.excitation_phases`).  ``progress`` (a
     :class:`~rotor_twin.progress.Progress` over 100) runs the kernel in 50 chunks and reports
     between them; the result is the same (the chunks hand over the state).  A ``stepper``
     continues from its state (give no ``x0``) and keeps its running peaks, so a run in
     chunks hands it from one to the next.
     """
     om = np.ascontiguousarray(omega_rad_s, dtype=float)
-    e = disc.model.excitation
-    ph = np.ascontiguousarray(excitation_phase(e.pole_multiple, np.asarray(theta_rad, dtype=float), e.phase_rad))
+    ph = excitation_phases(disc.model.excitation, theta_rad)
     k = om.shape[0]
     if stepper is None:
         stepper = ShaftStepper(disc)

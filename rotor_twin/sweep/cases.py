@@ -23,7 +23,7 @@ from ..fatigue import SNCurve, StreamingRainflow, damage_equivalent_load, miner_
 from ..reduction import build_reduced
 from ..sim.discrete import discretize
 from ..sim.kernel import shaft_steps
-from ..sim.stepper import excitation_phase
+from ..sim.stepper import excitation_phases
 from ..sim.transient import warm_up
 from ..twin.cache import ModelCache
 from ..units import RAD_S_TO_RPM
@@ -140,7 +140,6 @@ def run_case(settings: SweepSettings, wind_m_s, seed):
     n_total = int(round(total_s / s.dt_s)) + 1
     k_lead = int(round(s.lead_in_s / s.dt_s))
     disc, model, params = prep.disc, prep.model, prep.params
-    exc = model.excitation
     m = disc.m
     nb2 = model.n_outputs
     xd = params.initial_state(_initial_speed(spec, wind_m_s), float(u[0]), 0.0, 0.0)
@@ -159,7 +158,7 @@ def run_case(settings: SweepSettings, wind_m_s, seed):
         raw = np.interp(t, t_w, u)
         out, xd = run_driveline(xd, raw, s.dt_s, params.p, params.tables, none, none)
         om = np.ascontiguousarray(out[Y_OMEGA])
-        ph = np.ascontiguousarray(excitation_phase(exc.pole_multiple, out[Y_THETA], exc.phase_rad))
+        ph = excitation_phases(model.excitation, out[Y_THETA])
         amp = np.ascontiguousarray(model.excitation_amplitude(om), dtype=float)
         y = np.empty((n, m))
         shaft_steps(disc.W, disc.grid_start_rad_s, disc.grid_step_rad_s, xs, om, ph, amp, y, q0, 1, 1, mx, mn, ab)

@@ -32,7 +32,8 @@ def bench_core(model, dt_s=5e-4, tick_s=0.01, speed_rpm=8.6, number=2000, repeat
     d = core.disc
     x = np.zeros(2 * d.n)
     om = np.full(steps, w)
-    ph = np.mod(model.excitation.pole_multiple * w * dt_s * np.arange(steps), 2 * np.pi)
+    ph = np.ascontiguousarray(np.stack([np.mod(e.pole_multiple * w * dt_s * np.arange(steps), 2 * np.pi)
+                                        for e in model.excitation], axis=-1))
     amp = np.ascontiguousarray(model.excitation_amplitude(om), dtype=float)
     y0, q0 = np.zeros((0, d.m)), np.zeros((0, 2 * d.n))
     mx, mn, ab = np.zeros(d.m), np.zeros(d.m), np.zeros(d.m)
