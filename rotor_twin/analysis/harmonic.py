@@ -18,7 +18,7 @@ import numpy as np
 from ..reduction import ReducedModel
 from ..units import RAD_S_TO_RPM
 
-__all__ = ["HarmonicResult", "harmonic_response", "state_phasors", "source_input"]
+__all__ = ["HarmonicResult", "harmonic_response", "state_phasors", "source_input", "SensorHarmonic", "sensor_response"]
 
 
 @dataclass(frozen=True)
@@ -106,3 +106,41 @@ def harmonic_response(model: ReducedModel, speeds_rad_s) -> HarmonicResult:
     return HarmonicResult(speeds, np.array(amp), np.array(ela), model.bearing_labels, model.bearing_z_m,
                           orders=orders, phasors_n=np.array(pha))
 
+
+@dataclass(frozen=True)
+class SensorHarmonic:
+    """Steady-state sensor readings over speed (see :func:`sensor_response`).
+
+    Attributes
+    ----------
+    speeds_rad_s : ndarray, shape (s,)
+    orders : tuple of int
+    phasors : ndarray, shape (s, n_orders, n_sensors), complex
+        Reading of each sensor per order [m, m/s or m/s^2]: Re(phasor e^{i p Omega t}).
+    amplitude : ndarray, shape (s, n_sensors)
+        Sum over the orders of the moduli (peak over a cycle for one order).
+    labels : tuple of str
+    """
+
+    speeds_rad_s: np.ndarray
+    orders: tuple
+    phasors: np.ndarray
+    amplitude: np.ndarray
+    labels: tuple
+
+    def rms(self):
+        """RMS of each sensor's steady reading, shape (s, n_sensors): sqrt(sum |phasor|^2 / 2) over orders."""
+        return np.sqrt(0.5 * (np.abs(self.phasors) ** 2).sum(axis=1))
+
+
+def sensor_response(smap, speeds_rad_s) -> SensorHarmonic:
+    """Steady-state readings of the sensors of ``smap`` (a :class:`~rotor_twin.reduction.sensors.SensorMap`)
+    at each speed [rad/s]: y = Cs x + Ds u with the phasors of :func:`state_phasors`."""
+    speeds = np.atleast_1d(np.asarray(speeds_rad_s, dtype=float))
+    out, orders = [], ()
+    for w in speeds:
+        orders, xs, us = state_phasors(smap.model, w)
+        Cs, Ds = smap.at(w)
+        out.append(np.array([Cs @ x + Ds @ u for x, u in zip(xs, us)]))
+    ph = np.array(out)
+    return SensorHarmonic(speeds, orders, ph, np.abs(ph).sum(axis=1), smap.labels)

@@ -34,16 +34,17 @@ from .rotor import (
     parse_reductions,
     parse_shaft,
 )
+from .sensors import SensorSpec, parse_sensors
 
 __all__ = [
     "ConfigError", "ModelSpec", "load_model", "MAX_FILE_BYTES", "MAX_DEPTH",
     "parse_model", "read_yaml", "yaml_load", "apply_overrides",
     "Profile", "MaterialSpec", "ShaftSpec", "DiskSpec", "BearingTableSpec", "ShortBearingSpec", "BearingSpec",
-    "DampingSpec", "ExcitationSpec", "ReductionSpec", "DrivelineSpec", "FatigueSpec", "SNCurveSpec",
+    "DampingSpec", "ExcitationSpec", "ReductionSpec", "DrivelineSpec", "FatigueSpec", "SNCurveSpec", "SensorSpec",
 ]
 
 TOP_KEYS = ("name", "description", "shaft", "disks", "bearings", "damping", "excitation", "reductions",
-            "driveline", "gravity_m_s2", "tables", "fatigue")
+            "driveline", "gravity_m_s2", "tables", "fatigue", "sensors")
 
 
 @dataclass(frozen=True)
@@ -62,6 +63,7 @@ class ModelSpec:
     sha256: str = ""
     source: str = ""
     fatigue: FatigueSpec | None = None     # None only when built by hand; load_model fills the defaults
+    sensors: tuple = ()                    # of SensorSpec (config/sensors.py); none unless the file has some
 
 
 MAX_FILE_BYTES = 4 * 1024 * 1024
@@ -170,12 +172,13 @@ def parse_model(data, source="", sha256="") -> ModelSpec:
     driveline = parse_driveline(top.child("driveline")) if top.has("driveline") else None
     fatigue = (parse_fatigue(top.child("fatigue"), len(bearings)) if top.has("fatigue")
                else default_fatigue(len(bearings)))
+    sensors = parse_sensors(top.children("sensors"), length) if top.has("sensors") else ()
     top.raw("tables", None)          # a free-form place for YAML anchors (&bearing_table) to live
     top.raw("description", None)
     spec = ModelSpec(name=top.text("name", "unnamed model"), shaft=shaft, disks=disks, bearings=bearings,
                      damping=damping, excitation=excitation, reductions=reductions, driveline=driveline,
                      gravity_m_s2=top.number("gravity_m_s2", 9.81, lo=0.0, hi=100.0), sha256=sha256,
-                     source=source, fatigue=fatigue)
+                     source=source, fatigue=fatigue, sensors=sensors)
     top.reject_unknown(TOP_KEYS)
     return spec
 
