@@ -76,6 +76,10 @@ def cmd_simulate(args):
     check_number(args.dt, "--dt", lo=0.0, lo_open=True, hi=0.01, unit="s")
     check_number(args.decimate, "--decimate", lo=1, hi=1e9, integer=True)
     wind, t_end, t_end_key = _scenario(args)
+    if args.sensors is not None:                     # measurements with a known truth (cli_measure)
+        from .cli_measure import cmd_measure
+        check_number(args.noise_seed, "--noise-seed", lo=0, hi=2**63 - 1, integer=True)
+        return cmd_measure(args, spec, wind, t_end)
     out, suffix = _check_out(args, t_end, 2 * len(spec.bearings))
     from .fatigue.offline import RunFatigue
     fatigue = RunFatigue(spec.fatigue, len(spec.bearings), args.wohler_m)
@@ -174,6 +178,11 @@ def register(sub):
                    help="do not track the elastic part K x of the bearing forces")
     p.add_argument("--wohler-m", type=float, default=None,
                    help="Woehler exponent of the DELs del_fx_n, del_fy_n (default: the model's fatigue section)")
+    p.add_argument("--sensors", nargs="?", const="", default=None, metavar="FILE",
+                   help="write sensor samples (the model file's sensors section, or FILE's), the true bearing "
+                        "forces and excitation to --out (.mcap or a bag directory)")
+    p.add_argument("--noise-seed", type=int, default=0, help="seed of the sensors' noise (default 0)")
+    p.add_argument("--faults", metavar="FILE", help="with --sensors: faults to inject (a YAML faults list)")
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("benchmark", help="the paper's Table A1 / Figure 8: methods x DOF, accuracy and speed")
