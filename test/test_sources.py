@@ -257,3 +257,22 @@ def test_stepper_with_three_sources_carries_every_phase_over_any_split(three):
     want = excitation_phases(three.excitation, theta[300:])[0]
     np.testing.assert_allclose(one.phase_rad, want, atol=1e-9)
     assert one.outputs(om[-1]).shape == (disc.m,)
+
+
+def test_the_twin_builds_and_steps_a_three_source_model(three):
+    """build_twin (what twin_node runs at start-up) on a three-source model: the core's state after
+    0.2 s at a held speed is the offline run's, and the forecast table sums the orders."""
+    from rotor_twin.twin.build import build_twin
+    from rotor_twin.twin.settings import validate
+    settings = validate({"method": "sde", "dof": 8, "cache_dir": "off", "mode": "follow"})
+    twin = build_twin(three, settings)
+    core, w = twin.core, 6 * RPM
+    out = core.advance(200_000_000, omega_rad_s=w)
+    n = int(round(0.2 / core.dt_s))
+    theta = w * core.dt_s * np.arange(n)
+    run = run_shaft(core.disc, np.full(n, w), theta)
+    np.testing.assert_allclose(np.concatenate([out.q, out.qdot]), run.final_state, rtol=1e-9,
+                               atol=1e-12 * np.abs(run.final_state).max())
+    assert core.shaft.phase_rad.shape == (3,)
+    h = harmonic_response(twin.model, twin.forecast_speeds_rad_s[40:41])
+    np.testing.assert_allclose(twin.forecast_amplitude_n[40], np.abs(h.phasors_n[0]).sum(axis=0), rtol=1e-12)
