@@ -154,7 +154,7 @@ def accelerometer_map(rotor, bearings=(1, 2), axes=("x", "y")):
 def harmonic_truth(model, sensors, omega, factor, phase_shift_rad):
     """Steady-state sensor and bearing-force phasors of ``model`` at ``omega`` [rad/s] with its excitation
     scaled by ``factor`` and turned by ``phase_shift_rad`` (signals are Re(phasor e^{i p theta}))."""
-    ex = model.excitation
+    (ex,) = model.excitation               # the one source of the shipped model
     ss = model.state_space(omega)
     U = factor * ex.amplitude_at(omega) * np.exp(1j * (ex.phase_rad + phase_shift_rad)) * np.array([1.0, -1.0j])
     X = np.linalg.solve(1j * ex.pole_multiple * omega * np.eye(ss.A.shape[0]) - ss.A, ss.B @ U)

@@ -42,7 +42,7 @@ def _identify(rotor, plant, sensors):
     y_ph, f_ph = harmonic_truth(truth, sensors, OMEGA, 1.3, np.pi / 4)
     n = int(round(60.0 / DT))
     theta = OMEGA * DT * np.arange(n)
-    phi = 200 * theta + rotor.spec.excitation.phase_rad
+    phi = 200 * theta + rotor.spec.excitation[0].phase_rad
     rng = np.random.default_rng(2026)
     Y = np.real(y_ph[None, :] * np.exp(1j * phi)[:, None]) + NOISE_STD * rng.standard_normal((n, len(y_ph)))
     tb = build_tables(plant, DT, speed_grid(OMEGA - 0.01, OMEGA + 0.01, 0.25 * RPM_TO_RAD_S))
@@ -79,7 +79,7 @@ def test_identifies_amplitude_and_phase_of_a_changed_excitation_in_60_s(rotor, t
     plant, sensors = twin if which == "sde" else twin_cm
     out, err = _identify(rotor, plant, sensors)
     alpha = out.amplitude_factor[-1, 0]
-    dphase_deg = np.degrees(out.phase_rad[-1, 0] - rotor.spec.excitation.phase_rad)
+    dphase_deg = np.degrees(out.phase_rad[-1, 0] - rotor.spec.excitation[0].phase_rad)
     assert abs(alpha / 1.3 - 1) < 0.02, alpha
     assert abs(dphase_deg - 45.0) < 2.0, dphase_deg
     # the open loop (nominal excitation) is 30 % and 45 deg off: the test can tell

@@ -106,9 +106,9 @@ class ReducedPlant:
     ----------
     model : ReducedModel
         Any method; its ``state_space`` gives A, B, C, D (bearing forces) and its ``excitation``
-        the one source.
+        the sources (two input columns each).
     sensors : callable
-        ``sensors(model, omega_rad_s) -> (Cs (ms, N), Ds (ms, 2))``, the sensor outputs of the
+        ``sensors(model, omega_rad_s) -> (Cs (ms, N), Ds (ms, 2 S))``, the sensor outputs of the
         model's states and input [SI].
     sensor_labels : tuple of str
     sensor_noise_std : array-like, shape (ms,)
@@ -135,11 +135,11 @@ class ReducedPlant:
 
     @property
     def orders(self):
-        return (int(self.model.excitation.pole_multiple),)
+        return tuple(int(e.pole_multiple) for e in self.model.excitation)
 
     @property
     def phases_rad(self):
-        return (float(self.model.excitation.phase_rad),)
+        return tuple(float(e.phase_rad) for e in self.model.excitation)
 
     @property
     def force_labels(self):
@@ -158,7 +158,7 @@ class ReducedPlant:
         return Phi, Gam
 
     def source_amplitudes(self, omega_rad_s):
-        return np.array([float(self.model.excitation_amplitude(omega_rad_s))])
+        return np.asarray(self.model.excitation_amplitude(float(omega_rad_s)), dtype=float).reshape(-1)
 
     def sensor_maps(self, omega_rad_s):
         Cs, Ds = self.sensors(self.model, omega_rad_s)

@@ -51,7 +51,7 @@ def data(rotor, sensors, seconds, seed=1):
     y_ph, f_ph = harmonic_truth(lumped_model(rotor), sensors, omega, 1.3, np.pi / 4)
     n = int(round(seconds / DT))
     theta = omega * DT * np.arange(n)
-    phi = 200 * theta + rotor.spec.excitation.phase_rad
+    phi = 200 * theta + rotor.spec.excitation[0].phase_rad
     Y = np.real(y_ph[None, :] * np.exp(1j * phi)[:, None])
     Y += 1e-4 * np.random.default_rng(seed).standard_normal(Y.shape)
     return np.full(n, omega), theta, Y
@@ -86,8 +86,8 @@ def time_shaft_kernel(model, omega, theta, rounds):
     from rotor_twin.sim.kernel import shaft_steps
     disc = discretize(model, DT, omega.max() + 0.01, omega.min() - 0.01)
     n = len(omega)
-    phase = model.excitation.pole_multiple * theta + model.excitation.phase_rad
-    amp = model.excitation.amplitude_at(omega)
+    phase = model.excitation[0].pole_multiple * theta + model.excitation[0].phase_rad
+    amp = model.excitation[0].amplitude_at(omega)
     m = disc.m
     out = []
     for _ in range(rounds + 1):
