@@ -300,9 +300,12 @@ def main(argv=None):
         print(f"replay_node: error: unexpected argument {extra[0]!r}; set parameters with "
               "--ros-args -p name:=value (see --help)", file=sys.stderr)
         return 2
-    prepared = []
-    return run_nodes("replay_node", lambda nodes: nodes.append(ReplayNode(prepared[0])), argv,
-                     check=lambda args: prepared.append(check_start(args)), work=_replay)
+    # The node prepares again (opens the bag a second time) rather than taking check_start's result:
+    # handing it over made the node publish that much sooner after joining DDS, and under load
+    # test_replay_node lost messages to subscribers not yet discovered (failures in 3 of 4 runs with one
+    # core busy, none in 3 this way); DISCOVERY_GRACE_S counts from wait_for_peers, not from joining.
+    return run_nodes("replay_node", lambda nodes: nodes.append(ReplayNode()), argv, check=check_start,
+                     work=_replay)
 
 
 if __name__ == "__main__":
