@@ -151,6 +151,13 @@ def accelerometer_map(rotor, bearings=(1, 2), axes=("x", "y")):
     return sensors, labels
 
 
+def bearing_accelerometers(rotor, bearings=(1, 2), noise_std=1e-4):
+    """SensorSpecs of x and y accelerometers at bearing nodes, named as accelerometer_map labels them."""
+    from rotor_twin.config.sensors import SensorSpec
+    return tuple(SensorSpec(f"{rotor.bearings[b].name}.a{a}", float(rotor.z_m[rotor.bearing_nodes[b]]), a,
+                            "acceleration", noise_std, 2000.0) for b in bearings for a in ("x", "y"))
+
+
 def harmonic_truth(model, sensors, omega, factor, phase_shift_rad):
     """Steady-state sensor and bearing-force phasors of ``model`` at ``omega`` [rad/s] with its excitation
     scaled by ``factor`` and turned by ``phase_shift_rad`` (signals are Re(phasor e^{i p theta}))."""

@@ -4,16 +4,24 @@ Source: the truth is the lumped-mass 200-DOF model's exact harmonic steady state
 own state space solved at the 200x frequency), a different model from the twins: SDE 20 with
 reference speeds 5 and 10 rpm (8.6 rpm interpolated as the twin's tables are) and cm 40 with table
 speeds 8.5 and 8.75 rpm (built in seconds; the default cm 40 refines its tables to 0.5 % in force); the
-accelerometer maps are built from each model's own state space (test/estimate_util.py, until the
-model file has a ``sensors`` section).  Target from issue 17: after 60 s at 8.6 rpm, amplitude
+accelerometer maps are the model file's sensors' (``plant_from_spec``, reduction/sensors.py) for
+the truth and SDE, the test helper's (test/estimate_util.py) for cm (see its fixture).  Target from
+issue 17: after 60 s at 8.6 rpm, amplitude
 (truth x 1.3) within 2 % and phase (truth + 45 deg) within 2 deg, with 1e-4 m/s^2 RMS noise on x and
 y at bearings 2 and 3.
 """
 import numpy as np
 import pytest
-from estimate_util import accelerometer_map, harmonic_truth
+from estimate_util import accelerometer_map, bearing_accelerometers, harmonic_truth
 
-from rotor_twin.estimate import KalmanEstimator, ReducedPlant, amplitude_std_after, build_tables, speed_grid
+from rotor_twin.estimate import (
+    KalmanEstimator,
+    ReducedPlant,
+    amplitude_std_after,
+    build_tables,
+    plant_from_spec,
+    speed_grid,
+)
 from rotor_twin.reduction import cm_model, lumped_model, sde_model
 from rotor_twin.units import RPM_TO_RAD_S
 
@@ -23,23 +31,29 @@ NOISE_STD = 1e-4
 
 
 @pytest.fixture(scope="module")
-def twin(rotor):
+def twin(spec, rotor):
     sde = sde_model(rotor, 20, [5.0 * RPM_TO_RAD_S, 10.0 * RPM_TO_RAD_S])
-    sensors, labels = accelerometer_map(rotor)
-    return ReducedPlant(sde, sensors, labels, [NOISE_STD] * len(labels)), sensors
+    return plant_from_spec(sde, spec, bearing_accelerometers(rotor, noise_std=NOISE_STD))
 
 
 @pytest.fixture(scope="module")
-def twin_cm(rotor):
+def truth(spec, rotor):
+    return plant_from_spec(lumped_model(rotor), spec, bearing_accelerometers(rotor, noise_std=NOISE_STD))
+
+
+@pytest.fixture(scope="module")
+def twin_cm(spec, rotor):
     speeds = [8.5 * RPM_TO_RAD_S, 8.75 * RPM_TO_RAD_S]
     cm = cm_model(rotor, 40, speeds, speeds_rad_s=speeds, force_tol=None, max_inserted=0)
+    # still the helper's map here: the default model_error (tables.py) was tuned to a mean NIS of 4 with
+    # it; with the model file's (exact to 5e-5 at 8.6 rpm) the same noise gives a mean NIS of 3.44 of 4,
+    # i.e. the default is then too cautious for cm 40 -- a retuning for the estimator's owner
     sensors, labels = accelerometer_map(rotor)
-    return ReducedPlant(cm, sensors, labels, [NOISE_STD] * len(labels)), sensors
+    return ReducedPlant(cm, sensors, labels, [NOISE_STD] * len(labels))
 
 
-def _identify(rotor, plant, sensors):
-    truth = lumped_model(rotor)
-    y_ph, f_ph = harmonic_truth(truth, sensors, OMEGA, 1.3, np.pi / 4)
+def _identify(rotor, plant, truth):
+    y_ph, f_ph = harmonic_truth(truth.model, truth.sensors, OMEGA, 1.3, np.pi / 4)
     n = int(round(60.0 / DT))
     theta = OMEGA * DT * np.arange(n)
     phi = 200 * theta + rotor.spec.excitation[0].phase_rad
@@ -54,30 +68,26 @@ def _identify(rotor, plant, sensors):
     return out, err
 
 
-def test_sensor_maps_see_the_truths_accelerations(rotor, twin):
+def test_sensor_maps_see_the_truths_accelerations(twin, truth):
     """The twin's acceleration phasors at bearings 2 and 3 (x) against the lumped truth's: within the
     reduction's error; the x channels carry mm/s^2 (issue 17: about 4 and 1.2 mm/s^2), far above 1e-4."""
-    plant, sensors = twin
-    truth = lumped_model(rotor)
-    y_truth, _ = harmonic_truth(truth, sensors, OMEGA, 1.0, 0.0)
-    y_twin, _ = harmonic_truth(plant.model, sensors, OMEGA, 1.0, 0.0)
+    y_truth, _ = harmonic_truth(truth.model, truth.sensors, OMEGA, 1.0, 0.0)
+    y_twin, _ = harmonic_truth(twin.model, twin.sensors, OMEGA, 1.0, 0.0)
     big = [0, 2]                       # b2.ax, b3.ax
     np.testing.assert_allclose(np.abs(y_twin[big]), np.abs(y_truth[big]), rtol=0.05)
     assert np.all(np.abs(y_truth[big]) > 1e-3)
 
 
 def test_amplitude_is_observable_at_running_speeds_and_not_at_rest(twin):
-    plant, _ = twin
-    std = [amplitude_std_after(plant, r * RPM_TO_RAD_S, DT, 1.0)[0] for r in (0.0, 1.0, 5.0, 8.6, 10.0)]
+    std = [amplitude_std_after(twin, r * RPM_TO_RAD_S, DT, 1.0)[0] for r in (0.0, 1.0, 5.0, 8.6, 10.0)]
     assert std[0] > 1e3 or np.isinf(std[0])
     assert max(std[2:]) < 0.01, std         # 1 % of the amplitude from 1 s of data at 5-10 rpm
     assert std[1] > std[2]                  # weaker at low speed (speed-squared force, low frequency)
 
 
 @pytest.mark.parametrize("which", ["sde", "cm"])
-def test_identifies_amplitude_and_phase_of_a_changed_excitation_in_60_s(rotor, twin, twin_cm, which):
-    plant, sensors = twin if which == "sde" else twin_cm
-    out, err = _identify(rotor, plant, sensors)
+def test_identifies_amplitude_and_phase_of_a_changed_excitation_in_60_s(rotor, twin, twin_cm, truth, which):
+    out, err = _identify(rotor, twin if which == "sde" else twin_cm, truth)
     alpha = out.amplitude_factor[-1, 0]
     dphase_deg = np.degrees(out.phase_rad[-1, 0] - rotor.spec.excitation[0].phase_rad)
     assert abs(alpha / 1.3 - 1) < 0.02, alpha

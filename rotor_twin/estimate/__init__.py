@@ -4,7 +4,8 @@
 module                 what it does
 =====================  ==========================================================================
 :mod:`.plant`          the contract (:class:`Plant`): per speed the one-step maps and the sensor
-                       and force output maps; :class:`ReducedPlant` for any ReducedModel
+                       and force output maps; :class:`ReducedPlant` for any ReducedModel,
+                       :func:`plant_from_spec` with the model file's sensors
 :mod:`.observability`  the harmonic (PBH) test of each source's amplitude and its Cramer-Rao std
 :mod:`.tables`         the augmented system [x, b] on a speed grid, process-noise tuning rule,
                        steady-state gains from the discrete Riccati equation
@@ -18,9 +19,10 @@ Layer: may import config, model, reduction and sim; monitor, fatigue and twin ma
 from .consistency import nees, nis_bounds, window_nis_fraction
 from .filter import VARIANTS, EstimateBatch, KalmanEstimator
 from .observability import amplitude_std_after, harmonic_sensor_response
-from .plant import Plant, ReducedPlant, exact_step_maps, rotation
+from .plant import Plant, ReducedPlant, SpecSensors, exact_step_maps, plant_from_spec, rotation
 from .tables import FilterTables, NoiseSettings, build_tables, speed_grid, steady_state_gain
 
-__all__ = ["Plant", "ReducedPlant", "exact_step_maps", "rotation", "amplitude_std_after", "harmonic_sensor_response",
+__all__ = ["Plant", "ReducedPlant", "SpecSensors", "plant_from_spec",
+           "exact_step_maps", "rotation", "amplitude_std_after", "harmonic_sensor_response",
            "FilterTables", "NoiseSettings", "build_tables", "speed_grid", "steady_state_gain", "KalmanEstimator",
            "EstimateBatch", "VARIANTS", "nis_bounds", "window_nis_fraction", "nees"]

@@ -11,8 +11,10 @@ over one step of length dt at a held speed Omega::
 with phi_s = p_s theta_k + xi_s at the start of the step and each source's rotation kept exact
 within the step (the augmented-matrix exponential of :mod:`rotor_twin.sim.discrete`, one 2 x 2
 rotation block per source).  :class:`ReducedPlant` implements it for any
-:class:`~rotor_twin.reduction.ReducedModel` (one source, the model file's ``excitation``) with a
-sensor map passed in, until the model file carries its own ``sensors`` section.
+:class:`~rotor_twin.reduction.ReducedModel` (the sources of the model file's ``excitation``) with a
+sensor map passed in; :func:`plant_from_spec` builds it from the model file's ``sensors`` section
+(or any list of :class:`~rotor_twin.config.sensors.SensorSpec`) through
+:class:`~rotor_twin.reduction.sensors.SensorMap`: labels the sensor names, noise their ``noise_std``.
 """
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -22,8 +24,9 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..reduction import ReducedModel
+from ..reduction.sensors import SensorMap, sensor_map_of
 
-__all__ = ["Plant", "ReducedPlant", "exact_step_maps", "rotation"]
+__all__ = ["Plant", "ReducedPlant", "exact_step_maps", "rotation", "plant_from_spec", "SpecSensors"]
 
 J = np.array([[0.0, -1.0], [1.0, 0.0]])
 
@@ -167,3 +170,38 @@ class ReducedPlant:
     def force_maps(self, omega_rad_s):
         ss = self.model.state_space(omega_rad_s)
         return ss.C, ss.D
+
+
+@dataclass(frozen=True)
+class SpecSensors:
+    """The ``sensors`` callable of :class:`ReducedPlant` from a :class:`SensorMap` (its own model)."""
+
+    smap: SensorMap
+
+    def __call__(self, model, omega_rad_s):
+        if model is not self.smap.model:
+            raise ValueError("sensors: the sensor map was built for another model")
+        return self.smap.at(omega_rad_s)
+
+
+def plant_from_spec(model: ReducedModel, spec, sensors=None) -> ReducedPlant:
+    """The :class:`ReducedPlant` of ``model`` (built from ``spec`` by ``build_reduced``) and its sensors.
+
+    Parameters
+    ----------
+    model : ReducedModel
+    spec : ModelSpec
+        The model file the model was built from (its mesh places the sensors).
+    sensors : sequence of SensorSpec, optional
+        Default: the model file's ``sensors`` section.  Labels are the sensor names, the noise their
+        ``noise_std`` [SI]; ValueError ``sensors: ...`` if there are none or a noise std is not > 0.
+    """
+    smap = sensor_map_of(spec, model, sensors)
+    if smap.n_sensors == 0:
+        raise ValueError("sensors: none given and the model file has no sensors section")
+    std = [s.noise_std for s in smap.sensors]
+    bad = [s.name for s in smap.sensors if not s.noise_std > 0]
+    if bad:
+        raise ValueError(f"sensors: noise_std of {', '.join(bad)} must be > 0 for the estimator (its measurement "
+                         "noise covariance)")
+    return ReducedPlant(model, SpecSensors(smap), smap.labels, std)
