@@ -304,6 +304,8 @@ def build_parser():
 
     from .cli_sim import register
     register(sub)
+    from .cli_estimate import register as register_estimate
+    register_estimate(sub)
     from .cli_bench import register as register_bench
     register_bench(sub)
     from .cli_fatigue import register as register_fatigue
