@@ -163,6 +163,9 @@ def cmd_estimate(args):
     meas = read_measurements(args.measurements, sensors, [b.name for b in spec.bearings],
                              [e.name for e in spec.excitation])
     dt = meas["period_ns"] * 1e-9
+    if meas["truth"] is not None and score_from * 1e9 > meas["t_ns"][-1]:
+        raise ConfigError(f"--score-from-s: {score_from:g} s is after the last sample "
+                          f"({meas['t_ns'][-1] * 1e-9:g} s); allowed below it")
     theta, omega = shaft_angle(meas["speed_t_ns"], meas["speed"], meas["t_ns"])
     model = build_reduced(spec, args.method, args.dof)
     try:
