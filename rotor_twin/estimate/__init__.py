@@ -12,6 +12,7 @@ module                 what it does
 :mod:`.filter`         :class:`KalmanEstimator`: ``steady`` (blended steady-state gains, the
                        default) or ``full`` (covariance update every step)
 :mod:`.consistency`    NIS and NEES statistics against their chi-square bounds
+:mod:`.offline`        a recorded run: estimate and open-loop twin, scores against a truth
 =====================  ==========================================================================
 
 Layer: may import config, model, reduction and sim; monitor, fatigue and twin may import it.
