@@ -11,6 +11,10 @@ module                 what it does
 :mod:`.filter`         :class:`KalmanEstimator`: ``steady`` (blended steady-state gains, the
                        default) or ``full`` (covariance update every step)
 :mod:`.consistency`    NIS and NEES statistics against their chi-square bounds
+:mod:`.thresholds`     alarm thresholds from one false-alarm budget (chi-square quantiles, CUSUM
+                       heights by Brook-Evans and Siegmund) and the :class:`Detection` result
+:mod:`.residual`       :class:`ResidualTest`: windowed chi-square and CUSUM on the NIS (a change
+                       the model cannot explain), with a learned baseline and the onset
 =====================  ==========================================================================
 
 Layer: may import config, model, reduction and sim; monitor, fatigue and twin may import it.
@@ -19,8 +23,11 @@ from .consistency import nees, nis_bounds, window_nis_fraction
 from .filter import VARIANTS, EstimateBatch, KalmanEstimator
 from .observability import amplitude_std_after, harmonic_sensor_response
 from .plant import Plant, ReducedPlant, exact_step_maps, rotation
+from .residual import Alarm, ResidualRun, ResidualSettings, ResidualTest, ResidualThresholds
 from .tables import FilterTables, NoiseSettings, build_tables, speed_grid, steady_state_gain
+from .thresholds import Detection
 
 __all__ = ["Plant", "ReducedPlant", "exact_step_maps", "rotation", "amplitude_std_after", "harmonic_sensor_response",
            "FilterTables", "NoiseSettings", "build_tables", "speed_grid", "steady_state_gain", "KalmanEstimator",
-           "EstimateBatch", "VARIANTS", "nis_bounds", "window_nis_fraction", "nees"]
+           "EstimateBatch", "VARIANTS", "nis_bounds", "window_nis_fraction", "nees", "Detection", "Alarm",
+           "ResidualRun", "ResidualSettings", "ResidualTest", "ResidualThresholds"]

@@ -1,0 +1,275 @@
+"""The residual test: a change the model cannot explain (a bearing's stiffness or damping) in the NIS.
+
+Two statistics run on the filter's NIS stream, each with half the false-alarm budget
+(:mod:`.thresholds`), so together they keep ``alarms_per_day``:
+
+- the **window sum** of the NIS over non-overlapping windows of W samples, chi-square with m W
+  degrees of freedom for a consistent filter (Bar-Shalom et al. 2001, section 5.4), judged once per
+  window against its upper quantile (:func:`.thresholds.window_threshold`); onset: the window's start;
+- a **CUSUM** of the log-likelihood ratio of a NIS scaled by ``shift`` (a chi-square scale change,
+  :func:`.thresholds.chi2_llr`), with the height that gives ARL_0 = 86400 rate / (budget / 2)
+  samples (:func:`.thresholds.cusum_height`, Brook-Evans Markov chain); onset: the sample after its
+  last reset (Page's estimate of the change time).  It reacts to small lasting shifts the window
+  misses; the window reacts to short large ones.
+
+**Baseline (model error).**  A reduced model's NIS is biased: its mean is mu_0 > m (SDE 20's 3.7 %
+model error shows there).  With ``settle_s`` > 0 the test learns mu_0 as the mean NIS of the
+samples in the first ``settle_s`` (or takes ``baseline_nis_mean``) and judges q = m NIS / mu_0,
+i.e. it takes the healthy NIS as the scaled chi-square mu_0 / m chi2_m (the mean-matching
+approximation of Satterthwaite 1946 / Box 1954).  The thresholds are those of chi2_m applied to q,
+so a fault must raise the NIS mean by the design ``shift`` over the healthy one, not over m.  What
+the scaling does not cover: model error also colours the innovations (correlated NIS samples), which
+shortens the true ARL; check it on the healthy data of the case at hand (the 6 h test).
+
+A NaN NIS (a step without a sample) is skipped: it does not count in a window nor move the CUSUM.
+Alarms latch the level at ERROR until :meth:`ResidualTest.reset`; after an alarm each statistic
+restarts (so the alarm count of a long healthy run is the false-alarm count the budget is about).
+WARN: a statistic at or above its height for the warn budget ``warn_per_day``.
+"""
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from .thresholds import (
+    ERROR,
+    OK,
+    WARN,
+    Detection,
+    check_positive,
+    chi2_llr,
+    cusum_height,
+    judgements_per_alarm,
+    window_threshold,
+)
+
+__all__ = ["ResidualSettings", "ResidualThresholds", "ResidualTest", "ResidualRun", "Alarm"]
+
+
+@dataclass(frozen=True)
+class ResidualSettings:
+    """Settings of :class:`ResidualTest`.
+
+    Attributes
+    ----------
+    n_sensors : int
+        m, the degrees of freedom of one NIS sample, >= 1.
+    rate_hz : float
+        NIS samples per second (the filter's step rate) [Hz], > 0.
+    alarms_per_day : float
+        False-alarm budget of the whole test [1/day], > 0.
+    warn_per_day : float
+        Budget of the WARN level [1/day], >= alarms_per_day.
+    window_s : float
+        Length of the window sum [s] (rounded to whole samples, >= 1).
+    shift : float
+        Design ratio of the faulty to the healthy NIS mean of the CUSUM, > 1.
+    settle_s : float
+        Baseline learning time from the first sample [s], >= 0 (0: no learning).
+    baseline_nis_mean : float or None
+        mu_0, the healthy mean NIS, > 0; None: m, or learned when ``settle_s`` > 0.
+    """
+    n_sensors: int
+    rate_hz: float
+    alarms_per_day: float = 1.0
+    warn_per_day: float = 24.0
+    window_s: float = 10.0
+    shift: float = 1.5
+    settle_s: float = 60.0
+    baseline_nis_mean: float = None
+
+    def __post_init__(self):
+        if not (isinstance(self.n_sensors, (int, np.integer)) and self.n_sensors >= 1):
+            raise ValueError(f"n_sensors: {self.n_sensors!r} must be an integer >= 1")
+        check_positive("rate_hz", self.rate_hz)
+        check_positive("alarms_per_day", self.alarms_per_day)
+        check_positive("window_s", self.window_s)
+        check_positive("settle_s", self.settle_s, strict=False)
+        if not float(self.warn_per_day) >= float(self.alarms_per_day):
+            raise ValueError(f"warn_per_day: {self.warn_per_day!r} must be >= alarms_per_day ({self.alarms_per_day})")
+        check_positive("warn_per_day", self.warn_per_day)
+        if not (math.isfinite(float(self.shift)) and self.shift > 1.0):
+            raise ValueError(f"shift: {self.shift!r} must be finite and > 1")
+        if self.baseline_nis_mean is not None:
+            check_positive("baseline_nis_mean", self.baseline_nis_mean)
+
+    @property
+    def window_steps(self):
+        """W, samples per window (>= 1)."""
+        return max(1, int(round(self.window_s * self.rate_hz)))
+
+
+class ResidualThresholds(NamedTuple):
+    """The thresholds of a :class:`ResidualSettings` (:func:`ResidualThresholds.of`).
+
+    window_error, window_warn : float
+        Limits of the window sum of q [-] (chi2 with m W dof, upper quantiles).
+    cusum_error, cusum_warn : float
+        CUSUM heights [-].
+    slope, offset : float
+        The CUSUM increment s = slope q - offset.
+    """
+    window_error: float
+    window_warn: float
+    cusum_error: float
+    cusum_warn: float
+    slope: float
+    offset: float
+
+    @classmethod
+    def of(cls, s: ResidualSettings):
+        m, W, r = int(s.n_sensors), s.window_steps, float(s.rate_hz)
+        half_e, half_w = 0.5 * float(s.alarms_per_day), 0.5 * float(s.warn_per_day)
+        slope, offset = chi2_llr(m, float(s.shift))
+        return cls(window_threshold(half_e, r, W, m), window_threshold(half_w, r, W, m),
+                   cusum_height(judgements_per_alarm(half_e, r), m, float(s.shift)),
+                   cusum_height(judgements_per_alarm(half_w, r), m, float(s.shift)), slope, offset)
+
+
+class Alarm(NamedTuple):
+    """One alarm: ``kind`` 'window' or 'cusum', raised at ``t_ns``, estimated onset ``onset_ns`` [ns]."""
+    kind: str
+    t_ns: int
+    onset_ns: int
+    value: float
+
+
+class ResidualRun(NamedTuple):
+    """Per-sample statistics of :meth:`ResidualTest.run` over K samples.
+
+    q : (K,) the normalised NIS m NIS / mu_0 (NaN while settling or skipped) [-].
+    cusum : (K,) the CUSUM after the sample [-].
+    window_sum : (K,) the window sum of q at a window's last sample, NaN elsewhere [-].
+    alarms : list of Alarm raised in these samples.
+    """
+    q: np.ndarray
+    cusum: np.ndarray
+    window_sum: np.ndarray
+    alarms: list
+
+
+class ResidualTest:
+    """Windowed chi-square and CUSUM tests of the NIS; streaming (:meth:`update`) or batch (:meth:`run`), same result.
+
+    Parameters
+    ----------
+    settings : ResidualSettings
+    """
+
+    def __init__(self, settings: ResidualSettings):
+        self.settings = settings
+        self.thresholds = ResidualThresholds.of(settings)
+        self.reset()
+
+    def reset(self):
+        """Forget everything: the baseline (unless given), the statistics, the alarms."""
+        s = self.settings
+        self.t0_ns = None
+        self._settle_sum, self._settle_n = 0.0, 0
+        if s.baseline_nis_mean is not None:
+            self.baseline = float(s.baseline_nis_mean)
+        elif s.settle_s > 0.0:
+            self.baseline = None
+        else:
+            self.baseline = float(s.n_sensors)
+        self.g, self.g_onset_ns = 0.0, None
+        self.w_sum, self.w_n, self.w_start_ns = 0.0, 0, None
+        self.last_window_sum = math.nan
+        self.alarms = []
+        self.t_ns = None
+
+    def run(self, t_ns, nis) -> ResidualRun:
+        """Judge K samples: stamps (K,) [ns, int], NIS (K,) [-]; the test's state carries over between calls."""
+        t = np.asarray(t_ns, dtype=np.int64).reshape(-1)
+        x = np.asarray(nis, dtype=float).reshape(-1)
+        if t.shape != x.shape:
+            raise ValueError(f"nis: {x.shape} samples for {t.shape} stamps")
+        s, th = self.settings, self.thresholds
+        m, W, settle_ns = float(s.n_sensors), s.window_steps, int(round(s.settle_s * 1e9))
+        slope, offset, h, hw = th.slope, th.offset, th.cusum_error, th.window_error
+        K = len(x)
+        q_out, g_out, w_out = np.full(K, np.nan), np.empty(K), np.full(K, np.nan)
+        new = []
+        tl, xl = t.tolist(), x.tolist()
+        g, g_on = self.g, self.g_onset_ns
+        ws, wn, w0 = self.w_sum, self.w_n, self.w_start_ns
+        for k in range(K):
+            tk, v = tl[k], xl[k]
+            if self.t0_ns is None:
+                self.t0_ns = tk
+            if self.baseline is None:                      # learning mu_0
+                if tk - self.t0_ns < settle_ns:
+                    if v == v:
+                        self._settle_sum += v
+                        self._settle_n += 1
+                    g_out[k] = g
+                    continue
+                self.baseline = self._settle_sum / self._settle_n if self._settle_n else m
+            if v != v or math.isinf(v):
+                g_out[k] = g
+                continue
+            q = m * v / self.baseline
+            q_out[k] = q
+            g_new = g + slope * q - offset
+            if g_new <= 0.0:
+                g, g_on = 0.0, None
+            else:
+                if g == 0.0:
+                    g_on = tk                              # first sample after the last reset
+                g = g_new
+                if g >= h:
+                    new.append(Alarm("cusum", tk, g_on, g))
+                    g, g_on = 0.0, None
+            g_out[k] = g
+            if wn == 0:
+                w0 = tk
+            ws += q
+            wn += 1
+            if wn == W:
+                w_out[k] = ws
+                self.last_window_sum = ws
+                if ws >= hw:
+                    new.append(Alarm("window", tk, w0, ws))
+                ws, wn = 0.0, 0
+        self.g, self.g_onset_ns = g, g_on
+        self.w_sum, self.w_n, self.w_start_ns = ws, wn, w0
+        if K:
+            self.t_ns = tl[-1]
+        self.alarms.extend(new)
+        return ResidualRun(q_out, g_out, w_out, new)
+
+    def update(self, t_ns, nis) -> Detection:
+        """Judge one sample (stamp [ns], NIS [-]) and return :meth:`status`."""
+        self.run([t_ns], [nis])
+        return self.status()
+
+    @property
+    def level(self):
+        """ERROR after any alarm (latched), WARN with a statistic at its warn height, else OK."""
+        if self.alarms:
+            return ERROR
+        th = self.thresholds
+        if self.g >= th.cusum_warn or self.last_window_sum >= th.window_warn:
+            return WARN
+        return OK
+
+    def status(self) -> Detection:
+        """The test's state as a diagnostic: level, one line, and the statistics against their limits."""
+        th, W = self.thresholds, self.settings.window_steps
+        lvl = self.level
+        values = {"cusum": f"{self.g:.6g}", "cusum_limit": f"{th.cusum_error:.6g}",
+                  "window_nis_mean": f"{self.last_window_sum / W:.6g}",
+                  "window_nis_limit": f"{th.window_error / W:.6g}", "alarms": str(len(self.alarms)),
+                  "baseline_nis_mean": f"{self.baseline if self.baseline is not None else math.nan:.6g}"}
+        if self.baseline is None:
+            return Detection(OK, "model fit: learning the healthy NIS baseline", values)
+        if self.alarms:
+            a = self.alarms[0]
+            values["onset_s"] = f"{a.onset_ns * 1e-9:.6g}"
+            values["alarm_s"] = f"{a.t_ns * 1e-9:.6g}"
+            return Detection(lvl, f"model fit: NIS {a.kind} alarm at {a.t_ns * 1e-9:.1f} s, change since about "
+                             f"{a.onset_ns * 1e-9:.1f} s ({len(self.alarms)} alarms)", values)
+        msg = (f"model fit: CUSUM {self.g:.3g} of {th.cusum_error:.3g}, window NIS mean "
+               f"{self.last_window_sum / W:.3g} of {th.window_error / W:.3g}")
+        return Detection(lvl, msg + (" (near the limit)" if lvl == WARN else ""), values)

@@ -1,0 +1,114 @@
+"""The NIS residual test: false alarms at the budget, thresholds against simulation, detection delay, baseline.
+
+Sources: the healthy NIS of a consistent filter is chi-square with m dof, independent between steps
+(Bar-Shalom et al. 2001, section 5.4), so healthy data are drawn as chi2_m samples; the CUSUM's ARL is
+checked against a Monte-Carlo run length, its detection delay against Wald's approximation
+h / E_1[s] (Basseville and Nikiforov 1993, eq. (5.2.50)).
+"""
+import numpy as np
+import pytest
+from scipy import stats
+
+from rotor_twin.estimate.residual import ResidualSettings, ResidualTest
+from rotor_twin.estimate.thresholds import SECONDS_PER_DAY, chi2_llr, cusum_arl, cusum_height
+
+M, RATE = 4, 100.0
+
+
+def stamps(n, rate=RATE, t0_s=0.0):
+    return (np.int64(round(t0_s * 1e9)) + np.arange(n, dtype=np.int64) * int(round(1e9 / rate)))
+
+
+def test_six_healthy_hours_at_one_alarm_a_day_raise_none_and_the_window_tail_is_chi_square():
+    n = int(6 * 3600 * RATE)                     # expected false alarms 6 h x 1/day = 0.25
+    rng = np.random.default_rng(0)
+    nis = rng.chisquare(M, n)
+    test = ResidualTest(ResidualSettings(M, RATE, settle_s=0.0))
+    run = test.run(stamps(n), nis)
+    assert run.alarms == [] and test.status().level == 0
+    sums = run.window_sum[np.isfinite(run.window_sum)]
+    W = test.settings.window_steps
+    assert len(sums) == n // W
+    dof = M * W
+    for p in (0.5, 0.9, 0.99, 0.999):             # empirical tail against the chi2(m W) quantiles
+        k = np.sum(sums > stats.chi2.ppf(p, dof))
+        lo, hi = stats.binom.ppf([1e-4, 1 - 1e-4], len(sums), 1 - p)
+        assert lo <= k <= hi, (p, k, lo, hi)
+
+
+def test_the_cusum_height_gives_its_arl_in_a_monte_carlo_run():
+    """At a budget high enough to count alarms, the mean run length is ARL_0 (4000 alarms: 1.6 % std)."""
+    rate, per_day = 100.0, 2.0 * SECONDS_PER_DAY * 100.0 / 500.0       # ARL_0 = 500 samples per statistic
+    s = ResidualSettings(M, rate, alarms_per_day=per_day, warn_per_day=per_day, window_s=1.0, settle_s=0.0)
+    test = ResidualTest(s)
+    n = 2_000_000
+    run = test.run(stamps(n, rate), np.random.default_rng(7).chisquare(M, n))
+    k = [a for a in run.alarms if a.kind == "cusum"]
+    arl = n / len(k)
+    assert abs(arl / 500.0 - 1.0) < 4 * (1 / np.sqrt(len(k))), (arl, len(k))
+
+
+def test_the_markov_chain_converges_and_disagrees_with_the_gaussian_form_for_chi_square():
+    h = [cusum_height(1e6, M, 1.5, bins) for bins in (150, 300, 600)]
+    assert abs(h[2] - h[1]) < 0.5 * abs(h[1] - h[0]) and abs(h[2] - h[1]) < 0.01
+    slope, off = chi2_llr(M, 1.5)
+    assert cusum_arl(h[2], lambda x: stats.chi2.cdf((x + off) / slope, M), 600) == pytest.approx(1e6, rel=1e-4)
+
+
+@pytest.mark.parametrize("ratio", [1.5, 2.0])
+def test_a_nis_mean_shift_is_detected_within_walds_delay(ratio):
+    rng = np.random.default_rng(int(ratio * 10))
+    t_change = 300.0
+    n = int(400 * RATE)
+    nis = rng.chisquare(M, n)
+    k0 = int(t_change * RATE)
+    nis[k0:] *= ratio
+    test = ResidualTest(ResidualSettings(M, RATE, settle_s=60.0))
+    run = test.run(stamps(n), nis)
+    first = run.alarms[0]
+    th = test.thresholds
+    drift = th.slope * M * ratio - th.offset          # E_1[s] per sample
+    bound_s = 2.0 * th.cusum_error / drift / RATE     # twice Wald's mean delay h / E_1[s]
+    delay = first.t_ns * 1e-9 - t_change
+    assert 0.0 < delay < bound_s, (delay, bound_s, first)
+    assert abs(first.onset_ns * 1e-9 - t_change) < max(delay, test.settings.window_s), first
+    assert test.status().level == 2 and "since about" in test.status().message
+
+
+def test_a_biased_healthy_nis_is_learned_over_the_settling_period():
+    rng = np.random.default_rng(3)
+    n = int(3600 * RATE)
+    nis = 1.3 * rng.chisquare(M, n)               # a reduced model's bias: mean 1.3 m
+    test = ResidualTest(ResidualSettings(M, RATE, settle_s=60.0))
+    assert test.status().message.endswith("baseline")
+    run = test.run(stamps(n), nis)
+    assert test.baseline == pytest.approx(1.3 * M, rel=0.02) and run.alarms == []
+    blind = ResidualTest(ResidualSettings(M, RATE, settle_s=0.0)).run(stamps(n), nis)
+    assert len(blind.alarms) > 10                 # without the baseline, the bias is an alarm
+
+
+def test_streaming_and_batch_agree_bitwise_and_nan_is_skipped():
+    rng = np.random.default_rng(11)
+    n = 5000
+    nis = rng.chisquare(M, n) * np.where(np.arange(n) > 3000, 2.5, 1.0)
+    nis[100:110] = np.nan
+    s = ResidualSettings(M, RATE, settle_s=5.0, window_s=2.0)
+    batch = ResidualTest(s)
+    b = batch.run(stamps(n), nis)
+    stream = ResidualTest(s)
+    g = []
+    for t, x in zip(stamps(n).tolist(), nis.tolist()):
+        st = stream.update(t, x)
+        g.append(stream.g)
+    assert np.array_equal(np.array(g), b.cusum) and stream.alarms == batch.alarms
+    assert st == batch.status() and st.level == 2
+
+
+@pytest.mark.parametrize("kw, key", [({"n_sensors": 0}, "n_sensors"), ({"rate_hz": -1.0}, "rate_hz"),
+                                     ({"alarms_per_day": 0.0}, "alarms_per_day"), ({"shift": 1.0}, "shift"),
+                                     ({"warn_per_day": 0.5}, "warn_per_day"), ({"settle_s": float("nan")}, "settle_s"),
+                                     ({"baseline_nis_mean": 0.0}, "baseline_nis_mean")])
+def test_bad_settings_name_their_key(kw, key):
+    args = {"n_sensors": M, "rate_hz": RATE} | kw
+    with pytest.raises(ValueError, match=f"^{key}: "):
+        ResidualSettings(**args)
