@@ -70,6 +70,8 @@ def test_a_nis_mean_shift_is_detected_within_walds_delay(ratio):
     drift = th.slope * M * ratio - th.offset          # E_1[s] per sample
     bound_s = 2.0 * th.cusum_error / drift / RATE     # twice Wald's mean delay h / E_1[s]
     delay = first.t_ns * 1e-9 - t_change
+    print(f"NIS x{ratio}: {first.kind} alarm after {delay:.2f} s (bound {bound_s:.2f} s), "
+          f"onset {first.onset_ns * 1e-9:.2f} s")
     assert 0.0 < delay < bound_s, (delay, bound_s, first)
     assert abs(first.onset_ns * 1e-9 - t_change) < max(delay, test.settings.window_s), first
     assert test.status().level == 2 and "since about" in test.status().message

@@ -15,6 +15,8 @@ module                 what it does
                        heights by Brook-Evans and Siegmund) and the :class:`Detection` result
 :mod:`.residual`       :class:`ResidualTest`: windowed chi-square and CUSUM on the NIS (a change
                        the model cannot explain), with a learned baseline and the onset
+:mod:`.tracked`        :class:`TrackedTest`: CUSUM of an identified amplitude against its baseline
+                       (a change the filter tracks: excitation growth)
 =====================  ==========================================================================
 
 Layer: may import config, model, reduction and sim; monitor, fatigue and twin may import it.
@@ -26,8 +28,10 @@ from .plant import Plant, ReducedPlant, exact_step_maps, rotation
 from .residual import Alarm, ResidualRun, ResidualSettings, ResidualTest, ResidualThresholds
 from .tables import FilterTables, NoiseSettings, build_tables, speed_grid, steady_state_gain
 from .thresholds import Detection
+from .tracked import TrackedSettings, TrackedTest, amplitude_correlation_s
 
 __all__ = ["Plant", "ReducedPlant", "exact_step_maps", "rotation", "amplitude_std_after", "harmonic_sensor_response",
            "FilterTables", "NoiseSettings", "build_tables", "speed_grid", "steady_state_gain", "KalmanEstimator",
            "EstimateBatch", "VARIANTS", "nis_bounds", "window_nis_fraction", "nees", "Detection", "Alarm",
-           "ResidualRun", "ResidualSettings", "ResidualTest", "ResidualThresholds"]
+           "ResidualRun", "ResidualSettings", "ResidualTest", "ResidualThresholds", "TrackedSettings", "TrackedTest",
+           "amplitude_correlation_s"]
