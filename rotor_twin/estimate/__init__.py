@@ -17,12 +17,15 @@ module                 what it does
                        the model cannot explain), with a learned baseline and the onset
 :mod:`.tracked`        :class:`TrackedTest`: CUSUM of an identified amplitude against its baseline
                        (a change the filter tracks: excitation growth)
+:mod:`.iso20816`       :class:`BandRms`: each accelerometer's RMS velocity 10-1000 Hz and RMS
+                       acceleration 0.1-10 Hz (ISO 20816-21) over a window, against zone limits
 =====================  ==========================================================================
 
 Layer: may import config, model, reduction and sim; monitor, fatigue and twin may import it.
 """
 from .consistency import nees, nis_bounds, window_nis_fraction
 from .filter import VARIANTS, EstimateBatch, KalmanEstimator
+from .iso20816 import BandRms, BandRmsSettings, ZoneLimits
 from .observability import amplitude_std_after, harmonic_sensor_response
 from .plant import Plant, ReducedPlant, exact_step_maps, rotation
 from .residual import Alarm, ResidualRun, ResidualSettings, ResidualTest, ResidualThresholds
@@ -34,4 +37,4 @@ __all__ = ["Plant", "ReducedPlant", "exact_step_maps", "rotation", "amplitude_st
            "FilterTables", "NoiseSettings", "build_tables", "speed_grid", "steady_state_gain", "KalmanEstimator",
            "EstimateBatch", "VARIANTS", "nis_bounds", "window_nis_fraction", "nees", "Detection", "Alarm",
            "ResidualRun", "ResidualSettings", "ResidualTest", "ResidualThresholds", "TrackedSettings", "TrackedTest",
-           "amplitude_correlation_s"]
+           "amplitude_correlation_s", "BandRms", "BandRmsSettings", "ZoneLimits"]
