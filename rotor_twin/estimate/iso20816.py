@@ -25,7 +25,6 @@ DC offset or gravity).  The squared outputs are summed per block of ``block_s``;
 the last ``window_s`` of whole blocks (the standard's 10 min by default).  Zones: A and B -> OK,
 C -> WARN, D -> ERROR; STALE until the first window is full.
 """
-import math
 from collections import deque
 from dataclasses import dataclass
 
@@ -48,7 +47,7 @@ class ZoneLimits:
 
     def __post_init__(self):
         check_positive("ab", self.ab)
-        if not (float(self.ab) <= float(self.bc) <= float(self.cd) and math.isfinite(float(self.cd))):
+        if not (float(self.ab) <= float(self.bc) <= float(self.cd) and np.isfinite(float(self.cd))):
             raise ValueError(f"bc, cd: zone limits {self.ab}, {self.bc}, {self.cd} must be finite and non-decreasing")
 
 
@@ -115,7 +114,7 @@ class BandRmsSettings:
                 lo, hi = (float(b) for b in band)
             except (TypeError, ValueError):
                 raise ValueError(f"{key}: {band!r} must be two frequencies (lo, hi) in Hz") from None
-            if not (0.0 < lo < hi and math.isfinite(hi) and lo < 0.5 * fs):
+            if not (0.0 < lo < hi and np.isfinite(hi) and lo < 0.5 * fs):
                 raise ValueError(f"{key}: {band!r} must satisfy 0 < lo < hi, lo below the Nyquist {0.5 * fs} Hz")
         if not (isinstance(self.order, (int, np.integer)) and 1 <= self.order <= 8):
             raise ValueError(f"order: {self.order!r} must be an integer in [1, 8]")

@@ -26,7 +26,6 @@ Alarms latch the level at ERROR until :meth:`ResidualTest.reset`; after an alarm
 restarts (so the alarm count of a long healthy run is the false-alarm count the budget is about).
 WARN: a statistic at or above its height for the warn budget ``warn_per_day``.
 """
-import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -89,7 +88,7 @@ class ResidualSettings:
         if not float(self.warn_per_day) >= float(self.alarms_per_day):
             raise ValueError(f"warn_per_day: {self.warn_per_day!r} must be >= alarms_per_day ({self.alarms_per_day})")
         check_positive("warn_per_day", self.warn_per_day)
-        if not (math.isfinite(float(self.shift)) and self.shift > 1.0):
+        if not (np.isfinite(float(self.shift)) and self.shift > 1.0):
             raise ValueError(f"shift: {self.shift!r} must be finite and > 1")
         if self.baseline_nis_mean is not None:
             check_positive("baseline_nis_mean", self.baseline_nis_mean)
@@ -175,7 +174,7 @@ class ResidualTest:
             self.baseline = float(s.n_sensors)
         self.g, self.g_onset_ns = 0.0, None
         self.w_sum, self.w_n, self.w_start_ns = 0.0, 0, None
-        self.last_window_sum = math.nan
+        self.last_window_sum = np.nan
         self.alarms = []
         self.t_ns = None
 
@@ -206,7 +205,7 @@ class ResidualTest:
                     g_out[k] = g
                     continue
                 self.baseline = self._settle_sum / self._settle_n if self._settle_n else m
-            if v != v or math.isinf(v):
+            if v - v != 0.0:                             # NaN or inf: skipped
                 g_out[k] = g
                 continue
             q = m * v / self.baseline
@@ -261,7 +260,7 @@ class ResidualTest:
         values = {"cusum": f"{self.g:.6g}", "cusum_limit": f"{th.cusum_error:.6g}",
                   "window_nis_mean": f"{self.last_window_sum / W:.6g}",
                   "window_nis_limit": f"{th.window_error / W:.6g}", "alarms": str(len(self.alarms)),
-                  "baseline_nis_mean": f"{self.baseline if self.baseline is not None else math.nan:.6g}"}
+                  "baseline_nis_mean": f"{self.baseline if self.baseline is not None else np.nan:.6g}"}
         if self.baseline is None:
             return Detection(OK, "model fit: learning the healthy NIS baseline", values)
         if self.alarms:

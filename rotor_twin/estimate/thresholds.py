@@ -24,7 +24,6 @@ The levels are those of ``diagnostic_msgs/DiagnosticStatus`` and of :mod:`rotor_
 (OK = 0, WARN = 1, ERROR = 2), and :class:`Detection` has the fields of its ``Status``
 (level, message, values), so the node copies either into a DiagnosticStatus the same way.
 """
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -55,14 +54,14 @@ class Detection:
     values: dict = field(default_factory=dict)
 
 
-def check_positive(key, value, strict=True, upper=math.inf):
+def check_positive(key, value, strict=True, upper=np.inf):
     """Raise a one-line ValueError naming ``key`` unless ``value`` is finite and > 0 (>= 0 if not strict), < upper."""
     try:
         v = float(value)
     except (TypeError, ValueError):
         raise ValueError(f"{key}: {value!r} is not a number") from None
-    if not (math.isfinite(v) and (v > 0.0 if strict else v >= 0.0) and v < upper):
-        rng = f"{'>' if strict else '>='} 0" + ("" if upper == math.inf else f" and < {upper}")
+    if not (np.isfinite(v) and (v > 0.0 if strict else v >= 0.0) and v < upper):
+        rng = f"{'>' if strict else '>='} 0" + ("" if upper == np.inf else f" and < {upper}")
         raise ValueError(f"{key}: {value!r} must be finite and {rng}")
     return v
 
@@ -91,7 +90,7 @@ def chi2_llr(dof, shift):
     The density of shift chi2_dof at q is f(q / shift) / shift, so
     s = (1 - 1/shift) q / 2 - (dof / 2) ln(shift).
     """
-    return 0.5 * (1.0 - 1.0 / shift), 0.5 * dof * math.log(shift)
+    return 0.5 * (1.0 - 1.0 / shift), 0.5 * dof * np.log(shift)
 
 
 def cusum_arl(h, cdf, bins=300):
@@ -123,7 +122,7 @@ def siegmund_arl(h, mu, sigma):
     """Siegmund's approximation of the ARL of a CUSUM with increments of mean ``mu`` (!= 0) and std ``sigma``."""
     b = h + 1.166 * sigma
     r = 2.0 * mu * b / sigma ** 2
-    return float((math.exp(-r) + r - 1.0) / (2.0 * mu ** 2 / sigma ** 2))
+    return float((np.exp(-r) + r - 1.0) / (2.0 * mu ** 2 / sigma ** 2))
 
 
 def _solve_height(arl_of_h, target):
@@ -133,7 +132,7 @@ def _solve_height(arl_of_h, target):
         lo, hi = hi, 2.0 * hi
         if hi > 1e4:
             raise ValueError(f"alarms_per_day: no CUSUM height reaches an ARL of {target:.3g}")
-    return float(optimize.brentq(lambda h: math.log(arl_of_h(h)) - math.log(target), lo, hi, xtol=1e-6))
+    return float(optimize.brentq(lambda h: np.log(arl_of_h(h)) - np.log(target), lo, hi, xtol=1e-6))
 
 
 def cusum_height(arl_target, dof, shift, bins=300):

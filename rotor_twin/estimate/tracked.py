@@ -22,7 +22,6 @@ The onset is the stamp of the last judged sample at which the CUSUM was 0 (the c
 it), late by up to about tau, the filter's lag.  A NaN sample or std is skipped.  Alarms latch
 ERROR until :meth:`TrackedTest.reset`; the CUSUM restarts after each.
 """
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -122,7 +121,7 @@ class TrackedTest:
         self.t0_ns = self.next_ns = None
         self.g_up = self.g_dn = 0.0
         self.zero_up_ns = self.zero_dn_ns = None         # last judged stamp with the CUSUM at 0
-        self.z = math.nan
+        self.z = np.nan
         self.alarms = []
 
     def run(self, t_ns, amplitude_factor, std):
@@ -149,7 +148,7 @@ class TrackedTest:
         K = len(t)
         z_out, g_out, new = np.full(K, np.nan), np.empty(K), []
         for k, (tk, ak, sk) in enumerate(zip(t.tolist(), a.tolist(), sd.tolist())):
-            if not (math.isfinite(ak) and math.isfinite(sk) and sk > 0.0):
+            if not (ak - ak == 0.0 and sk - sk == 0.0 and sk > 0.0):      # NaN, inf or std <= 0
                 g_out[k] = self.g_up
                 continue
             if self.t0_ns is None:
@@ -170,8 +169,8 @@ class TrackedTest:
                     continue
                 n = self._acc[2]
                 self.baseline = self._acc[0] / n
-                self.baseline_std = math.sqrt(self._acc[1] / n / n)
-            z = (ak - self.baseline) / math.sqrt(sk * sk + self.baseline_std ** 2)
+                self.baseline_std = (self._acc[1] / n / n) ** 0.5
+            z = (ak - self.baseline) / (sk * sk + self.baseline_std ** 2) ** 0.5
             self.z = z_out[k] = z
             self.g_up = max(0.0, self.g_up + d * z - half_d2)
             if self.g_up == 0.0:
@@ -205,7 +204,7 @@ class TrackedTest:
     def status(self) -> Detection:
         """The test's state as a diagnostic: level, one line, the statistics and the baseline."""
         n = self.name
-        base = math.nan if self.baseline is None else self.baseline
+        base = np.nan if self.baseline is None else self.baseline
         values = {"amplitude_baseline": f"{base:.6g}", "baseline_std": f"{self.baseline_std:.6g}",
                   "z": f"{self.z:.6g}", "cusum_growth": f"{self.g_up:.6g}", "cusum_decrease": f"{self.g_dn:.6g}",
                   "cusum_limit": f"{self.height:.6g}", "alarms": str(len(self.alarms))}
