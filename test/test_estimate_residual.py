@@ -10,7 +10,8 @@ import pytest
 from scipy import stats
 
 from rotor_twin.estimate.residual import ResidualSettings, ResidualTest
-from rotor_twin.estimate.thresholds import SECONDS_PER_DAY, chi2_llr, cusum_arl, cusum_height
+from rotor_twin.estimate.thresholds import SECONDS_PER_DAY, Detection, chi2_llr, cusum_arl, cusum_height, siegmund_arl
+from rotor_twin.monitor import levels
 
 M, RATE = 4, 100.0
 
@@ -46,6 +47,11 @@ def test_the_cusum_height_gives_its_arl_in_a_monte_carlo_run():
     k = [a for a in run.alarms if a.kind == "cusum"]
     arl = n / len(k)
     assert abs(arl / 500.0 - 1.0) < 4 * (1 / np.sqrt(len(k))), (arl, len(k))
+    # Siegmund's Gaussian form, with the increments' exact mean and std, misses the skewed chi-square
+    # increments by more than a factor 2: why the height comes from the Markov chain
+    th = test.thresholds
+    mu, sd = th.slope * M - th.offset, th.slope * np.sqrt(2 * M)
+    assert siegmund_arl(th.cusum_error, mu, sd) > 2 * arl
 
 
 def test_the_markov_chain_converges_and_disagrees_with_the_gaussian_form_for_chi_square():
@@ -114,3 +120,12 @@ def test_bad_settings_name_their_key(kw, key):
     args = {"n_sensors": M, "rate_hz": RATE} | kw
     with pytest.raises(ValueError, match=f"^{key}: "):
         ResidualSettings(**args)
+
+
+def test_detection_is_shaped_as_the_monitors_status():
+    """The node copies either into a DiagnosticStatus: same fields, same level values."""
+    from dataclasses import fields
+
+    from rotor_twin.estimate import thresholds
+    assert [f.name for f in fields(Detection)] == [f.name for f in fields(levels.Status)]
+    assert (thresholds.OK, thresholds.WARN, thresholds.ERROR) == (levels.OK, levels.WARN, levels.ERROR)

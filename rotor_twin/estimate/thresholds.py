@@ -17,8 +17,10 @@ and Nikiforov, *Detection of Abrupt Changes*, 1993, eq. (5.2.44)):
 
 with mu, sigma the mean and std of s_k; it is exact for the Gaussian mean-shift CUSUM up to the
 overshoot correction 1.166 sigma, and is the threshold of :mod:`.tracked`.  For the NIS CUSUM the
-increments are an affine map of a chi-square variable (skewed), so its height is solved with the
-Markov chain, and Siegmund's form is quoted beside it as a check.
+increments are an affine map of a chi-square variable (skewed): there Siegmund's form, with the
+increments' exact mean and std, over-states the ARL by more than 2 (1184 against 494 measured at
+m = 4, shift 1.5, h = 3.63), so that height is solved with the Markov chain, which a Monte-Carlo run
+length matches to its 1.6 % sampling error (test/test_estimate_residual.py).
 
 The levels are those of ``diagnostic_msgs/DiagnosticStatus`` and of :mod:`rotor_twin.monitor.levels`
 (OK = 0, WARN = 1, ERROR = 2), and :class:`Detection` has the fields of its ``Status``
