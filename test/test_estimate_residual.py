@@ -128,4 +128,18 @@ def test_detection_is_shaped_as_the_monitors_status():
 
     from rotor_twin.estimate import thresholds
     assert [f.name for f in fields(Detection)] == [f.name for f in fields(levels.Status)]
-    assert (thresholds.OK, thresholds.WARN, thresholds.ERROR) == (levels.OK, levels.WARN, levels.ERROR)
+    assert (thresholds.OK, thresholds.WARN, thresholds.ERROR, thresholds.STALE) == \
+        (levels.OK, levels.WARN, levels.ERROR, levels.STALE)
+
+
+def test_warn_between_the_warn_and_error_heights():
+    test = ResidualTest(ResidualSettings(M, RATE, settle_s=0.0))
+    th = test.thresholds
+    v = (1.0 + th.offset) / th.slope                  # each sample adds 1 to the CUSUM
+    k = int(np.ceil(th.cusum_warn))
+    assert k < th.cusum_error
+    for i in range(k):
+        st = test.update(i * 10_000_000, v)
+    assert st.level == 1 and "near the limit" in st.message and test.g == pytest.approx(k)
+    st = test.update(k * 10_000_000, 0.0)             # a small NIS pulls it back
+    assert test.g < th.cusum_warn and st.level == 0

@@ -31,11 +31,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
-from .thresholds import ERROR, OK, WARN, Detection, check_positive
+from .thresholds import ERROR, OK, STALE, WARN, Detection, check_positive
 
 __all__ = ["ZoneLimits", "BandRmsSettings", "BandRms", "velocity_filter", "acceleration_filter", "zone_of", "STALE"]
-
-STALE = 3
 
 
 @dataclass(frozen=True)

@@ -23,7 +23,7 @@ m = 4, shift 1.5, h = 3.63), so that height is solved with the Markov chain, whi
 length matches to its 1.6 % sampling error (test/test_estimate_residual.py).
 
 The levels are those of ``diagnostic_msgs/DiagnosticStatus`` and of :mod:`rotor_twin.monitor.levels`
-(OK = 0, WARN = 1, ERROR = 2), and :class:`Detection` has the fields of its ``Status``
+(OK = 0, WARN = 1, ERROR = 2, STALE = 3), and :class:`Detection` has the fields of its ``Status``
 (level, message, values), so the node copies either into a DiagnosticStatus the same way.
 """
 from dataclasses import dataclass, field
@@ -31,10 +31,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import optimize, stats
 
-__all__ = ["OK", "WARN", "ERROR", "SECONDS_PER_DAY", "Detection", "check_positive", "judgements_per_alarm",
+__all__ = ["OK", "WARN", "ERROR", "STALE", "SECONDS_PER_DAY", "Detection", "check_positive", "judgements_per_alarm",
            "window_threshold", "cusum_arl", "siegmund_arl", "cusum_height", "chi2_llr", "gaussian_cusum_height"]
 
-OK, WARN, ERROR = 0, 1, 2
+OK, WARN, ERROR, STALE = 0, 1, 2, 3
 SECONDS_PER_DAY = 86400.0
 
 
@@ -45,7 +45,7 @@ class Detection:
     Attributes
     ----------
     level : int
-        OK, WARN or ERROR.
+        OK, WARN, ERROR or STALE.
     message : str
         One line.
     values : dict of str to str
