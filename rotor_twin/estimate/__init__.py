@@ -13,17 +13,31 @@ module                 what it does
                        default) or ``full`` (covariance update every step)
 :mod:`.consistency`    NIS and NEES statistics against their chi-square bounds
 :mod:`.offline`        a recorded run: estimate and open-loop twin, scores against a truth
+:mod:`.thresholds`     alarm thresholds from one false-alarm budget (chi-square quantiles, CUSUM
+                       heights by Brook-Evans and Siegmund) and the :class:`Detection` result
+:mod:`.residual`       :class:`ResidualTest`: windowed chi-square and CUSUM on the NIS (a change
+                       the model cannot explain), with a learned baseline and the onset
+:mod:`.tracked`        :class:`TrackedTest`: CUSUM of an identified amplitude against its baseline
+                       (a change the filter tracks: excitation growth)
+:mod:`.iso20816`       :class:`BandRms`: each accelerometer's RMS velocity 10-1000 Hz and RMS
+                       acceleration 0.1-10 Hz (ISO 20816-21) over a window, against zone limits
 =====================  ==========================================================================
 
 Layer: may import config, model, reduction and sim; monitor, fatigue and twin may import it.
 """
 from .consistency import nees, nis_bounds, window_nis_fraction
 from .filter import VARIANTS, EstimateBatch, KalmanEstimator
+from .iso20816 import BandRms, BandRmsSettings, ZoneLimits
 from .observability import amplitude_std_after, harmonic_sensor_response
 from .plant import Plant, ReducedPlant, SpecSensors, exact_step_maps, plant_from_spec, rotation
+from .residual import Alarm, ResidualRun, ResidualSettings, ResidualTest, ResidualThresholds
 from .tables import FilterTables, NoiseSettings, build_tables, speed_grid, steady_state_gain
+from .thresholds import Detection
+from .tracked import TrackedSettings, TrackedTest, amplitude_correlation_s
 
 __all__ = ["Plant", "ReducedPlant", "SpecSensors", "plant_from_spec",
            "exact_step_maps", "rotation", "amplitude_std_after", "harmonic_sensor_response",
            "FilterTables", "NoiseSettings", "build_tables", "speed_grid", "steady_state_gain", "KalmanEstimator",
-           "EstimateBatch", "VARIANTS", "nis_bounds", "window_nis_fraction", "nees"]
+           "EstimateBatch", "VARIANTS", "nis_bounds", "window_nis_fraction", "nees", "Detection", "Alarm",
+           "ResidualRun", "ResidualSettings", "ResidualTest", "ResidualThresholds", "TrackedSettings", "TrackedTest",
+           "amplitude_correlation_s", "BandRms", "BandRmsSettings", "ZoneLimits"]
