@@ -23,7 +23,8 @@ module                 what it does
                        acceleration 0.1-10 Hz (ISO 20816-21) over a window, against zone limits
 =====================  ==========================================================================
 
-Layer: may import config, model, reduction and sim; monitor, fatigue and twin may import it.
+Layer (docs/architecture.md): above analysis, monitor and fatigue, below twin; it imports config, model,
+reduction and sim only.
 """
 from .consistency import nees, nis_bounds, window_nis_fraction
 from .filter import VARIANTS, EstimateBatch, KalmanEstimator
