@@ -1,5 +1,27 @@
-"""Small builders of synthetic model specs for closed-form checks."""
+"""Small builders of synthetic model specs for closed-form checks, and small models of the default spec."""
+import numpy as np
+
 from rotor_twin.config import parse_model
+
+RPM = np.pi / 30
+
+
+def small_model(spec, method, dof):
+    """The model of ``spec`` on a 10-element mesh (fast to build; the kernel sees the same structure)."""
+    from rotor_twin.model import build_rotor
+    from rotor_twin.reduction import cm_model, craig_bampton_model, lumped_model, sde_model, static_modes_model
+    from rotor_twin.reduction.craig_bampton import interface_nodes
+    rotor = build_rotor(spec, 10)
+    refs = [s * RPM for s in spec.reductions.sde_reference_speeds_rpm]
+    if method == "lumped":
+        return lumped_model(rotor)
+    if method == "sde":
+        return sde_model(rotor, dof, refs)
+    if method == "static":
+        return static_modes_model(rotor, dof, spec.reductions.static_nominal_speed_rpm * RPM)
+    if method == "cb":
+        return craig_bampton_model(rotor, 4 * len(interface_nodes(rotor)) + dof)
+    return cm_model(rotor, dof, refs)
 
 
 def uniform_shaft_spec(length_m=4.0, diameter_m=0.05, n_elements=50, bearings=None, disks=(), mass_matrix="lumped",

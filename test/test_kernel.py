@@ -9,11 +9,9 @@ precision, where the new kernel must be as accurate as the old one.
 import _kernel_before_i10 as old
 import numpy as np
 import pytest
+from helpers import small_model
 
 from rotor_twin.driveline import load_wind_scenario, simulate_driveline
-from rotor_twin.model import build_rotor
-from rotor_twin.reduction import cm_model, craig_bampton_model, lumped_model, sde_model, static_modes_model
-from rotor_twin.reduction.craig_bampton import interface_nodes
 from rotor_twin.sim.discrete import discretize
 from rotor_twin.sim.extended import EXTENDED_MANTISSA_BITS, extended_steps, relative_errors
 from rotor_twin.sim.kernel import band_arrays, minimal_steps, shaft_steps
@@ -21,19 +19,6 @@ from rotor_twin.sim.kernel import band_arrays, minimal_steps, shaft_steps
 RPM = np.pi / 30
 
 
-def small_model(spec, method, dof):
-    """The default model on a 10-element mesh (fast to build; the kernel sees the same structure)."""
-    rotor = build_rotor(spec, 10)
-    refs = [s * RPM for s in spec.reductions.sde_reference_speeds_rpm]
-    if method == "lumped":
-        return lumped_model(rotor)
-    if method == "sde":
-        return sde_model(rotor, dof, refs)
-    if method == "static":
-        return static_modes_model(rotor, dof, spec.reductions.static_nominal_speed_rpm * RPM)
-    if method == "cb":
-        return craig_bampton_model(rotor, 4 * len(interface_nodes(rotor)) + dof)
-    return cm_model(rotor, dof, refs)
 
 
 @pytest.fixture(scope="module")

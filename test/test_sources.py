@@ -13,19 +13,11 @@ import copy
 import numpy as np
 import pytest
 from conftest import MODEL
+from helpers import small_model
 
 from rotor_twin.analysis import harmonic_response
 from rotor_twin.config import ConfigError, ExcitationSpec, parse_model, read_yaml
-from rotor_twin.model import build_rotor
-from rotor_twin.reduction import (
-    ReducedModel,
-    cm_model,
-    craig_bampton_model,
-    lumped_model,
-    sde_model,
-    static_modes_model,
-)
-from rotor_twin.reduction.craig_bampton import interface_nodes
+from rotor_twin.reduction import ReducedModel
 from rotor_twin.sim.discrete import discretize
 from rotor_twin.sim.kernel import shaft_steps
 from rotor_twin.sim.reference import reference_transient
@@ -47,21 +39,6 @@ def spec_with(*sources):
     data = copy.deepcopy(data)
     data["excitation"] = [dict(s) for s in sources]
     return parse_model(data, source="test")
-
-
-def model_of(spec, method, dof):
-    """A model on the 10-element mesh (as test_kernel builds them)."""
-    rotor = build_rotor(spec, 10)
-    refs = [s * RPM for s in spec.reductions.sde_reference_speeds_rpm]
-    if method == "lumped":
-        return lumped_model(rotor)
-    if method == "sde":
-        return sde_model(rotor, dof, refs)
-    if method == "static":
-        return static_modes_model(rotor, dof, spec.reductions.static_nominal_speed_rpm * RPM)
-    if method == "cb":
-        return craig_bampton_model(rotor, 4 * len(interface_nodes(rotor)) + dof)
-    return cm_model(rotor, dof, refs)
 
 
 # --- the model file -------------------------------------------------------------------------------
@@ -128,7 +105,7 @@ def test_three_sources_are_the_sum_of_each_alone(three, trajectory, method, dof)
     """Superposition in the kernel, every method: all three sources at once = the sum of the three
     runs with the other amplitudes zero, states and forces, to 1e-12 of each channel's maximum."""
     _, om, theta = trajectory
-    model = model_of(three, method, dof)
+    model = small_model(three, method, dof)
     assert model.n_sources == 3
     disc = discretize(model, 1e-3, om.max(), om.min())
     assert disc.n_inputs == 6 and disc.Wc.shape[1] == disc.n_state + 6
@@ -152,7 +129,7 @@ def test_adding_a_source_leaves_the_first_ones_response(spec, three, trajectory,
     """The magnetic pull alone in the three-source model gives the one-source model's forces (1e-9):
     the added rotation blocks of the discretisation do not perturb the first source's columns."""
     _, om, theta = trajectory
-    m1, m3 = model_of(spec, method, dof), model_of(three, method, dof)
+    m1, m3 = small_model(spec, method, dof), small_model(three, method, dof)
     d1, d3 = discretize(m1, 1e-3, om.max(), om.min()), discretize(m3, 1e-3, om.max(), om.min())
     ph1, amp1 = excitation_phases(m1.excitation, theta), m1.excitation_amplitude(om)
     y1, _ = kernel_run(d1, om, ph1, amp1)
@@ -212,7 +189,7 @@ def test_order_one_unbalance_settles_to_the_harmonic_steady_state(three):
     """The default shaft (lumped, 10 elements) at a held 8.5 rpm (a grid speed, exact blend) with all
     three sources: after 12 s (the transient decays as exp(-alpha t / 2) = e^-60) the kernel's
     forces are Re(sum over orders of the harmonic solve's phasors e^{i p Omega t}) to 1e-7."""
-    model = model_of(three, "lumped", 40)
+    model = small_model(three, "lumped", 40)
     w = 8.5 * RPM
     dt, k = 1e-3, 20000
     disc = discretize(model, dt, w, w)
@@ -226,7 +203,7 @@ def test_order_one_unbalance_settles_to_the_harmonic_steady_state(three):
     scale = np.abs(ref[late]).max(axis=0)
     assert np.all(np.abs(y[late] - ref[late]).max(axis=0) <= 1e-7 * scale)
     # the order-1 part alone is what the unbalance makes: its phasor carries the source's phase
-    one = model_of(spec_with(UNBALANCE), "lumped", 40)
+    one = small_model(spec_with(UNBALANCE), "lumped", 40)
     h1 = harmonic_response(one, [w])
     np.testing.assert_allclose(h.phasors_n[0, 1], h1.phasors_n[0, 0], rtol=1e-12,
                                atol=1e-12 * np.abs(h1.phasors_n).max())
@@ -236,7 +213,7 @@ def test_three_sources_along_a_ramp_match_solve_ivp(three, trajectory):
     """SDE 8 on the 10-element mesh, 3 s of a speed climb, three orders: the kernel's forces within
     0.5 % of the largest force of Radau at rtol 1e-6 (as test_sim checks the one-source model)."""
     t, om, theta = trajectory
-    model = model_of(three, "sde", 8)
+    model = small_model(three, "sde", 8)
     disc = discretize(model, 1e-3, om.max(), om.min())
     fast = run_shaft(disc, om, theta)
     ref = reference_transient(model, t, om, theta, method="Radau", rtol=1e-6)
@@ -244,7 +221,7 @@ def test_three_sources_along_a_ramp_match_solve_ivp(three, trajectory):
 
 
 def test_stepper_with_three_sources_carries_every_phase_over_any_split(three):
-    disc = discretize(model_of(three, "sde", 8), 1e-3, 10 * RPM)
+    disc = discretize(small_model(three, "sde", 8), 1e-3, 10 * RPM)
     om = np.linspace(2, 9, 301) * RPM
     theta = np.concatenate([[0.0], np.cumsum(om * 1e-3)])
     one, two = ShaftStepper(disc, 300), ShaftStepper(disc, 300)

@@ -36,6 +36,7 @@ from .thresholds import (
     OK,
     WARN,
     Detection,
+    check_budgets,
     check_positive,
     chi2_llr,
     cusum_height,
@@ -82,12 +83,9 @@ class ResidualSettings:
         if not (isinstance(self.n_sensors, (int, np.integer)) and self.n_sensors >= 1):
             raise ValueError(f"n_sensors: {self.n_sensors!r} must be an integer >= 1")
         check_positive("rate_hz", self.rate_hz)
-        check_positive("alarms_per_day", self.alarms_per_day)
+        check_budgets(self.alarms_per_day, self.warn_per_day)
         check_positive("window_s", self.window_s)
         check_positive("settle_s", self.settle_s, strict=False)
-        if not float(self.warn_per_day) >= float(self.alarms_per_day):
-            raise ValueError(f"warn_per_day: {self.warn_per_day!r} must be >= alarms_per_day ({self.alarms_per_day})")
-        check_positive("warn_per_day", self.warn_per_day)
         if not (np.isfinite(float(self.shift)) and self.shift > 1.0):
             raise ValueError(f"shift: {self.shift!r} must be finite and > 1")
         if self.baseline_nis_mean is not None:

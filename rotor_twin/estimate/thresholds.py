@@ -56,6 +56,14 @@ class Detection:
     values: dict = field(default_factory=dict)
 
 
+def check_budgets(alarms_per_day, warn_per_day):
+    """The false-alarm budgets [1/day]: each > 0, the WARN budget at least the alarm budget (one-line ValueError)."""
+    check_positive("alarms_per_day", alarms_per_day)
+    check_positive("warn_per_day", warn_per_day)
+    if not float(warn_per_day) >= float(alarms_per_day):
+        raise ValueError(f"warn_per_day: {warn_per_day!r} must be >= alarms_per_day ({alarms_per_day})")
+
+
 def check_positive(key, value, strict=True, upper=np.inf):
     """Raise a one-line ValueError naming ``key`` unless ``value`` is finite and > 0 (>= 0 if not strict), < upper."""
     try:

@@ -27,7 +27,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from .residual import Alarm
-from .thresholds import ERROR, OK, WARN, Detection, check_positive, gaussian_cusum_height, judgements_per_alarm
+from .thresholds import (
+    ERROR,
+    OK,
+    WARN,
+    Detection,
+    check_budgets,
+    check_positive,
+    gaussian_cusum_height,
+    judgements_per_alarm,
+)
 
 __all__ = ["TrackedSettings", "TrackedTest", "amplitude_correlation_s", "DIRECTIONS"]
 
@@ -75,10 +84,7 @@ class TrackedSettings:
     direction: str = "up"
 
     def __post_init__(self):
-        check_positive("alarms_per_day", self.alarms_per_day)
-        check_positive("warn_per_day", self.warn_per_day)
-        if not float(self.warn_per_day) >= float(self.alarms_per_day):
-            raise ValueError(f"warn_per_day: {self.warn_per_day!r} must be >= alarms_per_day ({self.alarms_per_day})")
+        check_budgets(self.alarms_per_day, self.warn_per_day)
         check_positive("decorrelation_s", self.decorrelation_s)
         check_positive("shift_sigma", self.shift_sigma)
         if self.baseline is None:
