@@ -100,8 +100,8 @@ def prepare(values) -> Prepared:
 class ReplayNode(Node):
     """Declares the parameters, checks the bag and creates the publishers; :meth:`run` replays it.
 
-    ``prepared``: what :func:`prepare` made of the same start-up parameters before the node existed
-    (``main`` does), so the bag is opened once; without it the constructor prepares.
+    The constructor runs :func:`prepare` on its declared values, the same checks ``main`` ran before
+    the node existed (see ``main`` for why the bag is opened again here).
 
     Raises
     ------
@@ -109,13 +109,13 @@ class ReplayNode(Node):
         From the constructor, before anything is published or logged.
     """
 
-    def __init__(self, prepared: Prepared | None = None, **kwargs):
+    def __init__(self, **kwargs):
         super().__init__("replay_node", **kwargs)
         try:
             values = declare_checked(self, PARAMS, ros_read_only=True)   # one line per bad value
         except ConfigError as exc:
             raise ReplayError(str(exc)) from None
-        prepared = prepared or prepare(values)
+        prepared = prepare(values)
         s = self.settings = prepared.settings
         self.plan = prepared.plan
         self._publishers_by_topic = {topic: self.create_publisher(cls, topic, REPLAY_DATA_QOS)
