@@ -2,27 +2,10 @@
 import json
 import sys
 
-from .config import ConfigError, read_yaml
-from .config._checks import Node
-from .config.sensors import parse_sensors
+from .config import ConfigError
+from .config.sensor_file import load_sensors
 
 __all__ = ["cmd_measure", "load_sensors"]
-
-
-def load_sensors(path, spec):
-    """Sensors of a YAML file with a top-level ``sensors`` list (or, path empty, the model file's)."""
-    if not path:
-        if not spec.sensors:
-            raise ConfigError(f"--sensors: {spec.source or 'the model file'} has no sensors section; give a file "
-                              "with one (e.g. config/sensors_bearings_2_3.yaml)")
-        return spec.sensors
-    data, _ = read_yaml(path)
-    top = Node(data if data is not None else {}, "", f"{path}: ")
-    sensors = parse_sensors(top.children("sensors"), spec.shaft.length_m)
-    top.reject_unknown(["sensors"])
-    if not sensors:
-        raise ConfigError(f"{path}: sensors: the list is empty; give at least one sensor")
-    return sensors
 
 
 def cmd_measure(args, spec, wind, t_end):

@@ -80,3 +80,29 @@ def test_outputs_stay_finite_and_match_the_kernel(setup):
     assert np.all(np.isfinite(out.forces_n)) and np.all(np.isfinite(out.q))
     s = model.at(0.9)
     np.testing.assert_allclose(out.forces_n, s.Yq @ out.q + s.Yv @ out.qdot, rtol=1e-9, atol=1e-6)
+
+
+@pytest.mark.parametrize("mode", ["follow", "plant"])
+def test_the_step_history_holds_the_speed_and_angle_each_step_was_integrated_with(spec, setup, mode):
+    """What the live estimator reads (rotor_twin.twin.estimation): at each tick's first step the
+    history holds the speed and angle the core ended the previous tick with, within a held tick the
+    angle advances omega dt a step, and it forgets all but the last steps it was asked to keep."""
+    _, model, _ = setup
+    core = TwinCore(model, 1e-3, 25.7 * RPM, driveline=spec, mode=mode, initial_speed_rad_s=8.0 * RPM)
+    core.keep_history(50)
+    ends = []
+    for j in range(1, 41):
+        speed = {"omega_rad_s": (8.0 + 0.1 * j) * RPM} if mode == "follow" else {"wind_m_s": 9.0}
+        core.advance(j * 10_000_000, **speed)
+        ends.append((core.t_ns, core.omega_rad_s, core.theta_rad))
+    h = core.history
+    for (t, w, th), (_, w1, _) in zip(ends[-5:-1], ends[-4:]):
+        omega, theta = h.at([t, t + 1_000_000])
+        assert theta[0] == th
+        if mode == "follow":
+            assert omega[0] == w1 and theta[1] == pytest.approx(th + w1 * 1e-3, abs=1e-12)
+        else:
+            assert omega[0] == pytest.approx(w, rel=1e-12)
+    assert h.first_ns >= core.t_ns - (50 + core.max_steps) * 1_000_000 and h.end_ns == core.t_ns
+    with pytest.raises(ValueError, match="outside the kept steps"):
+        h.at([core.t_ns])

@@ -21,7 +21,7 @@ from .core import TwinCore
 from .modes import Mode
 from .settings import TwinSettings
 
-__all__ = ["Twin", "build_twin", "build_loop", "check_twin", "forecast_table"]
+__all__ = ["Twin", "build_twin", "build_loop", "check_twin", "forecast_table", "build_estimation", "estimator_sensors"]
 
 
 @dataclass
@@ -37,6 +37,7 @@ class Twin:
     forecast_amplitude_n: np.ndarray
     build_s: float
     cache_note: str
+    estimation: object = None
 
 
 def forecast_table(model: ReducedModel, max_speed_rad_s, step_rpm=0.05):
@@ -54,7 +55,42 @@ def check_twin(spec: ModelSpec, settings: TwinSettings):
     if settings.mode == Mode.PLANT and spec.driveline is None:
         raise ConfigError(f"{spec.source}: mode plant needs a driveline section in the model file")
     from ..limits import check_dof
-    return check_dof(spec, settings.method, settings.dof or None, key="dof", discretize=True)
+    dof = check_dof(spec, settings.method, settings.dof or None, key="dof", discretize=True)
+    if settings.estimator_enabled:
+        estimator_sensors(spec, settings)
+    return dof
+
+
+def estimator_sensors(spec: ModelSpec, settings: TwinSettings):
+    """The estimator's sensors (``estimator.sensors_file`` or the model file's), each sampling at 1 / dt_s.
+
+    Raises ConfigError (one line) naming ``estimator.sensors_file`` otherwise."""
+    from ..config.sensor_file import load_sensors
+    sensors = load_sensors(settings.estimator_sensors_file, spec, key="estimator.sensors_file")
+    for s in sensors:
+        if int(round(1e9 / s.sample_rate_hz)) != settings.dt_ns:
+            raise ConfigError(f"estimator.sensors_file: sensor {s.name} samples at {s.sample_rate_hz:g} Hz; the "
+                              f"estimator steps with the twin, so allowed only 1 / dt_s = {1.0 / settings.dt_s:g} Hz")
+    return sensors
+
+
+def build_estimation(spec: ModelSpec, model: ReducedModel, settings: TwinSettings, cache: ModelCache, dof=None):
+    """The :class:`~rotor_twin.twin.estimation.LiveEstimation` of a twin: plant, tables (from the cache
+    when possible) on a speed grid from 0 to ``max_speed_rpm``; ``dof`` the model's (a cache key)."""
+    from ..estimate import NoiseSettings, build_tables, plant_from_spec, speed_grid
+    from .estimation import LiveEstimation
+    sensors = estimator_sensors(spec, settings)
+    s = settings
+    noise = NoiseSettings(model_error=s.estimator_model_error,
+                          amplitude_walk_per_sqrt_s=s.estimator_amplitude_walk_per_sqrt_s)
+    grid = speed_grid(0.0, s.max_speed_rpm * RPM_TO_RAD_S, s.estimator_grid_step_rpm * RPM_TO_RAD_S)
+    try:
+        plant = plant_from_spec(model, spec, sensors)
+    except ValueError as exc:
+        raise ConfigError(f"estimator.sensors_file: {exc}") from None
+    key = ("estimator", spec.sha256, s.method, dof, tuple(sensors), noise, s.dt_ns, tuple(grid.tolist()))
+    tables = cache.get_or_build(key, lambda: build_tables(plant, s.dt_s, grid, noise))
+    return LiveEstimation(tables, sensors, s, s.dt_ns, [e.name for e in spec.excitation])
 
 
 def build_twin(spec: ModelSpec, settings: TwinSettings, log=None, sim_time=False) -> Twin:
@@ -76,12 +112,18 @@ def build_twin(spec: ModelSpec, settings: TwinSettings, log=None, sim_time=False
                     initial_speed_rad_s=settings.initial_speed_rpm * RPM_TO_RAD_S)
     names = tuple(model.bearing_labels[2 * b].split(".")[0] for b in range(len(model.bearing_z_m)))
     health = TwinHealth(settings, names, speeds, amp, sim_time=sim_time)
+    estimation = None
+    if settings.estimator_enabled:
+        if log:
+            log("building the estimator's tables (from cold a few seconds; then from the model cache)")
+        estimation = build_estimation(spec, model, settings, cache, dof)
+        core.keep_history(estimation.history_steps)
     note = f"model cache: {cache.hits} hit(s), {cache.misses} build(s)" if cache.dir else "model cache off"
     if cache.write_error:
         note += f"; {cache.write_error}"
     if log:
         log(f"twin built in {time.perf_counter() - t0:.2f} s; {note}")
-    return Twin(spec, model, core, health, names, speeds, amp, time.perf_counter() - t0, note)
+    return Twin(spec, model, core, health, names, speeds, amp, time.perf_counter() - t0, note, estimation)
 
 
 def build_loop(spec: ModelSpec, settings: TwinSettings, make_sink, sim_time=False, log=None):
@@ -112,4 +154,5 @@ def build_loop(spec: ModelSpec, settings: TwinSettings, make_sink, sim_time=Fals
     if settings.fatigue_enabled:                    # online rainflow of every step (rotor_twin.fatigue)
         from .fatigue_hook import TwinFatigue
         fatigue = TwinFatigue(spec, settings, twin.bearing_names, settings.dt_s)
-    return LiveLoop(twin.core, twin.health, settings, make_sink(twin), sim_time, fatigue, twin=twin)
+    return LiveLoop(twin.core, twin.health, settings, make_sink(twin), sim_time, fatigue, twin=twin,
+                    estimation=twin.estimation)

@@ -23,7 +23,7 @@ from ..sim.shaft import warm_up
 from ..sim.stepper import TWO_PI, ShaftStepper
 from .modes import Mode
 
-__all__ = ["TickOutput", "TwinCore"]
+__all__ = ["TickOutput", "TwinCore", "StepHistory"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -71,6 +71,75 @@ class TickOutput:
     plant: dict | None = None
     step_forces_n: np.ndarray | None = None
     at_rest: bool = False
+
+
+class StepHistory:
+    """The speed and shaft angle of the last steps a :class:`TwinCore` took, looked up by time.
+
+    Step j starts at ``t_ns[j]`` [ns] with the angle ``theta_rad[j]`` [rad, modulo 2 pi] and is
+    integrated at the speed ``omega_rad_s[j]`` [rad/s] (follow mode: the tick's held speed; plant
+    mode: the driveline's speed at the step).  Kept in a buffer of twice ``capacity`` that is shifted
+    when full (amortised O(1) a step, and the times stay one sorted array).
+    """
+
+    def __init__(self, capacity, dt_ns):
+        self.capacity, self.dt_ns = int(capacity), int(dt_ns)
+        self._t = np.zeros(2 * self.capacity, dtype=np.int64)
+        self._w = np.zeros(2 * self.capacity)
+        self._th = np.zeros(2 * self.capacity)
+        self.n = 0
+        self._ramp = np.arange(self.capacity, dtype=np.int64)
+
+    def clear(self):
+        self.n = 0
+
+    def _room(self, k):
+        if self.n + k > len(self._t):
+            keep = min(self.n, self.capacity - k)
+            for a in (self._t, self._w, self._th):
+                a[:keep] = a[self.n - keep:self.n]
+            self.n = keep
+        return slice(self.n, self.n + k)
+
+    def add_held(self, t_ns, k, omega_rad_s, theta_rad):
+        """``k`` steps from ``t_ns`` at the held speed, from the angle ``theta_rad`` (as the core advances it)."""
+        sl = self._room(k)
+        self._t[sl] = t_ns + self.dt_ns * self._ramp[:k]
+        self._w[sl] = omega_rad_s
+        np.multiply(self._ramp[:k], omega_rad_s * self.dt_ns * 1e-9, out=self._th[sl])
+        self._th[sl] += theta_rad
+        np.mod(self._th[sl], TWO_PI, out=self._th[sl])
+        self.n += k
+
+    def add(self, t_ns, omega_rad_s, theta_rad):
+        """Steps from ``t_ns`` with per-step speeds and angles (k,) (plant mode)."""
+        k = len(omega_rad_s)
+        sl = self._room(k)
+        self._t[sl] = t_ns + self.dt_ns * self._ramp[:k]
+        self._w[sl] = omega_rad_s
+        np.mod(theta_rad, TWO_PI, out=self._th[sl])
+        self.n += k
+
+    @property
+    def first_ns(self):
+        """Start of the oldest step kept [ns] (None: none)."""
+        return int(self._t[0]) if self.n else None
+
+    @property
+    def end_ns(self):
+        """End of the newest step kept [ns] (None: none)."""
+        return int(self._t[self.n - 1]) + self.dt_ns if self.n else None
+
+    def at(self, t_ns):
+        """(omega (K,), theta (K,)) at times (K,) [ns] inside the kept steps: the step's speed and its
+        angle carried on at that speed (theta_j + omega_j (t - t_j)); ValueError outside them."""
+        t = np.asarray(t_ns, dtype=np.int64)
+        times = self._t[:self.n]
+        j = np.searchsorted(times, t, side="right") - 1
+        if self.n == 0 or np.any(j < 0) or np.any(t - times[np.maximum(j, 0)] >= self.dt_ns):
+            raise ValueError("StepHistory.at: a time outside the kept steps")
+        w = self._w[j]
+        return w, self._th[j] + w * ((t - times[j]) * 1e-9)
 
 
 class TwinCore:
@@ -131,7 +200,13 @@ class TwinCore:
         self.record_steps = False           # keep every step's forces (fatigue counting)
         self._ysteps = np.empty((self.max_steps, self.m))
         self._rest_out = None               # at rest: the (forces, peaks) every tick repeats, read-only
+        self.history = None                 # StepHistory of the last steps' speed and angle (keep_history)
         self.reset(0, initial_speed_rad_s)
+
+    def keep_history(self, steps):
+        """Keep the speed and shaft angle of at least the last ``steps`` steps (:class:`StepHistory`,
+        read by the live estimator: it sees exactly the speed the twin integrates)."""
+        self.history = StepHistory(max(int(steps), 1) + self.max_steps, self.dt_ns)
 
     # -- state -----------------------------------------------------------------------------
     def anchor(self, t_ns, omega_rad_s=0.0, wind_m_s=0.0):
@@ -148,6 +223,8 @@ class TwinCore:
         self.omega_rad_s = float(omega_rad_s)
         self.theta_rad = 0.0
         self.plant_out = None
+        if self.history is not None:
+            self.history.clear()
         if self.mode == Mode.PLANT:
             self.driveline_batch.reset(self.omega_rad_s, wind_m_s, 0.0, self.t_s)
 
@@ -211,6 +288,8 @@ class TwinCore:
             else:
                 w = float(omega_rad_s if omega_rad_s is not None else self.omega_rad_s)
                 shaft.advance_held(w, n, ys)
+                if self.history is not None:
+                    self.history.add_held(self.t_ns, n, w, self.theta_rad)
                 self.theta_rad = (self.theta_rad + w * self.dt_s * n) % TWO_PI
                 self.omega_rad_s = w
             self.k += n
@@ -245,6 +324,8 @@ class TwinCore:
             c["pitch"][:n] = pitch
             b = c["pitch"][:n]
         run = self.driveline_batch.run(c["wind"][:n], g, b)
+        if self.history is not None:
+            self.history.add(self.t_ns, run.omega_rad_s, run.theta_rad)
         self.shaft.advance(run.omega_rad_s, run.theta_rad, self.driveline_batch.theta_rad, ys)
         self.omega_rad_s = self.driveline_batch.omega_rad_s
         self.theta_rad = self.driveline_batch.theta_rad % TWO_PI

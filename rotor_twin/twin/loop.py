@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .core import TickOutput
+from .health import PREFIX
 from .modes import Controller, Mode
 from .sim_inputs import NEVER_NS, SimTimeInputs, wind_ramp
 from .sink import STATUS_FIELDS, LoopSink
@@ -76,8 +78,10 @@ class LiveLoop:
     """
 
     def __init__(self, core, health, settings, sink: LoopSink, sim_time=False, fatigue=None, stamp0_ns=0,
-                 twin=None):
+                 twin=None, estimation=None):
         self.core, self.health, self.sink, self.fatigue = core, health, sink, fatigue
+        self.estimation = estimation                  # LiveEstimation, or None: the open-loop twin
+        self._shown = self._report = None             # with the estimator: the estimate to emit, its report
         self.settings, self.twin = settings, twin
         self.sim_time = bool(sim_time)
         self.stamp0_ns = 0 if self.sim_time else int(stamp0_ns)
@@ -100,6 +104,8 @@ class LiveLoop:
         self._work = (0, 0, False)                    # (wall_ns at the tick's start, steps, late)
         if fatigue is not None:
             core.record_steps = True
+        if estimation is not None and core.history is None:
+            core.keep_history(estimation.history_steps)
 
     def warm_up(self):
         """Run the tick path once (compiling, or loading from numba's cache, every kernel), then rewind."""
@@ -111,6 +117,8 @@ class LiveLoop:
             core.advance(3 * core.dt_ns, wind_m_s=10.0, gen_torque_cmd_n_m=None, pitch_cmd_rad=None)
             core.advance(6 * core.dt_ns, wind_m_s=10.0, gen_torque_cmd_n_m=1e6, pitch_cmd_rad=0.0)
         core.anchor(0, omega)
+        if self.estimation is not None:
+            self.estimation.warm_up()
 
     # -- inputs ------------------------------------------------------------------------------
     def offer(self, key, value, now_ns=0, source_ns=NEVER_NS, item=None):
@@ -128,6 +136,18 @@ class LiveLoop:
         self._use(key, self._check(key, value, now_ns), now_ns)
         if item is not None:
             self.sink.input(item, self.stamp0_ns + int(now_ns))
+
+    def offer_samples(self, name, first_stamp_ns, offsets_ns, values, now_ns=0):
+        """A batch of sensor samples arrived: sensor ``name``, the first sample's ROS time [ns], each
+        sample's offset from it [ns] and the values [SI] (:meth:`LiveEstimation.offer` checks them).
+
+        ``now_ns``: the twin's time (wall time; on sim time the last /clock is).  Without the
+        estimator the batch is ignored.  Returns the number of samples taken.
+        """
+        if self.estimation is None:
+            return 0
+        now = self.acked_ns if self.sim_time else int(now_ns)
+        return self.estimation.offer(name, int(first_stamp_ns) - self.stamp0_ns, offsets_ns, values, now)
 
     def set_matched_inputs(self, count):
         """What only the middleware knows: the number of input topics with a matched publisher
@@ -213,6 +233,8 @@ class LiveLoop:
         if action == "restart":                            # e.g. a looped bag
             core.reset(now_ns, core.omega_rad_s)
             self.health.reset_signals()
+            if self.estimation is not None:
+                self.estimation.reset("the clock restarted")
             self.next_publish_ns = now_ns
         late = (not self.sim_time and self.last_wall_ns is not None
                 and wall_ns - self.last_wall_ns > LATE_FACTOR * self.period_ns)
@@ -231,10 +253,9 @@ class LiveLoop:
                 if out is None:
                     break
                 steps += out.steps
-                self._emit(out, out.t_ns)
-                outputs += 1
+                outputs += self._publish(out)
                 self.next_publish_ns += self.period_ns
-            if core.steps_due(now_ns) > 0 and (out := self._advance(now_ns, ramp)) is not None:
+            if core.steps_due(now_ns) > 0 and (out := self._advance(now_ns, ramp, publish=False)) is not None:
                 steps += out.steps
             for key, value in new.items():                 # from now on (the wind: reached by the ramp)
                 self._use(key, value, now_ns)
@@ -243,8 +264,7 @@ class LiveLoop:
             out = self._advance(now_ns)
             if out is not None:
                 steps = out.steps
-                self._emit(out, self.stamp0_ns + out.t_ns)
-                outputs = 1
+                outputs = self._publish(out)
             if self._due(self.ticks):                      # wall time: the status at the peaks' rate
                 self._ack(self.stamp0_ns + core.t_ns)
         self._work = (wall_ns, steps, late)
@@ -255,10 +275,12 @@ class LiveLoop:
         start_ns, steps, late = self._work
         self.health.loop_tick(wall_ns * 1e-9, self.core.t_s, (wall_ns - start_ns) * 1e-9, steps, late)
 
-    def _advance(self, t_ns, wind=None):
+    def _advance(self, t_ns, wind=None, publish=True):
         """Integrate to ``t_ns``; the TickOutput, or None after a non-finite state (the twin restarts).
 
         ``wind(t_ns)`` (plant mode, sim time) gives the wind at each step's start; default: held.
+        ``publish`` False (sim time, the steps after the tick's last output instant): the estimator
+        takes its steps due at the next output instant instead.
         """
         core = self.core
         if self.settings.mode == Mode.FOLLOW:
@@ -270,10 +292,45 @@ class LiveLoop:
         if not out.at_rest and not _finite(out):         # at rest: the previous tick's values, checked then
             self.health.report_fault(out.t_s, "non-finite model state: the twin restarted from rest, nothing published")
             core.reset(t_ns, 0.0)
+            if self.estimation is not None:
+                self.estimation.reset("the model state went non-finite")
             return None
-        if self.fatigue is not None and (report := self.fatigue.after_tick(out)) is not None:
-            self.sink.damage(out.t_ns if self.sim_time else self.stamp0_ns + out.t_ns, report, self.fatigue.channels)
+        shown = out
+        if self.estimation is not None:
+            shown = self._shown = self._estimated(out) if publish else None
+        if (shown is not None and self.fatigue is not None
+                and (report := self.fatigue.after_tick(shown)) is not None):
+            self.sink.damage(shown.t_ns if self.sim_time else self.stamp0_ns + shown.t_ns, report,
+                             self.fatigue.channels)
         return out
+
+    def _estimated(self, out):
+        """The estimator's steps due by ``out``'s time, as a TickOutput of the estimate (its instant, forces,
+        their peak over the steps, every step's forces), or None when no step was due."""
+        est = self.estimation.advance(self.core.history, out.t_ns)
+        if est is None:
+            return None
+        f = est.forces_n
+        if not math.isfinite(f.sum()):
+            self.health.report_fault(out.t_s, "non-finite estimate: the estimator restarted, nothing published")
+            self.estimation.reset("the estimate went non-finite")
+            return None
+        r = self._report = est.last
+        return TickOutput(t_ns=r.t_ns, t_s=self.core.seconds(r.t_ns), steps=out.steps, omega_rad_s=r.omega_rad_s,
+                          theta_rad=r.theta_rad, forces_n=r.forces_n, peak_abs_n=np.abs(f).max(axis=0), q=out.q,
+                          qdot=out.qdot, plant=out.plant, step_forces_n=f)
+
+    def _publish(self, out):
+        """Emit the instant ``out`` shows (the estimate with the estimator: none while none is due); 1 or 0."""
+        shown = out if self.estimation is None else self._shown
+        if shown is None:
+            return 0
+        self._shown = None
+        stamp = shown.t_ns if self.sim_time else self.stamp0_ns + shown.t_ns
+        self._emit(shown, stamp)
+        if self.estimation is not None:
+            self.sink.estimate(stamp, self._report, self.estimation.status_values(self.core.t_ns))
+        return 1
 
     def _emit(self, out, stamp_ns):
         """One output instant: the envelope is fed every time, the peaks go out every ``peaks_every``."""
@@ -327,6 +384,8 @@ class LiveLoop:
     def statuses(self, wall_ns):
         """Diagnostics now: (name, level, message, values) tuples of the health and fatigue monitors."""
         out = self.health.statuses(self.core.t_s, wall_ns * 1e-9, self.acked_ns * 1e-9)
+        if self.estimation is not None:
+            out += self.estimation.statuses(self.core.t_ns, PREFIX)
         if self.fatigue is not None:
             out += self.fatigue.statuses()
         return out

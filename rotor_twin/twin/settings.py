@@ -103,6 +103,38 @@ class TwinSettings:
     fatigue_save_period_s: float = param(_FAT.save_period_s, "write the state file at least this often [s]",
                                          0.1, 86400.0, group="fatigue")
 
+    estimator_enabled: bool = param(False, "correct the twin with the vibration sensors (a speed-scheduled Kalman "
+                                    "filter): the published bearing forces become estimates", group="estimator")
+    estimator_sensors_file: str = param("", "the sensors (a YAML sensors list; empty: the model file's sensors "
+                                        "section); their sample rate must be 1 / dt_s", group="estimator")
+    estimator_sensors_topic: str = param("sensors", "prefix: trajectory_msgs/JointTrajectory batches at "
+                                         "<prefix>/<sensor> (one sample per point)", group="estimator")
+    estimator_variant: str = param("steady", "steady: blended steady-state gains; full: covariance update every "
+                                   "step", choices=("steady", "full"), group="estimator")
+    estimator_delay_s: float = param(0.06, "the filter runs this far behind the twin's time: samples up to this "
+                                     "late are used, later ones are counted and dropped [s] (a 50 ms batch and "
+                                     "10 ms of transport)", 0.0, 1.0, group="estimator")
+    estimator_future_tolerance_s: float = param(0.1, "samples stamped further ahead of the twin's time are "
+                                                "counted and dropped [s]", 0.0, 10.0, group="estimator")
+    estimator_sensor_timeout_s: float = param(0.25, "no sample from a sensor for this long: STALE, the filter "
+                                              "runs on the others [s]", 0.001, 3600.0, group="estimator")
+    estimator_gate_sigma: float = param(0.0, "per-sample Mahalanobis gate: a sample whose innovation lies beyond "
+                                        "this many standard deviations is not used [-] (0: no gate)", 0.0, 100.0,
+                                        group="estimator")
+    estimator_settle_s: float = param(5.0, "steady variant: the first seconds with the full covariance update [s]",
+                                      0.0, 3600.0, group="estimator")
+    estimator_baseline_s: float = param(120.0, "fault detection learns the healthy NIS and amplitudes over this "
+                                        "time from the first estimate [s]", 1.0, 86400.0, group="estimator")
+    estimator_alarms_per_day: float = param(1.0, "false-alarm budget of the fault detection [1/day] (the NIS "
+                                            "test takes half, the excitation tests the other half)", 1e-6, 1e4,
+                                            group="estimator")
+    estimator_model_error: float = param(0.003, "relative one-step model error of the process noise [-] (the "
+                                         "tuning rule of rotor_twin.estimate.tables)", 0.0, 10.0, group="estimator")
+    estimator_amplitude_walk_per_sqrt_s: float = param(0.002, "random-walk rate of the excitation amplitude "
+                                                       "factors [1/sqrt(s)]", 1e-9, 10.0, group="estimator")
+    estimator_grid_step_rpm: float = param(0.25, "speed grid of the filter tables, 0 to max_speed_rpm [rpm]",
+                                           0.01, 10.0, group="estimator")
+
     @property
     def dt_ns(self):
         """The integration step in integer nanoseconds (as :class:`~rotor_twin.twin.core.TwinCore` holds it)."""

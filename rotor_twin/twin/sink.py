@@ -39,6 +39,13 @@ class LoopSink(Protocol):
         ``publish_rate_hz / peaks_rate_hz`` outputs) the moving-window peak |force| per channel
         [N], shape (m,), else None."""
 
+    def estimate(self, stamp_ns: int, report, values: tuple) -> None:
+        """With the estimator, after each ``output`` (whose forces are then the estimates, stamped
+        with the instant they refer to): ``report`` a :class:`~rotor_twin.twin.estimation.EstimateReport`
+        (force stds [N], shape (m,); each source's amplitude [N], phase [rad] and their stds, and its
+        force F_x, F_y [N], shape (S, 2)), valid during the call only; ``values`` the estimator's
+        numbers in the order of :data:`~rotor_twin.twin.estimation.ESTIMATOR_STATUS_FIELDS`."""
+
     def damage(self, stamp_ns: int, report, channels: tuple) -> None:
         """A fatigue report (when fatigue counting is on): ``report`` a
         :class:`~rotor_twin.fatigue.online.FatigueReport` (``values``, shape (5, c), quantities
