@@ -49,3 +49,18 @@ twin_node:
       error_remaining_life_h: 8766.0                  # ERROR below this remaining life [h] (1 year)
       state_file: ""                                  # accumulated damage persists here (JSON, atomic writes; empty: not persisted)
       save_period_s: 10.0                             # write the state file at least this often [s]
+    estimator:
+      enabled: false                                  # correct the twin with the vibration sensors (Kalman filter): the published bearing forces become estimates
+      sensors_file: ""                                # the sensors (a YAML sensors list; empty: the model file's sensors section), sampling at 1 / dt_s
+      sensors_topic: sensors                          # prefix: trajectory_msgs/JointTrajectory batches at <prefix>/<sensor>
+      variant: steady                                 # steady: blended steady-state gains; full: covariance update every step
+      delay_s: 0.06                                   # the filter runs this far behind the twin: samples up to this late are used [s]
+      future_tolerance_s: 0.1                         # samples stamped further ahead of the twin's time are counted and dropped [s]
+      sensor_timeout_s: 0.25                          # no sample from a sensor for this long: STALE [s]
+      gate_sigma: 0.0                                 # per-sample Mahalanobis gate [-] (0: no gate)
+      settle_s: 5.0                                   # steady variant: the first seconds with the full covariance update [s]
+      baseline_s: 120.0                               # fault detection learns the healthy NIS and amplitudes over this time [s]
+      alarms_per_day: 1.0                             # false-alarm budget of the fault detection [1/day]
+      model_error: 0.003                              # relative one-step model error of the process noise [-]
+      amplitude_walk: 0.002                           # random-walk rate of the excitation amplitude factors [1/sqrt(s)]
+      grid_step_rpm: 0.25                             # speed grid of the filter tables, 0 to max_speed_rpm [rpm]

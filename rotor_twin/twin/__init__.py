@@ -10,7 +10,7 @@
 | ``health`` | the monitors (alarm, forecast, input, clock and loop health) behind one object |
 | ``loop`` | the running twin (``LiveLoop``): inputs in, ticks, every policy, what it reports |
 | ``sink`` | what the loop hands out (``LoopSink`` protocol) and twin/status's ``STATUS_FIELDS`` |
-| ``estimation`` | the live estimator (``LiveEstimation``): sensor batches checked and counted, the Kalman filter a fixed lag behind the twin, fault detection, sensor health |
+| ``estimation`` | the live estimator (``LiveEstimation``): samples checked, the filter a fixed lag behind |
 | ``fatigue_hook`` | the online rainflow counter fed by every step of a tick (``TwinFatigue``) |
 | ``controller_loop`` | controller_node's loop: the built-in controllers on topics, time passed in |
 """

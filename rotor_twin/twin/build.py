@@ -82,7 +82,7 @@ def build_estimation(spec: ModelSpec, model: ReducedModel, settings: TwinSetting
     sensors = estimator_sensors(spec, settings)
     s = settings
     noise = NoiseSettings(model_error=s.estimator_model_error,
-                          amplitude_walk_per_sqrt_s=s.estimator_amplitude_walk_per_sqrt_s)
+                          amplitude_walk_per_sqrt_s=s.estimator_amplitude_walk)
     grid = speed_grid(0.0, s.max_speed_rpm * RPM_TO_RAD_S, s.estimator_grid_step_rpm * RPM_TO_RAD_S)
     try:
         plant = plant_from_spec(model, spec, sensors)

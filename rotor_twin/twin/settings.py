@@ -130,7 +130,7 @@ class TwinSettings:
                                             group="estimator")
     estimator_model_error: float = param(0.003, "relative one-step model error of the process noise [-] (the "
                                          "tuning rule of rotor_twin.estimate.tables)", 0.0, 10.0, group="estimator")
-    estimator_amplitude_walk_per_sqrt_s: float = param(0.002, "random-walk rate of the excitation amplitude "
+    estimator_amplitude_walk: float = param(0.002, "random-walk rate of the excitation amplitude "
                                                        "factors [1/sqrt(s)]", 1e-9, 10.0, group="estimator")
     estimator_grid_step_rpm: float = param(0.25, "speed grid of the filter tables, 0 to max_speed_rpm [rpm]",
                                            0.01, 10.0, group="estimator")
