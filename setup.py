@@ -24,6 +24,7 @@ ROS_WHEELS = [
     "ros-std-msgs",
     "ros-geometry-msgs",
     "ros-sensor-msgs",
+    "ros-trajectory-msgs",
     "ros-diagnostic-msgs",
     "ros-lifecycle-msgs",
 ]

@@ -151,7 +151,9 @@ def test_the_bag_reads_back_with_rosbags_and_mcap_ros2(spec, tmp_path):
         for _, channel, message, ros in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
             if channel.topic.startswith("/sensors/"):
                 t0 = ros.header.stamp.sec * 10**9 + ros.header.stamp.nanosec
-                assert message.log_time == t0 and list(ros.joint_names) == [channel.topic.split("/")[-1]]
+                last = ros.points[-1].time_from_start                   # logged when its last sample is there
+                assert message.log_time == t0 + last.sec * 10**9 + last.nanosec
+                assert list(ros.joint_names) == [channel.topic.split("/")[-1]]
                 for p in ros.points:
                     got.setdefault(channel.topic, []).append(
                         (t0 + p.time_from_start.sec * 10**9 + p.time_from_start.nanosec, p.positions[0]))

@@ -7,7 +7,7 @@ fields are :data:`rotor_twin.twin.sink.STATUS_FIELDS`, next to the loop that com
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-__all__ = ["stamp", "diagnostic_array", "MODAL_LAYOUT"]
+__all__ = ["stamp", "diagnostic_array", "MODAL_LAYOUT", "trajectory_samples", "stamp_ns"]
 
 MODAL_LAYOUT = "q_qdot"
 
@@ -16,6 +16,24 @@ def stamp(t_ns):
     """builtin_interfaces/Time of an integer time in ns."""
     t_ns = int(t_ns)
     return Time(sec=t_ns // 1_000_000_000, nanosec=t_ns % 1_000_000_000)
+
+
+def stamp_ns(t):
+    """Integer ns of a builtin_interfaces Time or Duration."""
+    return int(t.sec) * 1_000_000_000 + int(t.nanosec)
+
+
+def trajectory_samples(msg):
+    """A sensor batch (trajectory_msgs/JointTrajectory, one sample per point) as numbers.
+
+    Returns (first stamp [ns] = ``header.stamp``, offsets (n,) [ns] = each point's ``time_from_start``,
+    values [SI] = every point's ``positions`` in order).  A point without exactly one position
+    makes the values' length differ from the offsets' (the estimator rejects the batch: wrong size).
+    """
+    points = msg.points
+    offsets = [stamp_ns(p.time_from_start) for p in points]
+    values = [v for p in points for v in p.positions]
+    return stamp_ns(msg.header.stamp), offsets, values
 
 
 def diagnostic_array(t_ns, statuses, hardware_id="rotor_twin"):

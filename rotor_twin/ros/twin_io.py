@@ -17,7 +17,11 @@ from .cdr import RawMessage
 from .convert import MODAL_LAYOUT
 from .qos import CLOCK_QOS, DIAGNOSTICS_QOS, INPUT_QOS, OUTPUT_QOS, STATUS_QOS
 
-__all__ = ["TwinPublishers", "PLANT_TOPICS", "wrench_raw", "modal_raw", "status_raw", "fill_wrenches"]
+__all__ = ["TwinPublishers", "PLANT_TOPICS", "wrench_raw", "modal_raw", "status_raw", "fill_wrenches", "array_raw",
+           "IDENTIFIED_FIELDS"]
+
+IDENTIFIED_FIELDS = ("amplitude_n", "amplitude_std_n", "phase_rad", "phase_std_rad")
+"""Rows of ``<estimator.excitation_topic>_identified`` (one column per source)."""
 
 PLANT_TOPICS = (("speed", None), ("pitch", "driveline/pitch"), ("torque", "driveline/generator_torque"),
                 ("power", "driveline/power"))
@@ -48,12 +52,21 @@ def modal_raw(n):
     return RawMessage(m, 2 * n)
 
 
+def array_raw(fields, columns=None):
+    """Float64MultiArray of ``fields`` (the label of dim 0 lists them) or, with ``columns``, fields x
+    columns (dim 1's label lists the columns)."""
+    m = Float64MultiArray()
+    n = len(fields) * (len(columns) if columns else 1)
+    m.layout.dim = [MultiArrayDimension(label=",".join(fields), size=len(fields), stride=n)]
+    if columns:
+        m.layout.dim.append(MultiArrayDimension(label=",".join(columns), size=len(columns), stride=len(columns)))
+    m.data = [0.0] * n
+    return RawMessage(m, n)
+
+
 def status_raw():
     """twin/status: Float64MultiArray of STATUS_FIELDS (the label of dim 0 lists them)."""
-    m = Float64MultiArray()
-    m.layout.dim = [MultiArrayDimension(label=",".join(STATUS_FIELDS), size=len(STATUS_FIELDS), stride=1)]
-    m.data = [0.0] * len(STATUS_FIELDS)
-    return RawMessage(m, len(STATUS_FIELDS))
+    return array_raw(STATUS_FIELDS)
 
 
 class TwinPublishers:
@@ -75,7 +88,8 @@ class TwinPublishers:
         appearance means "ready".
     """
 
-    def __init__(self, node, settings, bearing_names, n_states, recorder=None, create_publisher=None):
+    def __init__(self, node, settings, bearing_names, n_states, recorder=None, create_publisher=None,
+                 source_names=()):
         s = settings
         make = create_publisher or node.create_publisher
         self.node, self.recorder = node, recorder
@@ -94,6 +108,18 @@ class TwinPublishers:
         self.damage_pub = self.damage_m = None
         if s.fatigue_enabled:
             self.damage_pub = make(Float64MultiArray, s.fatigue_topic, OUTPUT_QOS)
+        self.std = self.exc = []
+        self.identified = self.est_status = None
+        if s.estimator_enabled:                     # the estimator's stds, identified excitation and numbers
+            from ..twin.estimation import ESTIMATOR_STATUS_FIELDS
+            self.std = [make(WrenchStamped, f"{s.estimator_force_std_topic}/{n}", OUTPUT_QOS) for n in bearing_names]
+            self.std_m = [wrench_raw(n) for n in bearing_names]
+            self.exc = [make(WrenchStamped, f"{s.estimator_excitation_topic}/{n}", OUTPUT_QOS) for n in source_names]
+            self.exc_m = [wrench_raw(n) for n in source_names]
+            self.identified = make(Float64MultiArray, f"{s.estimator_excitation_topic}_identified", OUTPUT_QOS)
+            self.identified_m = array_raw(IDENTIFIED_FIELDS, tuple(source_names))
+            self.est_status = make(Float64MultiArray, s.estimator_status_topic, OUTPUT_QOS)
+            self.est_status_m = array_raw(ESTIMATOR_STATUS_FIELDS)
         self.status_pub = None            # made last: its appearance means "ready" (see TwinNode)
         self.status_topic = s.status_topic
         self.first_output = True
@@ -111,12 +137,13 @@ class TwinPublishers:
     def destroy(self):
         """Destroy every publisher (a managed twin's cleanup); the recorder is the caller's."""
         self.destroy_status_publisher()
-        pubs = [*self.force, *self.peak, self.modal, self.diag, self.damage_pub, *(p for p, _ in self.plant or ())]
+        pubs = [*self.force, *self.peak, self.modal, self.diag, self.damage_pub, *(p for p, _ in self.plant or ()),
+                *self.std, *self.exc, self.identified, self.est_status]
         for pub in pubs:
             if pub is not None:
                 getattr(self.node, "destroy_lifecycle_publisher", self.node.destroy_publisher)(pub)
-        self.force = self.peak = []
-        self.plant = self.damage_pub = None
+        self.force = self.peak = self.std = self.exc = []
+        self.plant = self.damage_pub = self.identified = self.est_status = None
 
     def record(self, topic, msg, t_ns, qos=OUTPUT_QOS):
         if self.recorder is not None:
@@ -152,6 +179,22 @@ class TwinPublishers:
         if self.first_output:
             self.first_output = False
             self.log.info(f"first output published (sim time {stamp_ns * 1e-9:.9f} s)")
+
+    def estimate(self, stamp_ns, report, values):
+        """The estimate's stds, each source's identified force and amplitude/phase, the estimator's numbers."""
+        fill_wrenches(self.std_m, stamp_ns, report.force_std_n)
+        for pub, m in zip(self.std, self.std_m):
+            self._send(pub, m, stamp_ns)
+        for s, (pub, m) in enumerate(zip(self.exc, self.exc_m)):
+            m.stamp(stamp_ns)
+            m.values[0], m.values[1] = report.excitation_n[s]
+            self._send(pub, m, stamp_ns)
+        v, S = self.identified_m.values, len(self.exc)
+        for r, key in enumerate(IDENTIFIED_FIELDS):
+            v[r * S:(r + 1) * S] = getattr(report, key)
+        self._send(self.identified, self.identified_m, stamp_ns)
+        self.est_status_m.values[:] = values
+        self._send(self.est_status, self.est_status_m, stamp_ns)
 
     def damage(self, stamp_ns, report, channels):
         from .fatigue_msg import damage_msg

@@ -41,7 +41,7 @@ from ..twin.build import build_loop, check_twin
 from ..twin.modes import Controller, Mode
 from ..twin.settings import PARAMS
 from ..twin.sim_inputs import NEVER_NS
-from .convert import diagnostic_array
+from .convert import diagnostic_array, trajectory_samples
 from .params import declare_twin_parameters, live_changes, read_twin_parameters, start_values, twin_settings
 from .qos import CLOCK_QOS, INPUT_QOS
 from .spin import run_nodes
@@ -103,7 +103,8 @@ class TwinWiring:
             if s.record_file:
                 from .recorder import Recorder
                 recorder = Recorder(s.record_file, s.record_flush_period_s, serialize_message, on_error=log.error)
-            return TwinPublishers(self, s, twin.bearing_names, twin.core.n, recorder, create_publisher)
+            return TwinPublishers(self, s, twin.bearing_names, twin.core.n, recorder, create_publisher,
+                                  [e.name for e in twin.spec.excitation])
 
         self.loop = build_loop(spec, s, make_sink, self.sim_time, log=log.info)
         self.pubs = self.loop.sink
@@ -124,6 +125,16 @@ class TwinWiring:
                     if self.active:
                         self.loop.offer(k, m.data, self._now_ns(), item=t and (t, m))
             self.input_subs.append(self.create_subscription(Float64, topic, cb, INPUT_QOS, event_callbacks=events))
+        if self.loop.estimation is not None:        # sensor batches, drained and counted as the inputs are
+            from trajectory_msgs.msg import JointTrajectory
+            for sensor in self.loop.estimation.sensors:
+                def on_batch(m, *_info, name=sensor.name):
+                    if self.active:
+                        self.loop.offer_samples(name, *trajectory_samples(m),
+                                                now_ns=0 if self.sim_time else self._now_ns())
+                self.input_subs.append(self.create_subscription(
+                    JointTrajectory, f"{s.estimator_sensors_topic}/{sensor.name}", on_batch, INPUT_QOS,
+                    event_callbacks=events))
         if self.sim_time:
             self._subs.append(self.create_subscription(ClockMsg, "/clock", self._on_clock, CLOCK_QOS))
         try:

@@ -14,7 +14,9 @@ Topics:
 - ``/truth/bearing_forces/<bearing>`` (WrenchStamped, force x and y [N]), ``/truth/excitation/<source>``
   (WrenchStamped: the source's F_x, F_y [N]) and ``/shaft_speed`` (Float64 [rad/s]) at every truth row.
 
-Log times are the stamps (int ns).
+Log times are the stamps (int ns), except a sensor batch's: the time of its last sample, when a
+driver could first publish it (``header.stamp`` stays the first sample's), so a lock-step replay
+hands twin_node each batch at the /clock its last sample belongs to, as a live sensor would.
 """
 import numpy as np
 
@@ -82,7 +84,7 @@ class MeasureBag:
         points = [{"positions": [float(v)], "time_from_start": _stamp(int(t) - t0)} for t, v in zip(t_ns, values)]
         self.bag.write(sensor_topic(name), JOINT_TRAJECTORY,
                        {"header": {"stamp": _stamp(t0), "frame_id": name}, "joint_names": [name], "points": points},
-                       t0)
+                       int(t_ns[-1]))
         self.messages += 1
 
     def close(self):

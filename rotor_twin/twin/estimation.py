@@ -22,8 +22,8 @@ unknown sensor, a batch whose offsets and values differ in length or that is emp
 :data:`MAX_BATCH`, a NaN or inf value, a value beyond the physical limit of its quantity
 (:data:`QUANTITY_LIMITS`), a stamp more than :data:`GRID_TOL` of a period off the sample grid, a
 second sample for one grid step, a stamp more than ``future_tolerance_s`` ahead of the twin's time,
-and one for a step already filtered (late).  A batch whose first stamp is older than the newest
-sample already taken from its sensor counts as out of order (and is used).  The sample grid is the
+and one for a step already filtered (late).  A batch with samples in time for the filter but older
+than the newest sample already taken from its sensor counts as out of order (and is used).  The sample grid is the
 first accepted sample's stamp plus whole periods (the sensors share one sample clock); it is set
 again by the first sample after every sensor has gone STALE (a sensor restarted on another phase).
 A sensor without a sample for ``sensor_timeout_s`` is STALE; the filter then runs on the others (a
@@ -73,7 +73,9 @@ REASONS = ("size", "non_finite", "absurd", "off_grid", "duplicate", "future", "l
 
 ESTIMATOR_STATUS_FIELDS = ("estimate_time_s", "steps", "steps_missing_samples", "samples_used", "samples_rejected",
                            "samples_late", "sensors_stale", "nis")
-"""The estimator's numbers in :meth:`LiveEstimation.status_values`, in this order."""
+"""The estimator's numbers in :meth:`LiveEstimation.status_values`, in this order: the time of the last
+estimate [s] (-1: none yet), steps filtered, steps with some sample missing, samples used, samples
+rejected (every reason), samples dropped late, sensors STALE, the last step's NIS (-1: no sample used)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -227,8 +229,6 @@ class LiveEstimation:
         ok &= ~absurd
         if not ok.any():
             return 0
-        if sen.newest_ns is not None and int(t[ok].min()) < sen.newest_ns:
-            sen.out_of_order += 1
         if self.grid0_ns is None or (not self._on_grid(t[ok][:1]).all() and self._all_stale(now_ns)):
             self._lock(int(t[ok][0]))
         on = self._on_grid(t)
@@ -241,6 +241,8 @@ class LiveEstimation:
         late = ok & (k < self.next_k)
         sen.counts["late"] += int(late.sum())
         ok &= ~late
+        if ok.any() and sen.newest_ns is not None and int(t[ok].min()) < sen.newest_ns:
+            sen.out_of_order += 1                    # within the delay: used
         beyond = ok & (k >= self.next_k + self.L)     # beyond the buffer: ahead of any tolerance it keeps
         sen.counts["future"] += int(beyond.sum())
         ok &= ~beyond
@@ -353,7 +355,8 @@ class LiveEstimation:
         return ((last.t_ns * 1e-9 if last else -1.0), self.steps, self.steps_missing,
                 sum(s.used for s in self.sensors), sum(sum(s.counts.values()) for s in self.sensors),
                 sum(s.counts["late"] for s in self.sensors),
-                sum(s.stale(now_ns, self.timeout_ns) for s in self.sensors), (last.nis if last else math.nan))
+                sum(s.stale(now_ns, self.timeout_ns) for s in self.sensors),
+                (last.nis if last is not None and math.isfinite(last.nis) else -1.0))
 
     def statuses(self, now_ns, prefix=""):
         """Diagnostics at the twin's time ``now_ns`` [ns]: (name, level, message, values) tuples."""

@@ -109,6 +109,15 @@ class TwinSettings:
                                         "section); their sample rate must be 1 / dt_s", group="estimator")
     estimator_sensors_topic: str = param("sensors", "prefix: trajectory_msgs/JointTrajectory batches at "
                                          "<prefix>/<sensor> (one sample per point)", group="estimator")
+    estimator_force_std_topic: str = param("bearing_force_std", "prefix: WrenchStamped per bearing at "
+                                           "<prefix>/<bearing>, force x, y the estimates' standard deviations [N]",
+                                           group="estimator")
+    estimator_excitation_topic: str = param("excitation", "prefix: WrenchStamped per source at <prefix>/<source>, "
+                                            "force x, y its identified F_x, F_y [N]; and <prefix>_identified, "
+                                            "Float64MultiArray 4 x sources: amplitude [N], its std [N], phase [rad], "
+                                            "its std [rad]", group="estimator")
+    estimator_status_topic: str = param("estimator/status", "Float64MultiArray of the estimator's numbers, with "
+                                        "every estimate (fields in its layout label)", group="estimator")
     estimator_variant: str = param("steady", "steady: blended steady-state gains; full: covariance update every "
                                    "step", choices=("steady", "full"), group="estimator")
     estimator_delay_s: float = param(0.06, "the filter runs this far behind the twin's time: samples up to this "
