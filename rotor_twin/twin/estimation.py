@@ -65,6 +65,10 @@ seismic accelerometer; the healthy shaft shows micrometres and mm/s^2)."""
 GRID_TOL = 0.01
 """A sample may lie this share of a sample period off the sample grid."""
 
+DETECT_S = 0.1
+"""The detectors are fed in chunks of this much filtered time [s] (their Python and scipy overhead per
+call, not per step, is then small; their statuses are at most this much behind the estimate)."""
+
 MAX_BATCH = 100_000
 """Most samples one batch may carry (50 s at 2 kHz)."""
 
@@ -193,6 +197,8 @@ class LiveEstimation:
         if self.accelerometers:
             self.band = BandRms(BandRmsSettings(rate), [self.sensors[i].name for i in self.accelerometers])
         self._rate = (None, 0)                       # (twin time, steps) at the last statuses()
+        self._pending = []                           # filtered steps not yet judged by the detectors
+        self._pending_n = 0
 
     def warm_up(self):
         """Compile (or load from numba's cache) the filter's kernels on a throwaway filter: a step with
@@ -331,17 +337,25 @@ class LiveEstimation:
                 self.sensors[i].gate_rejected += int(n)
 
     def _detect(self, t, y, b):
-        """Feed the detectors the steps after the filter's settling (its first covariances are not converged)."""
+        """Feed the detectors the steps after the filter's settling (its first covariances are not converged),
+        in chunks of :data:`DETECT_S`."""
         keep = t >= self.start_ns + self.settle_steps * self.dt_ns
         if not keep.any():
             return
-        t, y = t[keep], y[keep]
-        self.residual.run(t, b.nis[keep])
         amp = b.amplitude_n[keep]
         with np.errstate(divide="ignore", invalid="ignore"):
             std = np.where(amp > 0, b.amplitude_std_n[keep] * b.amplitude_factor[keep] / amp, np.nan)
+        self._pending.append((t[keep], y[keep], b.nis[keep], b.amplitude_factor[keep], std))
+        self._pending_n += int(keep.sum())
+        if self._pending_n * self.dt_ns >= DETECT_S * 1e9:
+            self._judge()
+
+    def _judge(self):
+        t, y, nis, alpha, std = (np.concatenate(a) for a in zip(*self._pending))
+        self._pending, self._pending_n = [], 0
+        self.residual.run(t, nis)
         for s, test in enumerate(self.tracked):
-            test.run(t, b.amplitude_factor[keep][:, s], std[:, s])
+            test.run(t, alpha[:, s], std[:, s])
         if self.band is not None:
             a = y[:, self.accelerometers]
             full = np.isfinite(a).all(axis=1)
