@@ -21,13 +21,27 @@ def domain_range() -> range:
     """The ROS_DOMAIN_IDs tests may use: ``ROTOR_TWIN_TEST_DOMAINS=LO:HI`` (HI excluded), default 10:100.
 
     Concurrent test runs on one machine (several checkouts, CI beside a developer) give each run its
-    own disjoint range so that no two tests ever share a domain.
+    own disjoint range so that no two tests ever share a domain; the workers of one ``pytest -n N``
+    run (pytest-xdist) split the range between them.
     """
     text = os.environ.get("ROTOR_TWIN_TEST_DOMAINS", "10:100")
     lo, hi = (int(v) for v in text.split(":"))
     if not 0 <= lo < hi <= 233:
         raise ValueError(f"ROTOR_TWIN_TEST_DOMAINS: {text!r} is not LO:HI with 0 <= LO < HI <= 233")
+    worker, count = _xdist_worker()
+    if count > 1:                       # pytest-xdist: each worker takes its own slice of the range
+        size = (hi - lo) // count
+        if size < 1:
+            raise ValueError(f"ROTOR_TWIN_TEST_DOMAINS: {text!r} has fewer IDs than the {count} pytest-xdist workers")
+        lo, hi = lo + worker * size, lo + (worker + 1) * size
     return range(lo, hi)
+
+
+def _xdist_worker() -> tuple[int, int]:
+    """(this worker's index, the number of workers) under pytest-xdist (``gw3`` of 4: (3, 4)); else (0, 1)."""
+    name = os.environ.get("PYTEST_XDIST_WORKER", "")
+    count = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
+    return (int(name[2:]), count) if name.startswith("gw") else (0, 1)
 
 
 def fresh_domain_id() -> int:
