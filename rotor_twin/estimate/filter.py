@@ -24,9 +24,9 @@ import numpy as np
 
 from ._kernels import run_all
 from .plant import rotation
-from .tables import FilterTables
+from .tables import FilterTables, subset_tables
 
-__all__ = ["KalmanEstimator", "EstimateBatch", "VARIANTS", "SPARSE_BELOW"]
+__all__ = ["KalmanEstimator", "EstimateBatch", "EstimatorSnapshot", "VARIANTS", "SPARSE_BELOW"]
 
 VARIANTS = ("steady", "full")
 
@@ -52,9 +52,16 @@ class EstimateBatch:
     a : (K, S, 2)
         The cos/sin amplitude factors [alpha cos delta, alpha sin delta] [-].
     innovations : (K, m)
-        y_k - H z_k^- [sensor units] (NaN where the sample was not used).
+        y_k - H z_k^- [sensor units] (NaN where there was no sample; a rejected sample's is the one that
+        failed the gate).
     nis : (K,)
-        Normalised innovation squared nu^T S^-1 nu [-] (NaN where not used).
+        Normalised innovation squared nu^T S^-1 nu over the samples used [-] (NaN where none).
+    used : (K, m) bool
+        The sample was used in the update.
+    rejected : (K, m) bool
+        The sample failed the gate (``gate_sigma``); never set for an absent (NaN, inf) one.
+    nis_dof : (K,) int
+        Samples used: the NIS is chi-square with this many degrees of freedom (0 where NaN).
     """
 
     forces_n: np.ndarray
@@ -67,9 +74,22 @@ class EstimateBatch:
     a: np.ndarray
     innovations: np.ndarray
     nis: np.ndarray
+    used: np.ndarray
+    rejected: np.ndarray
+    nis_dof: np.ndarray
 
 
 FIELDS = tuple(EstimateBatch.__dataclass_fields__)
+
+
+@dataclass(frozen=True)
+class EstimatorSnapshot:
+    """The mutable state of a :class:`KalmanEstimator` (read-only copies): the a priori state z (n,), its
+    covariance P (n, n) (``full``, and ``steady`` while settling) and the settling steps left."""
+
+    z: np.ndarray
+    P: np.ndarray
+    settle_left: int
 
 
 class KalmanEstimator:
@@ -89,13 +109,23 @@ class KalmanEstimator:
         a wrong initial excitation in, and its covariances claim convergence from the first step;
         the full update locks the phase in about 0.2 s and reports honest covariances meanwhile
         (10 MW shaft, 8.6 rpm: both variants agree to 1e-4 of the force RMS after 5 s).
+    gate_sigma : float or None
+        Per-sample Mahalanobis gate, > 0: a sample whose innovation has nu_i^2 > gate_sigma^2 S_ii
+        (S the a priori innovation covariance, blended steady-state or the step's own) is rejected,
+        i.e. not used in that step (robot_localization's per-sensor rejection threshold).  None: no gate.
     """
 
-    def __init__(self, tables: FilterTables, variant="steady", omega0_rad_s=0.0, theta0_rad=0.0, settle_steps=0):
+    def __init__(self, tables: FilterTables, variant="steady", omega0_rad_s=0.0, theta0_rad=0.0, settle_steps=0,
+                 gate_sigma=None):
         if variant not in VARIANTS:
             raise ValueError(f"variant: {variant!r} is not one of {', '.join(VARIANTS)}")
         if not (isinstance(settle_steps, (int, np.integer)) and settle_steps >= 0):
             raise ValueError(f"settle_steps: must be an integer >= 0, got {settle_steps!r}")
+        if gate_sigma is not None and not (isinstance(gate_sigma, (int, float, np.integer, np.floating))
+                                           and np.isfinite(gate_sigma) and gate_sigma > 0):
+            raise ValueError(f"gate_sigma: must be None or a finite number > 0, got {gate_sigma!r}")
+        self.gate_sigma = None if gate_sigma is None else float(gate_sigma)
+        self._gate2 = 0.0 if gate_sigma is None else float(gate_sigma) ** 2
         self.settle_left = int(settle_steps) if variant == "steady" else 0
         self.tables = tables
         self.variant = variant
@@ -112,8 +142,6 @@ class KalmanEstimator:
         self.P = np.ascontiguousarray(P)
         self._hold = np.repeat(~tb.identified, 2, axis=1)
         self._hold = np.ascontiguousarray(np.hstack([np.zeros((tb.n_grid, N), dtype=bool), self._hold]))
-        self._fvar = np.ascontiguousarray(np.einsum("gij,gjk,gik->gi", tb.Hf, tb.P_post, tb.Hf))
-        self._Pb = np.ascontiguousarray(tb.P_post[:, N:, N:])
         self._orders = np.array(tb.orders, dtype=float)
         self._phases = np.array(tb.phases_rad, dtype=float)
         self._amp = np.ascontiguousarray(tb.amplitudes_n, dtype=float)
@@ -125,6 +153,65 @@ class KalmanEstimator:
         self._Fs = np.ascontiguousarray(tb.F[:, rows, cols])
         self._Ft = np.ascontiguousarray(tb.F.transpose(0, 2, 1))
         self._c = {k: np.ascontiguousarray(getattr(tb, k)) for k in ("F", "K", "H", "Hf", "S_inv", "Q", "R")}
+        self._subsets = {}
+        self.active = np.ones(tb.H.shape[1], dtype=bool)
+        self._steady = self._steady_arrays(tb, self.active)
+
+    def _steady_arrays(self, tb, mask):
+        """The steady loop's tables of the sensors in ``mask`` (K and S_inv zero outside them)."""
+        m, rows = len(mask), np.flatnonzero(mask)
+        K = np.zeros((tb.n_grid, tb.n_aug, m))
+        K[:, :, rows] = tb.K
+        S_inv = np.zeros((tb.n_grid, m, m))
+        S_inv[:, rows[:, None], rows[None, :]] = tb.S_inv
+        sdiag = np.zeros((tb.n_grid, m))
+        sdiag[:, rows] = np.einsum("gij,gjk,gik->gi", tb.H, tb.P_prior, tb.H) + np.diag(tb.R)
+        N = tb.n_x
+        return dict(K=np.ascontiguousarray(K), S_inv=np.ascontiguousarray(S_inv), sdiag=np.ascontiguousarray(sdiag),
+                    Pm=np.ascontiguousarray(tb.P_prior),
+                    fvar=np.ascontiguousarray(np.einsum("gij,gjk,gik->gi", tb.Hf, tb.P_post, tb.Hf)),
+                    Pb=np.ascontiguousarray(tb.P_post[:, N:, N:]))
+
+    def set_active(self, mask):
+        """Take only the sensors in ``mask`` (m,) bool; the others' samples are treated as absent.
+
+        ``steady``: a step using every active sensor then takes the steady-state gains of that subset
+        (:func:`.tables.subset_tables`, built on the first call for a mask and cached): what a
+        sensor that stays STALE needs, as the steady-state prior of all m sensors under-states the
+        covariances without it (module docstring).  Building costs a Riccati solve per grid speed, so
+        call it off the tick path.  ``full``: only the mask (its covariance is exact anyway).
+        An all-True mask returns to the tables given.
+        """
+        mask = np.asarray(mask, dtype=bool).reshape(-1)
+        m = self.tables.H.shape[1]
+        if mask.shape != (m,):
+            raise ValueError(f"mask: expected {m} booleans (one per sensor), got shape {mask.shape}")
+        key = mask.tobytes()
+        if self.variant == "steady" and key not in self._subsets:
+            if mask.all():
+                self._subsets[key] = self._steady_arrays(self.tables, mask)
+            elif mask.any():
+                self._subsets[key] = self._steady_arrays(subset_tables(self.tables, mask), mask)
+            else:
+                self._subsets[key] = self._steady
+        if self.variant == "steady":
+            self._steady = self._subsets[key]
+        self.active = mask.copy()
+
+    def snapshot(self) -> EstimatorSnapshot:
+        """A read-only copy of the mutable state, for :meth:`restore` (the active set is not part of it)."""
+        z, P = self.z.copy(), self.P.copy()
+        z.flags.writeable = False
+        P.flags.writeable = False
+        return EstimatorSnapshot(z, P, int(self.settle_left))
+
+    def restore(self, snap: EstimatorSnapshot):
+        """Go back to a :meth:`snapshot`: the next :meth:`run` continues from it exactly."""
+        if snap.z.shape != self.z.shape or snap.P.shape != self.P.shape:
+            raise ValueError(f"snap: a snapshot of {snap.z.shape[0]} states for an estimator of {self.z.shape[0]}")
+        self.z = np.array(snap.z)
+        self.P = np.ascontiguousarray(snap.P).copy()
+        self.settle_left = int(snap.settle_left)
 
     def blends(self, omega_rad_s):
         """(js (K,) int64, ts (K,)) grid blends of the speeds [rad/s]."""
@@ -135,7 +222,8 @@ class KalmanEstimator:
         return js, g - js
 
     def run(self, omega_rad_s, theta_rad, y) -> EstimateBatch:
-        """Filter K steps: speeds (K,) [rad/s], shaft angles at the steps (K,) [rad], samples (K, m) [SI]."""
+        """Filter K steps: speeds (K,) [rad/s], shaft angles at the steps (K,) [rad], samples (K, m) [SI], NaN
+        where a sensor has none."""
         if self.settle_left:
             omega_rad_s, theta_rad = np.atleast_1d(omega_rad_s), np.atleast_1d(theta_rad)
             y = np.asarray(y, dtype=float).reshape(len(omega_rad_s), -1)
@@ -149,7 +237,7 @@ class KalmanEstimator:
         return self._run(omega_rad_s, theta_rad, y, full=self.variant == "full")
 
     def _run(self, omega_rad_s, theta_rad, y, full):
-        tb, c = self.tables, self._c
+        tb, c, st = self.tables, self._c, self._steady
         omega = np.ascontiguousarray(omega_rad_s, dtype=float).reshape(-1)
         theta = np.ascontiguousarray(theta_rad, dtype=float).reshape(-1)
         Y = np.ascontiguousarray(y, dtype=float)
@@ -160,13 +248,15 @@ class KalmanEstimator:
         nu, f, fvar = np.empty((Kn, m)), np.empty((Kn, mf)), np.empty((Kn, mf))
         nis, b, Pb = np.empty(Kn), np.empty((Kn, 2 * S)), np.empty((Kn, 2 * S, 2 * S))
         a = np.empty((Kn, S, 2))
+        used, rejected, dof = np.empty((Kn, m), dtype=bool), np.empty((Kn, m), dtype=bool), np.empty(Kn, dtype=np.int64)
         alpha, phase, s_alpha, s_phase, amp = (np.empty((Kn, S)) for _ in range(5))
         F = c["F"] if full else self._Ft
-        self.P = run_all(not full, self.z, self.P, F, c["K"], c["H"], c["Hf"], c["S_inv"], c["Q"],
-                         c["R"], self._hold, self._fvar, self._Pb, self._amp, tb.grid_start_rad_s, tb.grid_step_rad_s,
+        self.P = run_all(not full, self.z, self.P, F, st["K"], c["H"], c["Hf"], st["S_inv"], c["Q"],
+                         c["R"], self._hold, st["fvar"], st["Pb"], self._amp, tb.grid_start_rad_s, tb.grid_step_rad_s,
                          self._orders, self._phases, omega, theta, Y, tb.n_x, nu, nis, f, fvar, b, Pb, a, alpha, phase,
-                         s_alpha, s_phase, amp, self.sparse, self._Fs, self._rowptr, self._cols)
+                         s_alpha, s_phase, amp, self.sparse, self._Fs, self._rowptr, self._cols, st["Pm"], st["sdiag"],
+                         self.active, self._gate2, used, rejected, dof)
         np.sqrt(np.maximum(fvar, 0.0, out=fvar), out=fvar)
         return EstimateBatch(forces_n=f, force_std_n=fvar, amplitude_n=alpha * amp, amplitude_std_n=s_alpha * amp,
                              amplitude_factor=alpha, phase_rad=phase, phase_std_rad=s_phase, a=a, innovations=nu,
-                             nis=nis)
+                             nis=nis, used=used, rejected=rejected, nis_dof=dof)

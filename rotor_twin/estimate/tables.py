@@ -38,7 +38,7 @@ force gives no acceleration), the source is not identified at that grid speed: i
 (Q_b = 0), its gain rows are zero (steady-state variant: the Riccati equation of x alone), and its
 estimate is held.
 """
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.linalg as sla
@@ -46,7 +46,7 @@ import scipy.linalg as sla
 from .observability import amplitude_std_after
 from .plant import Plant, rotation
 
-__all__ = ["NoiseSettings", "FilterTables", "build_tables", "speed_grid", "steady_state_gain"]
+__all__ = ["NoiseSettings", "FilterTables", "build_tables", "subset_tables", "speed_grid", "steady_state_gain"]
 
 
 @dataclass(frozen=True)
@@ -210,23 +210,13 @@ def build_tables(plant: Plant, dt_s, speeds_rad_s, noise: NoiseSettings = NoiseS
         raise ValueError("speeds_rad_s: must be a uniform grid of at least 2 speeds (see speed_grid)")
     R = np.diag(plant.sensor_noise_std ** 2)
     N, S = plant.n_states, len(plant.orders)
-    n = N + 2 * S
     rows = []
     ident = np.zeros((len(speeds), S), dtype=bool)
     for g, w in enumerate(speeds):
         std = amplitude_std_after(plant, w, dt_s, noise.identify_horizon_s)
         ident[g] = std < noise.identify_max_std
         F, H, Hf, Q, amp = _augment(plant, w, dt_s, noise, ident[g])
-        keep = np.r_[np.arange(N), N + np.flatnonzero(np.repeat(ident[g], 2))]
-        K = np.zeros((n, H.shape[0]))
-        Pm = np.zeros((n, n))
-        Pp = np.zeros((n, n))
-        sub = np.ix_(keep, keep)
-        k, pm, pp, _ = steady_state_gain(F[sub], H[:, keep], Q[sub], R)
-        K[keep] = k
-        Pm[sub] = pm
-        Pp[sub] = pp
-        rows.append((F, H, Hf, Q, K, Pm, Pp, amp))
+        rows.append((F, H, Hf, Q, *_steady_at(F, H, Q, R, ident[g], N), amp))
     F, H, Hf, Q, K, Pm, Pp, amp = (np.array(t) for t in zip(*rows))
     _fill_held(Pm, Pp, ident, N, noise.initial_amplitude_std)
     S_mat = np.einsum("gij,gjk,glk->gil", H, Pm, H) + R
@@ -236,6 +226,44 @@ def build_tables(plant: Plant, dt_s, speeds_rad_s, noise: NoiseSettings = NoiseS
                         R=R, K=K, P_prior=Pm, P_post=Pp, S_inv=np.linalg.inv(S_mat), identified=ident,
                         amplitudes_n=amp, sensor_labels=tuple(plant.sensor_labels),
                         force_labels=tuple(plant.force_labels), noise=noise)
+
+
+def _steady_at(F, H, Q, R, ident, N):
+    """(K, P_prior, P_post) of one grid speed: the Riccati equation of x and the identified sources' b
+    (the held sources' rows and columns zero, filled by :func:`_fill_held`)."""
+    n = F.shape[0]
+    keep = np.r_[np.arange(N), N + np.flatnonzero(np.repeat(ident, 2))]
+    K = np.zeros((n, H.shape[0]))
+    Pm = np.zeros((n, n))
+    Pp = np.zeros((n, n))
+    sub = np.ix_(keep, keep)
+    k, pm, pp, _ = steady_state_gain(F[sub], H[:, keep], Q[sub], R)
+    K[keep] = k
+    Pm[sub] = pm
+    Pp[sub] = pp
+    return K, Pm, Pp
+
+
+def subset_tables(tables: FilterTables, mask) -> FilterTables:
+    """The steady-state filter of the same system seen by a subset of its sensors (``mask`` (m,) bool).
+
+    The maps, noise and identification are those of ``tables``; H, R and the sensor labels keep the
+    sensors in ``mask``, and K, P_prior, P_post, S_inv solve the Riccati equation of that subset at
+    every grid speed (what a stale sensor leaves: the steady state the exact filter reaches without it).
+    """
+    mask = np.asarray(mask, dtype=bool).reshape(-1)
+    m = tables.H.shape[1]
+    if mask.shape != (m,) or not mask.any():
+        raise ValueError(f"mask: expected {m} booleans with at least one True, got {mask.tolist()}")
+    rows = np.flatnonzero(mask)
+    H, R = np.ascontiguousarray(tables.H[:, rows]), tables.R[np.ix_(rows, rows)]
+    N = tables.n_x
+    K, Pm, Pp = (np.array(t) for t in zip(*(_steady_at(tables.F[g], H[g], tables.Q[g], R, tables.identified[g], N)
+                                            for g in range(tables.n_grid))))
+    _fill_held(Pm, Pp, tables.identified, N, tables.noise.initial_amplitude_std)
+    S_mat = np.einsum("gij,gjk,glk->gil", H, Pm, H) + R
+    return replace(tables, H=H, R=R, K=K, P_prior=Pm, P_post=Pp, S_inv=np.linalg.inv(S_mat),
+                   sensor_labels=tuple(tables.sensor_labels[i] for i in rows))
 
 
 def _fill_held(Pm, Pp, ident, N, initial_std):
