@@ -13,7 +13,14 @@ import numpy as np
 import pytest
 from estimate_util import TwoDofPlant, simulate_linear
 
-from rotor_twin.estimate import KalmanEstimator, NoiseSettings, build_tables, speed_grid, window_nis_fraction
+from rotor_twin.estimate import (
+    KalmanEstimator,
+    NoiseSettings,
+    build_tables,
+    rotation,
+    speed_grid,
+    window_nis_fraction,
+)
 from rotor_twin.estimate.tables import subset_tables
 
 DT = 2e-3
@@ -276,3 +283,19 @@ def test_window_fraction_judges_each_window_by_its_degrees_of_freedom(tables, ru
     frac, means = window_nis_fraction(out.nis[5000:], 100, 3, dof=out.nis_dof[5000:])
     assert 0.9 <= frac <= 0.99, frac
     assert abs(means.mean() - 1) < 0.03, means.mean()
+
+
+@pytest.mark.parametrize("variant", ["steady", "full"])
+def test_the_gate_is_off_while_settling(plant, tables, variant):
+    """A filter started far from the data (x = 0 against a running response, excitation x 1.3 at + 45 deg)
+    is locked out by its gate, unless the gate waits for the settling steps."""
+    n, burn = 1500, 3000
+    theta = W * DT * (burn + np.arange(n))
+    b0 = rotation(plant.phase) @ (1.3 * np.array([np.cos(0.8), np.sin(0.8)]))
+    _, Y = simulate_linear(tables, W, burn + n, np.r_[np.zeros(4), b0], np.random.default_rng(4))
+    Y = Y[burn:]
+    locked = _run(KalmanEstimator(tables, variant, W, theta[0], gate_sigma=5.0), theta, Y)
+    settled = _run(KalmanEstimator(tables, variant, W, theta[0], settle_steps=500, gate_sigma=5.0), theta, Y)
+    assert locked["rejected"][:500].mean() > 0.5 and not settled["rejected"][:500].any()
+    np.testing.assert_array_equal(settled["nis_dof"][:500], 3)
+    assert settled["rejected"][500:].mean() < 1e-3

@@ -104,15 +104,19 @@ class KalmanEstimator:
         the nominal excitation (a = [1, 0]), P = the steady-state x-covariance there with
         ``noise.initial_amplitude_std`` on the amplitude factors.
     settle_steps : int
-        ``steady`` only: run the full covariance update for this many first steps, then the
+        ``steady``: run the full covariance update for this many first steps, then the
         steady-state gains (keeping z).  The steady-state gain of a converged filter is slow to pull
         a wrong initial excitation in, and its covariances claim convergence from the first step;
         the full update locks the phase in about 0.2 s and reports honest covariances meanwhile
         (10 MW shaft, 8.6 rpm: both variants agree to 1e-4 of the force RMS after 5 s).
+        Both variants: the gate is off during these steps.
     gate_sigma : float or None
         Per-sample Mahalanobis gate, > 0: a sample whose innovation has nu_i^2 > gate_sigma^2 S_ii
         (S the a priori innovation covariance, blended steady-state or the step's own) is rejected,
         i.e. not used in that step (robot_localization's per-sensor rejection threshold).  None: no gate.
+        Start with ``settle_steps``: the initial x = 0 is far from a running machine's state (600
+        sigma on the 10 MW shaft), and a gate from the first step would reject every sample and keep
+        it there.
     """
 
     def __init__(self, tables: FilterTables, variant="steady", omega0_rad_s=0.0, theta0_rad=0.0, settle_steps=0,
@@ -126,7 +130,7 @@ class KalmanEstimator:
             raise ValueError(f"gate_sigma: must be None or a finite number > 0, got {gate_sigma!r}")
         self.gate_sigma = None if gate_sigma is None else float(gate_sigma)
         self._gate2 = 0.0 if gate_sigma is None else float(gate_sigma) ** 2
-        self.settle_left = int(settle_steps) if variant == "steady" else 0
+        self.settle_left = int(settle_steps)
         self.tables = tables
         self.variant = variant
         tb = tables
@@ -229,14 +233,14 @@ class KalmanEstimator:
             y = np.asarray(y, dtype=float).reshape(len(omega_rad_s), -1)
             k = min(self.settle_left, len(omega_rad_s))
             self.settle_left -= k
-            first = self._run(omega_rad_s[:k], theta_rad[:k], y[:k], full=True)
+            first = self._run(omega_rad_s[:k], theta_rad[:k], y[:k], full=True, gate2=0.0)
             if k == len(omega_rad_s):
                 return first
-            rest = self._run(omega_rad_s[k:], theta_rad[k:], y[k:], full=False)
+            rest = self._run(omega_rad_s[k:], theta_rad[k:], y[k:], full=self.variant == "full")
             return EstimateBatch(*(np.concatenate([getattr(first, f), getattr(rest, f)]) for f in FIELDS))
         return self._run(omega_rad_s, theta_rad, y, full=self.variant == "full")
 
-    def _run(self, omega_rad_s, theta_rad, y, full):
+    def _run(self, omega_rad_s, theta_rad, y, full, gate2=None):
         tb, c, st = self.tables, self._c, self._steady
         omega = np.ascontiguousarray(omega_rad_s, dtype=float).reshape(-1)
         theta = np.ascontiguousarray(theta_rad, dtype=float).reshape(-1)
@@ -255,7 +259,7 @@ class KalmanEstimator:
                          c["R"], self._hold, st["fvar"], st["Pb"], self._amp, tb.grid_start_rad_s, tb.grid_step_rad_s,
                          self._orders, self._phases, omega, theta, Y, tb.n_x, nu, nis, f, fvar, b, Pb, a, alpha, phase,
                          s_alpha, s_phase, amp, self.sparse, self._Fs, self._rowptr, self._cols, st["Pm"], st["sdiag"],
-                         self.active, self._gate2, used, rejected, dof)
+                         self.active, self._gate2 if gate2 is None else gate2, used, rejected, dof)
         np.sqrt(np.maximum(fvar, 0.0, out=fvar), out=fvar)
         return EstimateBatch(forces_n=f, force_std_n=fvar, amplitude_n=alpha * amp, amplitude_std_n=s_alpha * amp,
                              amplitude_factor=alpha, phase_rad=phase, phase_std_rad=s_phase, a=a, innovations=nu,

@@ -13,7 +13,10 @@ grid around 8.6 rpm, it filters ``--seconds`` of 0.5 ms samples of the lumped-ma
   steps at 100 Hz: the node's call), including the amplitude/phase read-out;
 - the variants' largest difference in forces (relative to each channel's RMS), amplitude factor
   and phase over the run, and each one's final identification;
-- the share of one core at 2000 steps per second.
+- the same over the second half, settled, without and with the per-sample gate (``GATE_SIGMA``)
+  (:func:`time_gate`), and the samples it rejected;
+- the share of one core at 2000 steps per second;
+- with ``--stale``: each sensor silent over the second half (:func:`stale_sensors`).
 
 Not part of the package (it needs the interim sensor map from ``test/``).
 """
@@ -29,6 +32,7 @@ sys.path.insert(0, str(ROOT / "test"))
 
 DT = 5e-4
 TICK_STEPS = 20
+GATE_SIGMA = 5.0
 
 
 def build_twin(rotor, method, dof):
@@ -58,24 +62,26 @@ def data(rotor, sensors, seconds, seed=1):
 
 
 def time_kernel(est, omega, theta, Y, rounds):
-    """ns per step of the compiled loop alone (a fresh copy of the state each round)."""
+    """ns per step of the compiled loop alone (a fresh copy of the state each round), full sample rows."""
     from rotor_twin.estimate._kernels import full_run, steady_run
-    c, tb = est._c, est.tables
+    c, tb, st = est._c, est.tables, est._steady
     js, ts = est.blends(omega)
-    have = np.ones(len(omega), dtype=bool)
     n, m, mf, nb = len(omega), Y.shape[1], tb.Hf.shape[1], 2 * tb.n_sources
+    have = np.ones((n, m), dtype=bool)
     nu, nis, f, fv, b, Pb = (np.empty((n, m)), np.empty(n), np.empty((n, mf)), np.empty((n, mf)), np.empty((n, nb)),
                              np.empty((n, nb, nb)))
+    used, rej, dof = np.empty((n, m), dtype=bool), np.empty((n, m), dtype=bool), np.empty(n, dtype=np.int64)
     out = []
     for _ in range(rounds + 1):                 # the first round compiles / loads the cache
         z, P = est.z.copy(), est.P.copy()
         t0 = time.perf_counter_ns()
         if est.variant == "steady":
-            steady_run(z, est._Ft, c["K"], c["H"], c["Hf"], c["S_inv"], est._fvar, est._Pb, js, ts, Y, have, nu, nis, f,
-                       fv, b, Pb, tb.n_x, est.sparse, est._Fs, est._rowptr, est._cols)
+            steady_run(z, est._Ft, st["K"], c["H"], c["Hf"], st["S_inv"], st["fvar"], st["Pb"], js, ts, Y, have, nu,
+                       nis, f, fv, b, Pb, tb.n_x, est.sparse, est._Fs, est._rowptr, est._cols, st["Pm"], c["R"],
+                       est._hold, st["sdiag"], est._gate2, m, used, rej, dof)
         else:
             full_run(z, P, c["F"], c["H"], c["Hf"], c["Q"], c["R"], est._hold, js, ts, Y, have, nu, nis, f, fv, b, Pb,
-                     tb.n_x)
+                     tb.n_x, est._gate2, used, rej, dof)
         out.append((time.perf_counter_ns() - t0) / n)
     return np.array(out[1:]), n
 
@@ -115,7 +121,26 @@ def time_ticks(est_factory, omega, theta, Y):
     return (time.perf_counter_ns() - t0) / steps, steps, outs
 
 
-def measure(model_file, cases, seconds, rounds):
+
+
+def time_gate(est_factory, omega, theta, Y):
+    """ns per step through run() in ticks over the second half of the data, without and with the gate
+    (``GATE_SIGMA``), each estimator first run over the first half with 1 s of full updates
+    (``settle_steps``, as the live twin starts), and the samples the gate rejected in the timed half."""
+    half = len(omega) // 2
+    out = []
+    for gate in (None, GATE_SIGMA):
+        est = est_factory(gate=gate)
+        est.settle_left = min(int(round(1.0 / DT)), half) if est.variant == "steady" else 0
+        est.run(omega[:half], theta[:half], Y[:half])
+        outs = []
+        t0 = time.perf_counter_ns()
+        for k in range(half, len(omega) - TICK_STEPS + 1, TICK_STEPS):
+            sl = slice(k, k + TICK_STEPS)
+            outs.append(est.run(omega[sl], theta[sl], Y[sl]))
+        out.append((time.perf_counter_ns() - t0) / max(TICK_STEPS * len(outs), 1))
+    return out[0], out[1], int(sum(o.rejected.sum() for o in outs))
+def measure(model_file, cases, seconds, rounds, stale=False):
     """Rows of the table (one per case and variant) as dicts, with the steps each timing ran."""
     from estimate_util import accelerometer_map
 
@@ -140,10 +165,11 @@ def measure(model_file, cases, seconds, rounds):
         res = {}
         shaft_ns = time_shaft_kernel(model, omega, theta, rounds)
         for variant in ("steady", "full"):
-            def fresh(variant=variant, tb=tb, w0=omega[0], th0=theta[0]):
-                return KalmanEstimator(tb, variant, w0, th0)
+            def fresh(variant=variant, tb=tb, w0=omega[0], th0=theta[0], gate=None):
+                return KalmanEstimator(tb, variant, w0, th0, gate_sigma=gate)
             k_ns, k_steps = time_kernel(fresh(), omega, theta, Y, rounds)
             t_ns, t_steps, outs = time_ticks(fresh, omega, theta, Y)
+            u_ns, g_ns, g_rejected = time_gate(fresh, omega, theta, Y)
             cat = {k: np.concatenate([getattr(o, k) for o in outs]) for k in ("forces_n", "amplitude_factor",
                                                                               "phase_rad")}
             res[variant] = cat
@@ -151,6 +177,7 @@ def measure(model_file, cases, seconds, rounds):
                              shaft_ns_min=float(shaft_ns.min()), sparse=bool(fresh().sparse),
                              kernel_ns_min=float(k_ns.min()), kernel_ns_median=float(np.median(k_ns)),
                              kernel_steps=k_steps * rounds, tick_ns=t_ns, tick_steps=t_steps,
+                             tick_ns_settled=u_ns, tick_ns_gate=g_ns, gate_rejected=g_rejected,
                              alpha=float(cat["amplitude_factor"][-1, 0]),
                              dphase_deg=float(np.degrees(cat["phase_rad"][-1, 0])),
                              core_share=t_ns * 2000 / 1e9))
@@ -161,7 +188,56 @@ def measure(model_file, cases, seconds, rounds):
         rows[-1]["diff_phase_deg"] = float(np.degrees(np.max(np.abs(a["phase_rad"] - b["phase_rad"]))))
         half = len(omega) // 2
         rows[-1]["diff_force_rel_2nd_half"] = float(np.max(np.abs(a["forces_n"][half:] - b["forces_n"][half:]) / rms))
+        if stale:
+            rows[-1]["stale"] = stale_sensors(tb, omega, theta, Y)
     return rows
+
+
+def stale_sensors(tb, omega, theta, Y):
+    """Each sensor in turn goes silent at half time: the steady variant's force stds and estimates (partial
+    rows alone, and after ``set_active``) against ``full`` without it, and the time ``set_active`` takes.
+
+    All start with 1 s of full updates (``settle_steps``), as the live twin does.  Returns one dict per
+    sensor: per force channel the std ratios to ``full`` at the end and to the subset's Riccati limit,
+    the largest estimate difference over the stale half relative to the channel's RMS, and the seconds
+    that building the subset tables took (per grid speed)."""
+    from rotor_twin.estimate import KalmanEstimator
+    from rotor_twin.estimate.tables import subset_tables
+    n, m = Y.shape
+    half = n // 2
+    settle = int(round(1.0 / DT))
+    j, t = tb.weights(omega[0])
+    out = []
+    for i in range(m):
+        Ys = Y.copy()
+        Ys[half:, i] = np.nan
+        mask = np.ones(m, dtype=bool)
+        mask[i] = False
+        runs = {}
+        for name in ("full", "steady", "set_active"):
+            est = KalmanEstimator(tb, "full" if name == "full" else "steady", omega[0], theta[0],
+                                  settle_steps=0 if name == "full" else settle)
+            a = est.run(omega[:half], theta[:half], Ys[:half])
+            t0 = time.perf_counter()
+            if name == "set_active":
+                est.set_active(mask)
+            build_s = time.perf_counter() - t0
+            runs[name] = (a, est.run(omega[half:], theta[half:], Ys[half:]))
+        sub = subset_tables(tb, mask)
+        Pp = (1 - t) * sub.P_post[j] + t * sub.P_post[j + 1]
+        Hf = (1 - t) * tb.Hf[j] + t * tb.Hf[j + 1]
+        limit = np.sqrt(np.einsum("ij,jk,ik->i", Hf, Pp, Hf))
+        ref = runs["full"][1]
+        rms = np.sqrt(np.mean(np.concatenate([runs["full"][0].forces_n, ref.forces_n]) ** 2, axis=0))
+        row = dict(sensor=tb.sensor_labels[i], build_s=build_s, build_s_per_speed=build_s / tb.n_grid,
+                   full_vs_limit=ref.force_std_n[-1] / limit)
+        for name in ("steady", "set_active"):
+            r = runs[name][1]
+            row[f"{name}_std_ratio"] = r.force_std_n[-1] / ref.force_std_n[-1]
+            row[f"{name}_diff_rel"] = np.max(np.abs(r.forces_n - ref.forces_n), axis=0) / rms
+            row[f"{name}_diff_rel_last_s"] = np.max(np.abs(r.forces_n[-settle:] - ref.forces_n[-settle:]), axis=0) / rms
+        out.append(row)
+    return out
 
 
 def main(argv=None):
@@ -170,20 +246,33 @@ def main(argv=None):
     ap.add_argument("--cases", default="sde:20,cm:40")
     ap.add_argument("--seconds", type=float, default=10.0)
     ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--stale", action="store_true", help="also each sensor silent over the second half (stale_sensors)")
     a = ap.parse_args(argv)
-    rows = measure(a.model, a.cases.split(","), a.seconds, a.rounds)
+    rows = measure(a.model, a.cases.split(","), a.seconds, a.rounds, a.stale)
     print(f"{'case':8} {'variant':7} {'n':>3} {'kernel ns/step min/med':>23} {'run() ns/step':>14} "
-          f"{'core @2kHz':>10} {'alpha':>7} {'phase deg':>9} {'shaft kernel ns':>15}")
+          f"{'settled/gated ns':>16} {'core @2kHz':>10} {'alpha':>7} {'phase deg':>9} {'shaft kernel ns':>15}")
     for r in rows:
         print(f"{r['case']:8} {r['variant']:7} {r['n_aug']:3d} {r['kernel_ns_min']:11.0f} "
               f"{r['kernel_ns_median']:11.0f} "
-              f"{r['tick_ns']:14.0f} {100 * r['core_share']:9.2f}% {r['alpha']:7.4f} {r['dphase_deg']:9.3f} "
+              f"{r['tick_ns']:14.0f} {r['tick_ns_settled']:7.0f}/{r['tick_ns_gate']:<8.0f} "
+              f"{100 * r['core_share']:9.2f}% {r['alpha']:7.4f} {r['dphase_deg']:9.3f} "
               f"{r['shaft_ns_min']:15.0f}")
         if "diff_force_rel" in r:
             print(f"  {r['case']}: steady vs full: forces {r['diff_force_rel']:.2e} of RMS (second half "
                   f"{r['diff_force_rel_2nd_half']:.2e}), alpha {r['diff_alpha']:.2e}, "
                   f"phase {r['diff_phase_deg']:.3f} deg;"
-                  f" model {r['build_s']:.1f} s, tables {r['tables_s']:.1f} s")
+                  f" model {r['build_s']:.1f} s, tables {r['tables_s']:.1f} s; gate {GATE_SIGMA:g} sigma rejected "
+                  f"{r['gate_rejected']} samples")
+        for st in r.get("stale", ()):
+            def fmt(v):
+                return " ".join(f"{x:.3f}" for x in v)
+            print(f"  stale {st['sensor']}: force std / full's (per force channel):"
+                  f" steady {fmt(st['steady_std_ratio'])} | set_active {fmt(st['set_active_std_ratio'])}"
+                  f" | full / Riccati limit {fmt(st['full_vs_limit'])}")
+            print(f"    estimate diff / RMS (stale half, last 1 s): steady {st['steady_diff_rel'].max():.2e}, "
+                  f"{st['steady_diff_rel_last_s'].max():.2e}; set_active {st['set_active_diff_rel'].max():.2e}, "
+                  f"{st['set_active_diff_rel_last_s'].max():.2e}; set_active took {1e3 * st['build_s']:.1f} ms "
+                  f"({1e3 * st['build_s_per_speed']:.1f} ms per grid speed)")
     return rows
 
 
