@@ -19,7 +19,7 @@ from .._jit import njit
 __all__ = ["steady_run", "full_run", "readout", "blends", "run_all", "subset_update", "gate_samples"]
 
 
-@njit
+@njit(inline="always")
 def gate_samples(k, have, nu, sdiag, gate2, used_out, rej_out, idx):
     """Mark step k's samples used or rejected (nu_i^2 > gate2 sdiag_i with gate2 > 0); fill ``idx`` with
     the used sensors in order and return their number."""
@@ -104,11 +104,26 @@ def steady_run(z, F, K, H, Hf, S_inv, fvar_tab, Pb_tab, js, ts, Y, have, nu_out,
                     a1 += H[j + 1, i, c] * z[c]
                 nu[i] = Y[k, i] - (s * a0 + t * a1)
                 nu_out[k, i] = nu[i]
-                sd[i] = s * sdiag_tab[j, i] + t * sdiag_tab[j + 1, i]
+                if gate2 > 0.0:
+                    sd[i] = s * sdiag_tab[j, i] + t * sdiag_tab[j + 1, i]
         d = gate_samples(k, have, nu, sd, gate2, used_out, rej_out, idx)
         dof_out[k] = d
         partial = 0 < d < n_active
-        if d == n_active and d > 0:
+        if d == m:                          # every sensor: the tables' gain (as before partial rows)
+            for r in range(n):
+                a0 = 0.0
+                a1 = 0.0
+                for i in range(m):
+                    a0 += K[j, r, i] * nu[i]
+                    a1 += K[j + 1, r, i] * nu[i]
+                zp[r] += s * a0 + t * a1
+            nis = 0.0
+            for i in range(m):
+                acc = 0.0
+                for c in range(m):
+                    acc += (s * S_inv[j, i, c] + t * S_inv[j + 1, i, c]) * nu[c]
+                nis += nu[i] * acc
+        elif d == n_active and d > 0:       # every active sensor: the subset tables' gain
             for r in range(n):
                 a0 = 0.0
                 a1 = 0.0
