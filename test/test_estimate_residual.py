@@ -143,3 +143,41 @@ def test_warn_between_the_warn_and_error_heights():
     assert st.level == 1 and "near the limit" in st.message and test.g == pytest.approx(k)
     st = test.update(k * 10_000_000, 0.0)             # a small NIS pulls it back
     assert test.g < th.cusum_warn and st.level == 0
+
+
+def test_partial_rows_judge_each_window_by_its_dof_and_keep_the_budget():
+    """NIS of d_k of m samples (chi2 with d_k dof, d_k in 1..m, runs of 50 steps): a window's alarm
+    probability is its design one (0.2 here: half the budget), and the CUSUM's run length no shorter than with m."""
+    rate, per_day = 100.0, 2.0 * SECONDS_PER_DAY * 100.0 / 500.0       # ARL_0 = 500, per-window alpha 0.2
+    s = ResidualSettings(M, rate, alarms_per_day=per_day, warn_per_day=per_day, window_s=1.0, settle_s=0.0)
+    n = 400_000
+    rng = np.random.default_rng(21)
+    dof = np.repeat(rng.integers(1, M + 1, n // 50), 50)
+    nis = rng.chisquare(dof)
+    test = ResidualTest(s)
+    run = test.run(stamps(n, rate), nis, dof)
+    windows = [a for a in run.alarms if a.kind == "window"]
+    nw = n // s.window_steps
+    assert abs(len(windows) / nw - 0.2) < 4 * np.sqrt(0.16 / nw), len(windows) / nw
+    k = len([a for a in run.alarms if a.kind == "cusum"])
+    assert n / k > 500.0 * (1 - 4 / np.sqrt(k)), (n / k, k)
+    # with the m-dof limits, these windows would almost never alarm: the dof matter
+    assert np.mean(run.window_sum[np.isfinite(run.window_sum)] >= test.thresholds.window_error) < 0.05
+
+
+def test_dof_of_full_rows_is_the_test_without_dof_and_zero_dof_is_skipped():
+    n = 5000
+    rng = np.random.default_rng(3)
+    nis = 1.3 * rng.chisquare(M, n)
+    a, b = (ResidualTest(ResidualSettings(M, RATE, settle_s=5.0)) for _ in range(2))
+    ra, rb = a.run(stamps(n), nis), b.run(stamps(n), nis, np.full(n, M))
+    for x, y in zip(ra[:3], rb[:3]):
+        np.testing.assert_array_equal(x, y)
+    assert a.baseline == b.baseline and a.status() == b.status()
+    c = ResidualTest(ResidualSettings(M, RATE, settle_s=5.0))
+    dof = np.full(n, M)
+    dof[::7] = 0
+    rc = c.run(stamps(n), nis, dof)
+    assert np.all(np.isnan(rc.q[::7]))
+    with pytest.raises(ValueError, match="dof"):
+        c.run(stamps(3), np.ones(3), [1, 2, M + 1])

@@ -22,6 +22,15 @@ the scaling does not cover: model error also colours the innovations (correlated
 shortens the true ARL; check it on the healthy data of the case at hand (the 6 h test).
 
 A NaN NIS (a step without a sample) is skipped: it does not count in a window nor move the CUSUM.
+
+**Partial rows** (``dof``: the filter's ``nis_dof``, d samples used of m).  Each NIS sample is then
+taken as mu_0 / m chi2_d (the bias per sample as learned), so q = m NIS / mu_0 as before, the CUSUM
+increment is the exact log-likelihood ratio of chi2_d, slope q - (d / m) offset, and a window sum is
+judged against the chi-square quantile of its own degrees of freedom (the sum of d).  The height stays
+that of m: with fewer dof the in-control ARL is longer, so the budget is kept (Brook-Evans chain,
+m = 4, shift 1.5, 0.5 alarms a day at 2 kHz: ARL_0 x 1.22, 1.71, 2.92 for d = 3, 2, 1), at the price
+of a slower detection while sensors are missing.  A sample with d = 0 is skipped.  Without ``dof``
+every finite sample counts as m.
 Alarms latch the level at ERROR until :meth:`ResidualTest.reset`; after an alarm each statistic
 restarts (so the alarm count of a long healthy run is the false-alarm count the budget is about).
 WARN: a statistic at or above its height for the warn budget ``warn_per_day``.
@@ -163,7 +172,9 @@ class ResidualTest:
         """Forget everything: the baseline (unless given), the statistics, the alarms."""
         s = self.settings
         self.t0_ns = None
-        self._settle_sum, self._settle_n = 0.0, 0
+        self._settle_sum, self._settle_n, self._settle_dof = 0.0, 0, 0
+        self._limits = {}
+        self.last_window_error, self.last_window_warn = self.thresholds.window_error, self.thresholds.window_warn
         if s.baseline_nis_mean is not None:
             self.baseline = float(s.baseline_nis_mean)
         elif s.settle_s > 0.0:
@@ -171,28 +182,51 @@ class ResidualTest:
         else:
             self.baseline = float(s.n_sensors)
         self.g, self.g_onset_ns = 0.0, None
-        self.w_sum, self.w_n, self.w_start_ns = 0.0, 0, None
+        self.w_sum, self.w_n, self.w_start_ns, self.w_dof = 0.0, 0, None, 0
         self.last_window_sum = np.nan
         self.alarms = []
         self.t_ns = None
 
-    def run(self, t_ns, nis) -> ResidualRun:
-        """Judge K samples: stamps (K,) [ns, int], NIS (K,) [-]; the test's state carries over between calls."""
+    def _window_limits(self, dof):
+        """(error, warn) limits of a window sum with ``dof`` degrees of freedom in all."""
+        s, th = self.settings, self.thresholds
+        W = s.window_steps
+        if dof == W * int(s.n_sensors):
+            return th.window_error, th.window_warn
+        if dof not in self._limits:
+            r = float(s.rate_hz)
+            self._limits[dof] = (window_threshold(0.5 * float(s.alarms_per_day), r, W, dof / W),
+                                 window_threshold(0.5 * float(s.warn_per_day), r, W, dof / W))
+        return self._limits[dof]
+
+    def run(self, t_ns, nis, dof=None) -> ResidualRun:
+        """Judge K samples: stamps (K,) [ns, int], NIS (K,) [-], optionally the samples each used (K,) int
+        (module docstring: partial rows); the test's state carries over between calls."""
         t = np.asarray(t_ns, dtype=np.int64).reshape(-1)
         x = np.asarray(nis, dtype=float).reshape(-1)
         if t.shape != x.shape:
             raise ValueError(f"nis: {x.shape} samples for {t.shape} stamps")
         s, th = self.settings, self.thresholds
+        mi = int(s.n_sensors)
+        if dof is None:
+            dl = [mi] * len(x)
+        else:
+            d = np.asarray(dof).reshape(-1)
+            if d.shape != x.shape or np.any(d < 0) or np.any(d > mi):
+                raise ValueError(f"dof: expected {x.shape[0]} integers in [0, {mi}], got shape {d.shape}")
+            dl = d.astype(np.int64).tolist()
         m, W, settle_ns = float(s.n_sensors), s.window_steps, int(round(s.settle_s * 1e9))
-        slope, offset, h, hw = th.slope, th.offset, th.cusum_error, th.window_error
+        slope, offset, h = th.slope, th.offset, th.cusum_error
         K = len(x)
         q_out, g_out, w_out = np.full(K, np.nan), np.empty(K), np.full(K, np.nan)
         new = []
         tl, xl = t.tolist(), x.tolist()
         g, g_on = self.g, self.g_onset_ns
-        ws, wn, w0 = self.w_sum, self.w_n, self.w_start_ns
+        ws, wn, w0, wd = self.w_sum, self.w_n, self.w_start_ns, self.w_dof
         for k in range(K):
-            tk, v = tl[k], xl[k]
+            tk, v, dk = tl[k], xl[k], dl[k]
+            if dk == 0:
+                v = np.nan
             if self.t0_ns is None:
                 self.t0_ns = tk
             if self.baseline is None:                      # learning mu_0
@@ -200,15 +234,19 @@ class ResidualTest:
                     if v == v:
                         self._settle_sum += v
                         self._settle_n += 1
+                        self._settle_dof += dk
                     g_out[k] = g
                     continue
-                self.baseline = self._settle_sum / self._settle_n if self._settle_n else m
+                if self._settle_dof == mi * self._settle_n:
+                    self.baseline = self._settle_sum / self._settle_n if self._settle_n else m
+                else:                                      # partial rows: per degree of freedom, times m
+                    self.baseline = m * self._settle_sum / self._settle_dof
             if v - v != 0.0:                             # NaN or inf: skipped
                 g_out[k] = g
                 continue
             q = m * v / self.baseline
             q_out[k] = q
-            g_new = g + slope * q - offset
+            g_new = g + slope * q - (offset if dk == mi else offset * dk / m)
             if g_new <= 0.0:
                 g, g_on = 0.0, None
             else:
@@ -223,22 +261,24 @@ class ResidualTest:
                 w0 = tk
             ws += q
             wn += 1
+            wd += dk
             if wn == W:
                 w_out[k] = ws
                 self.last_window_sum = ws
-                if ws >= hw:
+                self.last_window_error, self.last_window_warn = self._window_limits(wd)
+                if ws >= self.last_window_error:
                     new.append(Alarm("window", tk, w0, ws))
-                ws, wn = 0.0, 0
+                ws, wn, wd = 0.0, 0, 0
         self.g, self.g_onset_ns = g, g_on
-        self.w_sum, self.w_n, self.w_start_ns = ws, wn, w0
+        self.w_sum, self.w_n, self.w_start_ns, self.w_dof = ws, wn, w0, wd
         if K:
             self.t_ns = tl[-1]
         self.alarms.extend(new)
         return ResidualRun(q_out, g_out, w_out, new)
 
-    def update(self, t_ns, nis) -> Detection:
-        """Judge one sample (stamp [ns], NIS [-]) and return :meth:`status`."""
-        self.run([t_ns], [nis])
+    def update(self, t_ns, nis, dof=None) -> Detection:
+        """Judge one sample (stamp [ns], NIS [-], optionally its samples used) and return :meth:`status`."""
+        self.run([t_ns], [nis], None if dof is None else [dof])
         return self.status()
 
     @property
@@ -247,7 +287,7 @@ class ResidualTest:
         if self.alarms:
             return ERROR
         th = self.thresholds
-        if self.g >= th.cusum_warn or self.last_window_sum >= th.window_warn:
+        if self.g >= th.cusum_warn or self.last_window_sum >= self.last_window_warn:
             return WARN
         return OK
 
@@ -257,7 +297,7 @@ class ResidualTest:
         lvl = self.level
         values = {"cusum": f"{self.g:.6g}", "cusum_limit": f"{th.cusum_error:.6g}",
                   "window_nis_mean": f"{self.last_window_sum / W:.6g}",
-                  "window_nis_limit": f"{th.window_error / W:.6g}", "alarms": str(len(self.alarms)),
+                  "window_nis_limit": f"{self.last_window_error / W:.6g}", "alarms": str(len(self.alarms)),
                   "baseline_nis_mean": f"{self.baseline if self.baseline is not None else np.nan:.6g}"}
         if self.baseline is None:
             return Detection(OK, "model fit: learning the healthy NIS baseline", values)
@@ -268,5 +308,5 @@ class ResidualTest:
             return Detection(lvl, f"model fit: NIS {a.kind} alarm at {a.t_ns * 1e-9:.1f} s, change since about "
                              f"{a.onset_ns * 1e-9:.1f} s ({len(self.alarms)} alarms)", values)
         msg = (f"model fit: CUSUM {self.g:.3g} of {th.cusum_error:.3g}, window NIS mean "
-               f"{self.last_window_sum / W:.3g} of {th.window_error / W:.3g}")
+               f"{self.last_window_sum / W:.3g} of {self.last_window_error / W:.3g}")
         return Detection(lvl, msg + (" (near the limit)" if lvl == WARN else ""), values)
