@@ -157,6 +157,8 @@ def cmd_estimate(args):
     settle_s = check_number(args.settle_s, "--settle-s", lo=0.0, hi=1e6, unit="s")
     score_from = check_number(args.score_from_s, "--score-from-s", lo=0.0, hi=1e7, unit="s")
     grid = check_number(args.grid_step_rpm, "--grid-step-rpm", lo=0.0, lo_open=True, hi=10.0, unit="rpm")
+    gate = None if args.gate_sigma is None else check_number(args.gate_sigma, "--gate-sigma", lo=0.0, lo_open=True,
+                                                             hi=1e6)
     noise = _noise(args)
     out = check_output_file(args.out, "--out", OUT_SUFFIXES) if args.out else None
     sensors = load_sensors(args.sensors, spec)
@@ -175,7 +177,8 @@ def cmd_estimate(args):
     k = len(omega)
     with Progress(2 * k, f"estimate {args.method} ({k * dt:g} s)") as bar:
         run = run_offline(plant, dt, omega, theta, meas["y"], noise, args.variant,
-                          int(round(settle_s / dt)), grid * RPM_TO_RAD_S, progress=bar if bar.enabled else None)
+                          int(round(settle_s / dt)), grid * RPM_TO_RAD_S, progress=bar if bar.enabled else None,
+                          gate_sigma=gate)
     if out is not None:
         _write(out, meas["t_ns"], omega, theta, run.estimate, plant, spec)
     summary = _summary(args, spec, plant, meas, theta, run, score_from, dt)
@@ -198,6 +201,7 @@ def _columns(t_ns, omega, theta, est, plant, spec):
     for i, lab in enumerate(plant.sensor_labels):
         cols[f"{lab}.innovation"] = est.innovations[:, i]
     cols["nis"] = est.nis
+    cols["nis_dof"] = est.nis_dof
     return cols
 
 
@@ -224,11 +228,14 @@ def _summary(args, spec, plant, meas, theta, run, score_from, dt):
     est = run.estimate
     m = len(plant.sensor_labels)
     last = len(est.nis) - 1
-    frac, _ = window_nis_fraction(est.nis, max(int(round(10.0 / dt)), 1), m)
+    frac, _ = window_nis_fraction(est.nis, max(int(round(10.0 / dt)), 1), m, dof=est.nis_dof)
     out = {"method": args.method, "dof": args.dof, "variant": args.variant, "steps": int(len(est.nis)), "dt_s": dt,
            "duration_s": float(len(est.nis) * dt), "sensors": list(plant.sensor_labels),
            "steps_without_all_samples": int(np.sum(np.any(np.isnan(meas["y"]), axis=1))),
+           "samples_used": dict(zip(plant.sensor_labels, est.used.sum(axis=0).tolist())),
+           "samples_rejected": dict(zip(plant.sensor_labels, est.rejected.sum(axis=0).tolist())),
            "mean_nis": float(np.nanmean(est.nis)), "nis_windows_10s_in_95pct": frac,
+           "mean_nis_per_dof": float(np.nansum(est.nis) / max(int(est.nis_dof.sum()), 1)),
            "sources": {e.name: {"amplitude_n": float(est.amplitude_n[last, s]),
                                 "amplitude_std_n": float(est.amplitude_std_n[last, s]),
                                 "amplitude_factor": float(est.amplitude_factor[last, s]),
@@ -261,7 +268,8 @@ def _summary(args, spec, plant, meas, theta, run, score_from, dt):
 
 def _text(s):
     lines = [f"estimate {s['method']} over {s['duration_s']:g} s ({s['steps']} steps of {s['dt_s']:g} s): "
-             f"mean NIS {s['mean_nis']:.3g} of {len(s['sensors'])}"]
+             f"mean NIS {s['mean_nis']:.3g} of {len(s['sensors'])}, {sum(s['samples_rejected'].values())} samples "
+             f"rejected by the gate"]
     for name, d in s["sources"].items():
         lines.append(f"  {name}: amplitude {d['amplitude_n']:.6g} +- {d['amplitude_std_n']:.2g} N, phase "
                      f"{np.degrees(d['phase_rad']):.3f} +- {np.degrees(d['phase_std_rad']):.2g} deg")
@@ -287,6 +295,8 @@ def register(sub):
     p.add_argument("--variant", default="steady", choices=("steady", "full"),
                    help="steady-state gains (default) or the full covariance update")
     p.add_argument("--settle-s", type=float, default=5.0, help="first seconds with the full update (default 5)")
+    p.add_argument("--gate-sigma", type=float, default=None,
+                   help="reject a sample whose innovation is beyond this many sigma (default: no gate)")
     p.add_argument("--grid-step-rpm", type=float, default=0.25, help="speed grid of the filter tables (default 0.25)")
     p.add_argument("--model-error", type=float, default=None, help="relative model error (default: estimate's)")
     p.add_argument("--amplitude-walk-per-sqrt-s", type=float, default=None,

@@ -153,6 +153,7 @@ def test_bad_input_is_one_line_naming_the_key(bag, tmp_path, capsys):
         capsys, "--measurements", str(bag), "--sensors", str(rates))
     assert "error: --out: " in _error(capsys, "--measurements", str(bag), *s, "--out", str(tmp_path / "e.txt"))
     assert "error: --settle-s: " in _error(capsys, "--measurements", str(bag), *s, "--settle-s", "-1")
+    assert "error: --gate-sigma: " in _error(capsys, "--measurements", str(bag), *s, "--gate-sigma", "0")
     assert "error: --score-from-s: 50 s is after the last sample" in _error(
         capsys, "--measurements", str(bag), *s, "--score-from-s", "50")
     assert "error: --method: " in _error(capsys, "--measurements", str(bag), *s, "--method", "nope")

@@ -69,7 +69,7 @@ def _run(est, omega, theta, y, progress, done, total):
 
 
 def run_offline(plant, dt_s, omega_rad_s, theta_rad, y, noise=None, variant="steady", settle_steps=0,
-                grid_step_rad_s=0.25 * np.pi / 30, progress=None) -> OfflineRun:
+                grid_step_rad_s=0.25 * np.pi / 30, progress=None, gate_sigma=None) -> OfflineRun:
     """Estimate and open loop over K steps of ``dt_s`` [s].
 
     Parameters
@@ -78,13 +78,15 @@ def run_offline(plant, dt_s, omega_rad_s, theta_rad, y, noise=None, variant="ste
     omega_rad_s, theta_rad : (K,)
         Speed [rad/s] and shaft angle [rad] at the steps.
     y : (K, m)
-        Samples [SI], NaN where missing.
+        Samples [SI], NaN where a sensor has none (the step updates with the others).
     noise : NoiseSettings, optional
         Default ``NoiseSettings()``.
     grid_step_rad_s : float
         Spacing of the speed grid of the tables [rad/s] (covering the run's speeds).
     progress : Progress, optional
         Updated with the steps done of ``2 K`` (estimate, then open loop).
+    gate_sigma : float, optional
+        The estimate's per-sample gate (:class:`~.filter.KalmanEstimator`).
     """
     omega = np.ascontiguousarray(omega_rad_s, dtype=float)
     theta = np.ascontiguousarray(theta_rad, dtype=float)
@@ -92,8 +94,8 @@ def run_offline(plant, dt_s, omega_rad_s, theta_rad, y, noise=None, variant="ste
     noise = NoiseSettings() if noise is None else noise
     tb = build_tables(plant, dt_s, speed_grid(float(omega.min()), float(omega.max()), grid_step_rad_s), noise)
     k = len(omega)
-    est = _run(KalmanEstimator(tb, variant, omega[0], theta[0], settle_steps=settle_steps), omega, theta, y,
-               progress, 0, 2 * k)
+    est = _run(KalmanEstimator(tb, variant, omega[0], theta[0], settle_steps=settle_steps, gate_sigma=gate_sigma),
+               omega, theta, y, progress, 0, 2 * k)
     loop = _run(KalmanEstimator(tb, "steady", omega[0], theta[0]), omega, theta, np.full_like(y, np.nan),
                 progress, k, 2 * k)
     return OfflineRun(est, loop, tb)
