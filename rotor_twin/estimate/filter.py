@@ -15,8 +15,41 @@ estimates agree to 1e-4 of each force's RMS and 1e-4 in amplitude once settled (
 covariances are the converged ones from the first step, so start it with ``settle_steps``.
 
 Time is passed in: each call gets the speeds, shaft angles and samples of K steps.  Per step the
-filter updates with y_k (a row with any NaN is not used: prediction only), reports the a
-posteriori estimates, then predicts to step k + 1.
+filter updates with the samples of y_k it has, reports the a posteriori estimates, then predicts to
+step k + 1.
+
+**Partial rows and the gate.**  y[k, i] = NaN (or inf) means sensor i has no sample at step k.  A
+step updates with the d samples it uses (``EstimateBatch.used``; the NIS is chi-square with d =
+``nis_dof`` degrees of freedom): ``full`` by the exact update with the rows H_s and block R_s of
+those sensors; ``steady`` by the subset's gain from the blended steady-state prior,
+K_s = P H_s^T (H_s P H_s^T + R_s)^-1, with its posterior (Joseph form) for the step's force and
+amplitude covariances.  A full row takes the blended steady-state gains as before (bitwise), an
+all-absent row is prediction only.  With ``gate_sigma`` each sample is first tested on its own,
+nu_i^2 / S_ii against gate_sigma^2 (S the a priori innovation covariance: blended steady-state, or
+the step's own in ``full``); one beyond it is rejected (``EstimateBatch.rejected``) and the step
+goes on as if it had not come.  The gate waits for ``settle_steps``.  A gate rejects what the model
+does not explain, so a fault (a bearing's stiffness) can be gated away as well as a bad sample: the
+live twin reports the rejected counts per sensor, and a sensor rejected for long is a model-fit
+question, not a sensor one.  The gate costs m comparisons a step: interleaved with the loop
+before partial rows, a full-row step of the compiled loop takes 1.003-1.006 times as long with or
+without the gate (SDE 20 and cm 40, min of 80 rounds, load 11-14), and ``run()`` of 20 steps pays
+about 3 us more Python and dispatch overhead a call (21 to 24 us).
+
+**A stale sensor** (one of four silent for long; ``python tools/bench/estimator.py --stale``, 10 MW
+shaft, accelerometers x, y at bearings 2 and 3, 8.6 rpm, 1 s settling, each sensor silent over the
+last 5 s, load 15-17).  Against ``full`` without that sensor (which reaches the subset's Riccati
+limit within 0.2 % by then), the steady variant's partial-row force stds are 0.69-1.00 of the exact
+ones (SDE 20: down to 0.76, cm 40: down to 0.69; bearing 2's sensors matter most, and the channels
+of their axis), as the prior of all four sensors claims more than three can give, and its estimates
+differ by up to 1.4e-2 (SDE 20) and 1.9e-2 (cm 40) of each force's RMS in the last second.  Beyond
+the 20 % this is allowed, so :meth:`KalmanEstimator.set_active` gives ``steady`` the steady state
+of the subset (:func:`.tables.subset_tables`, cached per mask): the stds are then 0.998-1.002 of
+``full``'s and the estimates within 7e-4 of RMS after the switch's transient (within 1.1e-2 over
+it).  Building it costs a Riccati solve per grid speed, 5-11 ms on SDE 20 and cm 40 at load 3
+(15-21 ms at load 15), i.e. about 0.5 s for a 0-12 rpm grid of 0.25 rpm: the live node calls it
+off the tick path (its worker) when a sensor turns STALE, and back with all True when it returns.
+Meanwhile, and for short gaps, the partial-row path runs (about 10 times the full-row step: a gain
+solved per step; ``set_active`` brings it back to the full-row cost).
 """
 from dataclasses import dataclass
 
