@@ -269,6 +269,10 @@ def test_a_stale_sensor_takes_the_subset_steady_state(tables):
     st.set_active([True, True, True])
     again = st.run(np.full(10, w), theta[:10], Yr[:10])
     np.testing.assert_array_equal(again.nis_dof, 3)
+    st.set_active([False, False, False])
+    none = st.run(np.full(10, w), theta[:10], Yr[:10])
+    assert np.all(none.nis_dof == 0) and np.all(np.isnan(none.nis)) and not none.used.any()
+    assert not st.active.any()
     with pytest.raises(ValueError, match="mask"):
         st.set_active([True, False])
 

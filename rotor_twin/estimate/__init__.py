@@ -10,7 +10,8 @@ module                 what it does
 :mod:`.tables`         the augmented system [x, b] on a speed grid, process-noise tuning rule,
                        steady-state gains from the discrete Riccati equation
 :mod:`.filter`         :class:`KalmanEstimator`: ``steady`` (blended steady-state gains, the
-                       default) or ``full`` (covariance update every step)
+                       default) or ``full`` (covariance update every step); partial sample
+                       rows, a per-sample Mahalanobis gate, snapshot/restore
 :mod:`.consistency`    NIS and NEES statistics against their chi-square bounds
 :mod:`.offline`        a recorded run: estimate and open-loop twin, scores against a truth
 :mod:`.thresholds`     alarm thresholds from one false-alarm budget (chi-square quantiles, CUSUM
@@ -27,18 +28,19 @@ Layer (docs/architecture.md): above analysis, monitor and fatigue, below twin; i
 reduction and sim only.
 """
 from .consistency import nees, nis_bounds, window_nis_fraction
-from .filter import VARIANTS, EstimateBatch, KalmanEstimator
+from .filter import VARIANTS, EstimateBatch, EstimatorSnapshot, KalmanEstimator
 from .iso20816 import BandRms, BandRmsSettings, ZoneLimits
 from .observability import amplitude_std_after, harmonic_sensor_response
 from .plant import Plant, ReducedPlant, SpecSensors, exact_step_maps, plant_from_spec, rotation
 from .residual import Alarm, ResidualRun, ResidualSettings, ResidualTest, ResidualThresholds
-from .tables import FilterTables, NoiseSettings, build_tables, speed_grid, steady_state_gain
+from .tables import FilterTables, NoiseSettings, build_tables, speed_grid, steady_state_gain, subset_tables
 from .thresholds import Detection
 from .tracked import TrackedSettings, TrackedTest, amplitude_correlation_s
 
 __all__ = ["Plant", "ReducedPlant", "SpecSensors", "plant_from_spec",
            "exact_step_maps", "rotation", "amplitude_std_after", "harmonic_sensor_response",
-           "FilterTables", "NoiseSettings", "build_tables", "speed_grid", "steady_state_gain", "KalmanEstimator",
-           "EstimateBatch", "VARIANTS", "nis_bounds", "window_nis_fraction", "nees", "Detection", "Alarm",
+           "FilterTables", "NoiseSettings", "build_tables", "speed_grid", "steady_state_gain", "subset_tables",
+           "KalmanEstimator", "EstimateBatch", "EstimatorSnapshot", "VARIANTS", "nis_bounds", "window_nis_fraction",
+           "nees", "Detection", "Alarm",
            "ResidualRun", "ResidualSettings", "ResidualTest", "ResidualThresholds", "TrackedSettings", "TrackedTest",
            "amplitude_correlation_s", "BandRms", "BandRmsSettings", "ZoneLimits"]

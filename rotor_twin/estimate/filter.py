@@ -190,9 +190,14 @@ class KalmanEstimator:
         self._Fs = np.ascontiguousarray(tb.F[:, rows, cols])
         self._Ft = np.ascontiguousarray(tb.F.transpose(0, 2, 1))
         self._c = {k: np.ascontiguousarray(getattr(tb, k)) for k in ("F", "K", "H", "Hf", "S_inv", "Q", "R")}
-        self._subsets = {}
-        self.active = np.ones(tb.H.shape[1], dtype=bool)
-        self._steady = self._steady_arrays(tb, self.active)
+        every = np.ones(tb.H.shape[1], dtype=bool)
+        self._subsets = {every.tobytes(): self._steady_arrays(tb, every)}
+        self._sel = (every, self._subsets[every.tobytes()])     # (active mask, steady arrays): swapped as one
+
+    @property
+    def active(self):
+        """(m,) bool, the sensors taken (:meth:`set_active`); a copy."""
+        return self._sel[0].copy()
 
     def _steady_arrays(self, tb, mask):
         """The steady loop's tables of the sensors in ``mask`` (K and S_inv zero outside them)."""
@@ -216,24 +221,24 @@ class KalmanEstimator:
         (:func:`.tables.subset_tables`, built on the first call for a mask and cached): what a
         sensor that stays STALE needs, as the steady-state prior of all m sensors under-states the
         covariances without it (module docstring).  Building costs a Riccati solve per grid speed, so
-        call it off the tick path.  ``full``: only the mask (its covariance is exact anyway).
-        An all-True mask returns to the tables given.
+        call it off the tick path: it may run in another thread than :meth:`run`, as it builds first and
+        then swaps the mask and its tables in one assignment (a run sees either the old or the new
+        set).  ``full``: only the mask (its covariance is exact anyway).  An all-True mask returns to
+        the tables given; an all-False one makes every step prediction only.
         """
         mask = np.asarray(mask, dtype=bool).reshape(-1)
         m = self.tables.H.shape[1]
         if mask.shape != (m,):
             raise ValueError(f"mask: expected {m} booleans (one per sensor), got shape {mask.shape}")
         key = mask.tobytes()
-        if self.variant == "steady" and key not in self._subsets:
-            if mask.all():
-                self._subsets[key] = self._steady_arrays(self.tables, mask)
-            elif mask.any():
+        base = self._subsets[np.ones(m, dtype=bool).tobytes()]
+        if self.variant != "steady" or not mask.any():
+            arrays = base                                  # not used by full, nor without sensors
+        else:
+            if key not in self._subsets:
                 self._subsets[key] = self._steady_arrays(subset_tables(self.tables, mask), mask)
-            else:
-                self._subsets[key] = self._steady
-        if self.variant == "steady":
-            self._steady = self._subsets[key]
-        self.active = mask.copy()
+            arrays = self._subsets[key]
+        self._sel = (mask.copy(), arrays)
 
     def snapshot(self) -> EstimatorSnapshot:
         """A read-only copy of the mutable state, for :meth:`restore` (the active set is not part of it)."""
@@ -274,7 +279,8 @@ class KalmanEstimator:
         return self._run(omega_rad_s, theta_rad, y, full=self.variant == "full")
 
     def _run(self, omega_rad_s, theta_rad, y, full, gate2=None):
-        tb, c, st = self.tables, self._c, self._steady
+        tb, c = self.tables, self._c
+        active, st = self._sel
         omega = np.ascontiguousarray(omega_rad_s, dtype=float).reshape(-1)
         theta = np.ascontiguousarray(theta_rad, dtype=float).reshape(-1)
         Y = np.ascontiguousarray(y, dtype=float)
@@ -292,7 +298,7 @@ class KalmanEstimator:
                          c["R"], self._hold, st["fvar"], st["Pb"], self._amp, tb.grid_start_rad_s, tb.grid_step_rad_s,
                          self._orders, self._phases, omega, theta, Y, tb.n_x, nu, nis, f, fvar, b, Pb, a, alpha, phase,
                          s_alpha, s_phase, amp, self.sparse, self._Fs, self._rowptr, self._cols, st["Pm"], st["sdiag"],
-                         self.active, self._gate2 if gate2 is None else gate2, used, rejected, dof)
+                         active, self._gate2 if gate2 is None else gate2, used, rejected, dof)
         np.sqrt(np.maximum(fvar, 0.0, out=fvar), out=fvar)
         return EstimateBatch(forces_n=f, force_std_n=fvar, amplitude_n=alpha * amp, amplitude_std_n=s_alpha * amp,
                              amplitude_factor=alpha, phase_rad=phase, phase_std_rad=s_phase, a=a, innovations=nu,

@@ -64,7 +64,7 @@ def data(rotor, sensors, seconds, seed=1):
 def time_kernel(est, omega, theta, Y, rounds):
     """ns per step of the compiled loop alone (a fresh copy of the state each round), full sample rows."""
     from rotor_twin.estimate._kernels import full_run, steady_run
-    c, tb, st = est._c, est.tables, est._steady
+    c, tb, st = est._c, est.tables, est._sel[1]
     js, ts = est.blends(omega)
     n, m, mf, nb = len(omega), Y.shape[1], tb.Hf.shape[1], 2 * tb.n_sources
     have = np.ones((n, m), dtype=bool)
