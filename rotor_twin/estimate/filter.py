@@ -30,10 +30,11 @@ the step's own in ``full``); one beyond it is rejected (``EstimateBatch.rejected
 goes on as if it had not come.  The gate waits for ``settle_steps``.  A gate rejects what the model
 does not explain, so a fault (a bearing's stiffness) can be gated away as well as a bad sample: the
 live twin reports the rejected counts per sensor, and a sensor rejected for long is a model-fit
-question, not a sensor one.  The gate costs m comparisons a step: interleaved with the loop
-before partial rows, a full-row step of the compiled loop takes 1.003-1.006 times as long with or
-without the gate (SDE 20 and cm 40, min of 80 rounds, load 11-14), and ``run()`` of 20 steps pays
-about 3 us more Python and dispatch overhead a call (21 to 24 us).
+question, not a sensor one.  The gate costs m comparisons a step.  Interleaved with the loop
+before partial rows (80 rounds, load 12-14), a full-row step of the compiled loop takes 1.02-1.04
+times as long on SDE 20 and 1.00-1.01 on cm 40, with or without the gate (min and median ratios),
+and a ``run()`` call pays about 3 us more Python and argument-dispatch overhead (21 to 24 us for
+one step; 1.08 times the per-step cost of a 20-step tick).
 
 **A stale sensor** (one of four silent for long; ``python tools/bench/estimator.py --stale``, 10 MW
 shaft, accelerometers x, y at bearings 2 and 3, 8.6 rpm, 1 s settling, each sensor silent over the
