@@ -2,7 +2,8 @@
 
 - ``bench-kernel``: the shaft kernel against the minimal same-work loop, as a ratio;
 - ``bench-memory``: peak RSS of long ``simulate`` runs (its own parser, :mod:`rotor_twin.bench.memory`);
-- ``bench-twin``: twin_node on wall time, measured from outside (ROS).
+- ``bench-twin``: twin_node on wall time, measured from outside (ROS);
+- ``benchmark-estimator``: the Kalman filter's accuracy against a lumped-mass truth (:mod:`rotor_twin.bench.estimator`).
 """
 import json
 import os
@@ -72,8 +73,66 @@ def cmd_bench_twin(args):
     return bench_main(rest)
 
 
+QUICK = {"scenarios": "const,turb11", "duration_s": 60.0}
+"""What ``benchmark-estimator --quick`` runs (a smoke run of every case in about two minutes, twins built)."""
+
+
+def _names(text, allowed, key):
+    out = tuple(x.strip() for x in text.split(",") if x.strip())
+    bad = [x for x in out if x not in allowed]
+    if bad or not out:
+        raise ConfigError(f"{key}: expected a comma-separated list of {', '.join(allowed)}, got {text!r}")
+    return out
+
+
+def cmd_benchmark_estimator(args):
+    from .bench.estimator import CASES, SCENARIOS, run_benchmark
+    from .bench.estimator_report import json_ready, markdown, write_outputs
+    from .cli_sim import check_number, parse_sets
+    from .estimate import NoiseSettings
+    from .outputs import check_output_dir
+    from .twin.cache import ModelCache
+    spec = load_model(args.model, parse_sets(args.set))
+    scenarios = _names(args.scenarios or (QUICK["scenarios"] if args.quick else ",".join(SCENARIOS)), tuple(SCENARIOS),
+                       "--scenarios")
+    cases = _names(args.cases, tuple(CASES), "--cases")
+    methods = _cases(args.methods)
+    truth = _cases(args.truth)
+    if len(truth) != 1 or truth[0][0] not in ("lumped", "cb"):
+        raise ConfigError(f"--truth: one method:dof of lumped or cb (bearing faults need bearing-independent "
+                          f"coordinates), got {args.truth!r}")
+    duration = args.duration_s if args.duration_s is not None else (QUICK["duration_s"] if args.quick else None)
+    check_number(duration, "--duration-s", lo=1.0, hi=86400.0, unit="s")
+    check_number(args.score_from_s, "--score-from-s", lo=0.0, hi=86400.0, unit="s")
+    check_number(args.noise_seed, "--noise-seed", lo=0, hi=2**63 - 1, integer=True)
+    kw = {}
+    if args.model_error is not None:
+        kw["model_error"] = check_number(args.model_error, "--model-error", lo=0.0, hi=10.0)
+    if args.amplitude_walk_per_sqrt_s is not None:
+        kw["amplitude_walk_per_sqrt_s"] = check_number(args.amplitude_walk_per_sqrt_s, "--amplitude-walk-per-sqrt-s",
+                                                       lo=0.0, lo_open=True, hi=10.0)
+    if duration is not None and args.score_from_s + 10.0 > duration:
+        raise ConfigError(f"--score-from-s: {args.score_from_s:g} s leaves under one 10 s NIS window of the "
+                          f"{duration:g} s runs; allowed up to --duration-s - 10")
+    out_dir = check_output_dir(args.out_dir, "--out-dir") if args.out_dir else None
+
+    def note(msg):
+        print(f"benchmark-estimator: {msg}", file=sys.stderr, flush=True)
+
+    result = run_benchmark(spec, scenarios, cases, methods, truth[0], duration, args.noise_seed, NoiseSettings(**kw),
+                           args.score_from_s, cache=ModelCache(args.cache_dir or None), note=note)
+    files = write_outputs(result, out_dir) if out_dir is not None else []
+    if args.json:
+        json.dump(json_ready(result) | {"files": files}, sys.stdout, indent=1)
+        sys.stdout.write("\n")
+    else:
+        print(markdown(result))
+        if files:
+            print("wrote " + ", ".join(files))
+
+
 def register(sub):
-    """Add the bench-kernel, bench-memory and bench-twin subcommands."""
+    """Add the bench-kernel, bench-memory, bench-twin and benchmark-estimator subcommands."""
     p = sub.add_parser("bench-kernel", help="shaft kernel ns/step against the minimal same-work loop (one run)")
     p.add_argument("model", help="model file (YAML) with a driveline section")
     p.add_argument("--cases", default="sde:20,cm:40,lumped:200", help="method:dof list (default sde:20,cm:40,"
@@ -103,3 +162,27 @@ def register(sub):
                    help="another twin_node parameter for the twins (repeatable), e.g. fatigue.enabled:=false")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_bench_twin)
+
+    p = sub.add_parser("benchmark-estimator", help="the Kalman filter against a lumped-mass truth: virtual sensing, "
+                                                   "identification, NIS (issue 17)")
+    p.add_argument("model", help="model file (YAML) with a driveline section")
+    p.add_argument("--quick", action="store_true",
+                   help=f"scenarios {QUICK['scenarios']} of {QUICK['duration_s']:g} s (unless given)")
+    p.add_argument("--scenarios", default=None, help="comma-separated subset of ramp,turb8,turb11,turb14,const "
+                                                     "(default all)")
+    p.add_argument("--cases", default="A,B,hard", help="comma-separated subset of A,B,hard (default all)")
+    p.add_argument("--methods", default="cm:40,sde:20", help="twins as method:dof (default cm:40,sde:20)")
+    p.add_argument("--truth", default="lumped:200", help="truth model method:dof (default lumped:200)")
+    p.add_argument("--duration-s", type=float, default=None,
+                   help="length of every scenario [s] (default: 600 turbulence, 100 ramp, 60 const)")
+    p.add_argument("--score-from-s", type=float, default=10.0, help="score from this time on [s] (default 10)")
+    p.add_argument("--noise-seed", type=int, default=0, help="seed of the sensor noise (default 0)")
+    p.add_argument("--model-error", type=float, default=None, help="the estimator's relative model error "
+                                                                   "(default: rotor_twin.estimate.NoiseSettings)")
+    p.add_argument("--amplitude-walk-per-sqrt-s", type=float, default=None,
+                   help="random-walk rate of the amplitude factors [1/sqrt(s)] (default: NoiseSettings)")
+    p.add_argument("--cache-dir", default=None, help="model cache (default ~/.cache/rotor_twin/models; 'off')")
+    p.add_argument("--out-dir", default=None, help="write tables (CSV, markdown, JSON) and PNGs here")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a model-file value")
+    p.add_argument("--json", action="store_true", help="JSON on stdout")
+    p.set_defaults(func=cmd_benchmark_estimator)
