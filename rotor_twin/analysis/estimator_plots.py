@@ -90,6 +90,11 @@ def plot_nis(panels, path, title):
         ax.plot(p["nis_10s_t_s"], p["nis_10s"], "o-", color="tab:blue", ms=3, lw=1.2, label="10 s mean")
         ax.axhspan(*p["nis_band_10s"], color="tab:blue", alpha=0.25, label="95 % band, 10 s")
         ax.axhline(p["n_sensors"], color="k", lw=0.8)
+        ten = np.asarray(p["nis_10s"], dtype=float)
+        lo = min(p["nis_band_1s"][0], float(np.nanmin(ten)) if ten.size else p["n_sensors"])
+        hi = max(p["nis_band_1s"][1], float(np.nanmax(ten)) if ten.size else p["n_sensors"])
+        pad = 0.15 * (hi - lo)
+        ax.set_ylim(lo - pad, hi + pad)          # the 1 s means of the start-up run off the top
         ax.set_ylabel("NIS [-]")
         ax.set_title(f"{name}: {p['fraction']:.0%} of 10 s windows in band", fontsize=9)
         ax.grid(alpha=0.3)

@@ -71,6 +71,10 @@ WIND_SEED = 17
 """Seed of the turbulent winds (each mean wind its own stream, :func:`~rotor_twin.sweep.wind.ntm_wind`)."""
 CONSTANT_RPM = 8.6
 """Speed of the ``const`` scenario [rpm] (the issue's identification case)."""
+TRUTH_GRID_STEP_RPM = 0.05
+"""Speed grid of the truth's one-step tables [rpm]: the kernel blends neighbouring tables linearly, and on the
+default 0.25 rpm grid that blending alone shows in the filter's NIS (turb11, cm 40: mean NIS 4.33 of 4 against 4.01 on
+0.05 rpm, with the filter's own grid at either); 8.6 rpm is a grid point of it."""
 ZOOM_S = 0.25
 """Length of the zoomed force window kept for the plot [s]."""
 SERIES_HZ = 100.0
@@ -167,11 +171,12 @@ class TruthRun:
     wall_s: float = 0.0
 
 
-def truth_run(spec, dl, sensors, faults, method="lumped", dof=200, noise_seed=0):
+def truth_run(spec, dl, sensors, faults, method="lumped", dof=200, noise_seed=0, grid_step_rpm=TRUTH_GRID_STEP_RPM):
     """The truth model along ``dl`` with every sensor sampled at every step (rate = 1 / dt)."""
     t0 = time.perf_counter()
     chunks = []
-    info = measure(spec, method, dof, dl, sensors, chunks.append, noise_seed=noise_seed, faults=faults)
+    info = measure(spec, method, dof, dl, sensors, chunks.append, noise_seed=noise_seed, faults=faults,
+                   grid_step_rad_s=grid_step_rpm * RPM_TO_RAD_S)
     if any(c != info["steps"] for c in info["samples"]):
         raise ConfigError("benchmark-estimator: every sensor must sample at every truth step (rate = 1 / dt)")
     y = np.column_stack([np.concatenate([c.samples[s][1] for c in chunks]) for s in range(len(sensors))])
@@ -351,7 +356,7 @@ def run_benchmark(spec, scenarios=("ramp", "turb8", "turb11", "turb14", "const")
     out["wall_s"] = time.perf_counter() - t_all
     out["settings"] = {"truth": list(truth), "methods": [list(m) for m in methods], "dt_s": dt,
                        "noise_std": SENSOR_NOISE_STD, "score_from_s": score_from_s, "settle_s": settle_s,
-                       "grid_step_rpm": grid_step_rpm, "noise_seed": noise_seed, "wind_seed": WIND_SEED,
+                       "grid_step_rpm": grid_step_rpm, "truth_grid_step_rpm": TRUTH_GRID_STEP_RPM, "noise_seed": noise_seed, "wind_seed": WIND_SEED,
                        "nis_window_s": NIS_WINDOW_S, "noise": {k: getattr(noise, k) for k in
                                                                noise.__dataclass_fields__}}
     return out

@@ -66,7 +66,7 @@ class NoiseSettings:
         seconds is below ``identify_max_std`` [s, -].
     """
 
-    model_error: float = 0.003
+    model_error: float = 2e-4
     amplitude_walk_per_sqrt_s: float = 0.002
     initial_amplitude_std: float = 0.5
     identify_horizon_s: float = 10.0

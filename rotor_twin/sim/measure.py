@@ -126,7 +126,8 @@ def _segments(n_steps, dt_s, faults):
     return [s for s in out if s[1] > s[0]]
 
 
-def measure(spec, method, dof, dl, sensors, consumer, noise_seed=0, faults=(), decimate=1, levels=128):
+def measure(spec, method, dof, dl, sensors, consumer, noise_seed=0, faults=(), decimate=1, levels=128,
+            grid_step_rad_s=None):
     """Run a truth model along a driveline run ``dl`` and hand each chunk to ``consumer(MeasureChunk)``.
 
     Parameters
@@ -140,6 +141,10 @@ def measure(spec, method, dof, dl, sensors, consumer, noise_seed=0, faults=(), d
     faults : sequence of FaultSpec
     decimate : int
         Truth rows (forces, excitation) every ``decimate`` steps.
+    grid_step_rad_s : float, optional
+        Speed grid of the truth's one-step tables [rad/s] (default: :func:`~.discrete.default_grid_step`).
+        The kernel blends neighbouring tables linearly, which is exact only at the grid speeds; a
+        finer grid makes a truth whose speed varies closer to the exact model.
 
     Returns
     -------
@@ -161,7 +166,7 @@ def measure(spec, method, dof, dl, sensors, consumer, noise_seed=0, faults=(), d
     lo_w, hi_w = float(om.min()), float(om.max())
     specs = [spec] if bad is None else [spec, bad]
     models = [build_reduced(s, method, dof) for s in specs]
-    discs = [discretize(m, dt, hi_w, lo_w) for m in models]
+    discs = [discretize(m, dt, hi_w, lo_w, grid_step_rad_s=grid_step_rad_s) for m in models]
     grid = (discs[0].grid_start_rad_s, discs[0].grid_step_rad_s, discs[0].n_grid)
     speeds = grid[0] + grid[1] * np.arange(grid[2])
     smaps = [sensor_map_of(s, m, sensors) for s, m in zip(specs, models)]
