@@ -49,7 +49,10 @@ def bag(spec, tmp_path_factory):
               FaultSpec("excitation_phase", "excitation", 0.0, offset_rad=np.pi / 4))
     writer = MeasureBag(str(path), sensors, [b.name for b in spec.bearings], [e.name for e in spec.excitation])
     try:
-        measure(spec, "lumped", 200, dl, sensors, writer, noise_seed=3, faults=faults, decimate=4)
+        # the truth's tables on a 0.05 rpm grid, of which 8.6 rpm is a point: the exact lumped model at this speed (on
+        # the default 0.25 rpm grid the kernel blends the 8.5 and 8.75 rpm tables, a 1 % error of the truth's own)
+        measure(spec, "lumped", 200, dl, sensors, writer, noise_seed=3, faults=faults, decimate=4,
+                grid_step_rad_s=0.05 * np.pi / 30)
     finally:
         writer.close()
     return path
@@ -79,8 +82,11 @@ def test_estimate_identifies_the_changed_excitation_and_beats_the_open_loop(bag,
         assert d["estimate"] < d["open_loop"] / 20, (label, d)
     for b in ("bearing_2", "bearing_3"):
         assert nr[f"{b}.fx"]["estimate"] < 0.03 and nr[f"{b}.fy"]["estimate"] < 0.03, nr
-    assert abs(s["mean_nis"] / 4 - 1) < 0.1, s["mean_nis"]
     data = np.load(out)
+    # consistency once settled: the first second (x = 0 and the nominal excitation against a truth 30 % and 45 deg
+    # off) is a start-up transient with NIS up to 10, which the whole run's mean (s["mean_nis"]) carries
+    settled = np.nanmean(data["nis"][data["t_s"] >= 5.0])
+    assert abs(settled / 4 - 1) < 0.1, (settled, s["mean_nis"])
     n = int(round(T_END / DT)) + 1
     assert s["steps"] == n and data["t_s"].shape == (n,) and data["t_s"][0] == 0.0
     assert data["t_s"][-1] == pytest.approx(T_END, abs=1e-12)

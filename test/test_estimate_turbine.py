@@ -5,18 +5,17 @@ own state space solved at the 200x frequency), a different model from the twins:
 reference speeds 5 and 10 rpm (8.6 rpm interpolated as the twin's tables are) and cm 40 with table
 speeds 8.5 and 8.75 rpm (built in seconds; the default cm 40 refines its tables to 0.5 % in force); the
 accelerometer maps are the model file's sensors' (``plant_from_spec``, reduction/sensors.py) for
-the truth and SDE, the test helper's (test/estimate_util.py) for cm (see its fixture).  Target from
+the truth and both twins.  Target from
 issue 17: after 60 s at 8.6 rpm, amplitude
 (truth x 1.3) within 2 % and phase (truth + 45 deg) within 2 deg, with 1e-4 m/s^2 RMS noise on x and
 y at bearings 2 and 3.
 """
 import numpy as np
 import pytest
-from estimate_util import accelerometer_map, bearing_accelerometers, harmonic_truth
+from estimate_util import bearing_accelerometers, harmonic_truth
 
 from rotor_twin.estimate import (
     KalmanEstimator,
-    ReducedPlant,
     amplitude_std_after,
     build_tables,
     plant_from_spec,
@@ -45,11 +44,7 @@ def truth(spec, rotor):
 def twin_cm(spec, rotor):
     speeds = [8.5 * RPM_TO_RAD_S, 8.75 * RPM_TO_RAD_S]
     cm = cm_model(rotor, 40, speeds, speeds_rad_s=speeds, force_tol=None, max_inserted=0)
-    # still the helper's map here: the default model_error (tables.py) was tuned to a mean NIS of 4 with
-    # it; with the model file's (exact to 5e-5 at 8.6 rpm) the same noise gives a mean NIS of 3.44 of 4,
-    # i.e. the default is then too cautious for cm 40 -- a retuning for the estimator's owner
-    sensors, labels = accelerometer_map(rotor)
-    return ReducedPlant(cm, sensors, labels, [NOISE_STD] * len(labels))
+    return plant_from_spec(cm, spec, bearing_accelerometers(rotor, noise_std=NOISE_STD))
 
 
 def _identify(rotor, plant, truth):

@@ -21,6 +21,11 @@ module            what it measures, against what limit          how to run it
                   the bare kernel over the same steps
 ``fatigue``       the online fatigue update per tick against    ``python -m rotor_twin.bench.fatigue``
                   bare rainflow kernel passes over its samples
+``estimator``     the Kalman filter's accuracy against a        ``rotor-twin benchmark-estimator MODEL``
+                  lumped-mass truth: force NRMSE and DEL, the
+                  identified excitation, NIS, against issue
+                  17's targets (tables, plots:
+                  ``estimator_report``)
 ================  ===========================================  ======================================
 
 Developer probes that need files from ``test/`` or that check rather than measure live in

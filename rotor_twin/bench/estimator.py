@@ -129,7 +129,7 @@ def _truth_faults(spec, truth):
 
 
 def bearing_accelerometers(spec, noise_std=SENSOR_NOISE_STD, rate_hz=SAMPLE_RATE_HZ):
-    """x and y accelerometers at every bearing, named ``<bearing>_ax`` / ``_ay`` (as config/sensors_bearings_2_3.yaml)."""
+    """x and y accelerometers at every bearing, named ``<bearing>_ax`` / ``_ay`` (as in sensors_bearings_2_3.yaml)."""
     return tuple(SensorSpec(f"{b.name}_a{a}", float(b.z_m), a, "acceleration", noise_std, rate_hz)
                  for b in spec.bearings for a in ("x", "y"))
 
@@ -154,7 +154,8 @@ def driveline_of(spec, scenario: Scenario, dt_s, duration_s=None):
     t_end = scenario.duration_s if duration_s is None else duration_s
     t_w, u = ntm_wind(scenario.wind_m_s, t_end, 0.05, WIND_SEED)
     wind = WindSeries(t_w, u, 5.0)
-    return simulate_driveline(spec, wind, dt_s, t_end, initial_speed_rad_s=_initial_speed_rad_s(spec, scenario.wind_m_s))
+    w0 = _initial_speed_rad_s(spec, scenario.wind_m_s)
+    return simulate_driveline(spec, wind, dt_s, t_end, initial_speed_rad_s=w0)
 
 
 @dataclass
@@ -245,7 +246,8 @@ def score(spec, truth: TruthRun, cols, run, plant, scenario, case: Case, method,
     summary = {"scenario": scenario.name, "case": case.name, "method": method, "dof": dof,
                "steps": int(len(est.nis)), "scored_steps": int(len(ft)), "score_from_s": float(k0 * dt_s),
                "mean_nis": float(np.nanmean(est.nis[k0:])), "n_sensors": m, "nis_windows": int(len(means)),
-               "nis_fraction": frac, "nis_band": [lo, hi], "nis_target": TARGETS["nis_fraction"] if nis_target else None,
+               "nis_fraction": frac, "nis_band": [lo, hi],
+               "nis_target": TARGETS["nis_fraction"] if nis_target else None,
                "amplitude_error": src["amplitude_error"], "phase_error_deg": math.degrees(src["phase_error_rad"]),
                "amplitude_std_rel": src["amplitude_std_rel"], "phase_std_deg": math.degrees(src["phase_std_rad"]),
                "snr": {lab: float(v) for lab, v in zip(plant.sensor_labels, snr)},
@@ -277,7 +279,8 @@ def _series(truth, run, plant, dt_s, k0):
             "amplitude_true_n": np.hypot(ex[:, 0], ex[:, 1]), "phase_true_rad": phase_true,
             "zoom_t_s": truth.t_s[zs], "zoom_truth_n": truth.forces_n[zs], "zoom_estimate_n": est.forces_n[zs],
             "zoom_open_loop_n": ol.forces_n[zs], "zoom_std_n": est.force_std_n[zs],
-            "force_labels": tuple(plant.force_labels), "nis_1s": nis1, "nis_1s_t_s": (np.arange(len(nis1)) + 0.5) * w1 * dt_s,
+            "force_labels": tuple(plant.force_labels), "nis_1s": nis1,
+            "nis_1s_t_s": (np.arange(len(nis1)) + 0.5) * w1 * dt_s,
             "nis_band_1s": nis_bounds(w1, len(plant.sensor_labels)), "n_sensors": len(plant.sensor_labels)}
 
 
@@ -356,7 +359,8 @@ def run_benchmark(spec, scenarios=("ramp", "turb8", "turb11", "turb14", "const")
     out["wall_s"] = time.perf_counter() - t_all
     out["settings"] = {"truth": list(truth), "methods": [list(m) for m in methods], "dt_s": dt,
                        "noise_std": SENSOR_NOISE_STD, "score_from_s": score_from_s, "settle_s": settle_s,
-                       "grid_step_rpm": grid_step_rpm, "truth_grid_step_rpm": TRUTH_GRID_STEP_RPM, "noise_seed": noise_seed, "wind_seed": WIND_SEED,
+                       "grid_step_rpm": grid_step_rpm, "truth_grid_step_rpm": TRUTH_GRID_STEP_RPM,
+                       "noise_seed": noise_seed, "wind_seed": WIND_SEED,
                        "nis_window_s": NIS_WINDOW_S, "noise": {k: getattr(noise, k) for k in
                                                                noise.__dataclass_fields__}}
     return out

@@ -23,14 +23,24 @@ Noise (the tuning rule, :class:`NoiseSettings`):
   factor move by sigma sqrt(T) in T seconds.
 - Q_x = model_error^2 sum_s F_s^2 Gamma_s Gamma_s^T + a floor: the one-step prediction error of the
   reduction, taken as an unmodelled force of relative size ``model_error`` entering where the
-  excitation enters, white from step to step.  Rule: set it so that the mean NIS on healthy data
-  is the number of sensors m (Bar-Shalom's consistency condition): larger values make the filter
-  trust the model less (NIS below m), smaller ones over-confident.  Measured on the 10 MW shaft,
-  SDE 20 twin, lumped-mass 200-DOF truth, 8.6 rpm, four accelerometers of 1e-4 m/s^2: 0.04 gives a
-  mean NIS of 0.66, 0.01 gives 1.99, 0.003 (the default) 3.3 of 4; the reduction's own steady
-  force error (a bias at the excitation frequency, not white) is what the rest of the NIS shows.
-  With a cm 40 twin (tables at 8.5 and 8.75 rpm) the default gives 4.03 of 4, and 92.6 % of 0.1 s
-  windows inside the 95 % band (60 % of 10 s windows, whose band is +-1 %).
+  excitation enters, white from step to step.  Rule: on healthy data of the twin the estimator is
+  meant for, take the value at which the mean NIS is the number of sensors m (Bar-Shalom's
+  consistency condition) -- the NIS falls as model_error grows (the filter trusts the model
+  less) -- and check that the 10 s window means stay inside their 95 % chi-square band (about
+  +-1 % of m at 2 kHz): a spread larger than the band says the model error is not white at
+  that size, which no single value fixes.  Measured (``rotor-twin benchmark-estimator``; cm 40
+  twin with the model file's sensor maps, lumped-mass 200-DOF truth on a 0.05 rpm table grid,
+  case A, accelerometers x, y at bearings 2 and 3, 1e-4 m/s^2): mean NIS of 4 at constant 8.6 rpm
+  3.44 (0.003), 3.87 (0.001), 3.99 (2e-4), 3.995 (0) (truth on the 0.25 rpm grid there); at 2e-4 on
+  the 0.05 rpm truth 3.992 at 8.6 rpm, 4.007 / 4.008 / 4.005 in 600 s / 60 s / 600 s of turbulence at
+  8 / 11 / 14 m/s, 93-100 % of the 10 s windows in band.  The default 2e-4 is that value for cm 40.  An SDE 20 twin has a
+  larger error of its own (a force bias at the excitation frequency, not white): its mean NIS
+  stays at 4.3 however small model_error is, 4.08 at 0.001, 3.24 at 0.003 (8.6 rpm); its
+  window means spread beyond the band at any value.  (The earlier default 0.003 was tuned with a
+  cm sensor map up to 12 % off, test/estimate_util.accelerometer_map.)
+- The truth's table grid matters as much: a lumped-mass truth on the kernel's default 0.25 rpm
+  grid blends its tables linearly between grid speeds, and in turbulence that shows in the NIS
+  (4.33 of 4 at 2e-4) while a finer grid for the filter changes nothing.
 
 Identifiability (:mod:`.observability`): where the noise-limited standard deviation of an amplitude
 factor after ``identify_horizon_s`` exceeds ``identify_max_std`` (near 0 rpm, where the harmonic
