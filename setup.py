@@ -51,7 +51,9 @@ setup(
         "ros": ROS_WHEELS,
         # the tests also build the package with colcon (test_packaging.py), so they need it too
         # rainflow: an independent ASTM E1049 count the tests check ours against
-        "test": ["pytest>=7", "pytest-xdist>=3", "ruff>=0.4", "colcon-core", "colcon-ros", "ros-ament-package", "rainflow>=3.2", *SWEEP],
+        # pytest-xdist: the suite on both cores (README, dependencies)
+        "test": ["pytest>=7", "pytest-xdist>=3", "ruff>=0.4", "colcon-core", "colcon-ros", "ros-ament-package",
+                 "rainflow>=3.2", *SWEEP],
         "sweep": SWEEP,
         "colcon": ["colcon-core", "colcon-ros", "ros-ament-package"],
     },

@@ -33,8 +33,8 @@ Noise (the tuning rule, :class:`NoiseSettings`):
   case A, accelerometers x, y at bearings 2 and 3, 1e-4 m/s^2): mean NIS of 4 at constant 8.6 rpm
   3.44 (0.003), 3.87 (0.001), 3.99 (2e-4), 3.995 (0) (truth on the 0.25 rpm grid there); at 2e-4 on
   the 0.05 rpm truth 3.992 at 8.6 rpm, 4.007 / 4.008 / 4.005 in 600 s / 60 s / 600 s of turbulence at
-  8 / 11 / 14 m/s, 93-100 % of the 10 s windows in band.  The default 2e-4 is that value for cm 40.  An SDE 20 twin has a
-  larger error of its own (a force bias at the excitation frequency, not white): its mean NIS
+  8 / 11 / 14 m/s, 93-100 % of the 10 s windows in band.  The default 2e-4 is that value for cm 40.
+  An SDE 20 twin has a larger error of its own (a force bias at the excitation frequency, not white): its mean NIS
   stays at 4.3 however small model_error is, 4.08 at 0.001, 3.24 at 0.003 (8.6 rpm); its
   window means spread beyond the band at any value.  (The earlier default 0.003 was tuned with a
   cm sensor map up to 12 % off, test/estimate_util.accelerometer_map.)
