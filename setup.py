@@ -30,6 +30,8 @@ ROS_WHEELS = [
 
 # load-case sweeps (rotor-twin sweep): tasks on dask.distributed, results as Parquet
 SWEEP = ["dask[distributed]>=2024.1", "pyarrow>=14"]
+# OpenFAST outputs (.out, .outb) and TurbSim files (.bts): NREL's readers (pulls in pandas, ~90 MB)
+OPENFAST = ["openfast-io>=5.0"]
 
 setup(
     name=PACKAGE,
@@ -50,8 +52,10 @@ setup(
         "ros": ROS_WHEELS,
         # the tests also build the package with colcon (test_packaging.py), so they need it too
         # rainflow: an independent ASTM E1049 count the tests check ours against
-        "test": ["pytest>=7", "ruff>=0.4", "colcon-core", "colcon-ros", "ros-ament-package", "rainflow>=3.2", *SWEEP],
+        "test": ["pytest>=7", "ruff>=0.4", "colcon-core", "colcon-ros", "ros-ament-package", "rainflow>=3.2", *SWEEP,
+                 *OPENFAST],
         "sweep": SWEEP,
+        "openfast": OPENFAST,
         "colcon": ["colcon-core", "colcon-ros", "ros-ament-package"],
     },
     zip_safe=True,

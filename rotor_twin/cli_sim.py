@@ -33,18 +33,25 @@ def parse_sets(items):
     return out
 
 
-def _scenario(args):
-    """(wind, default end time, the name of the end time in messages) of ``--scenario``."""
+def _run_inputs(args, spec, drive="plant"):
+    """(RunInputs, end time, the name of the end time in messages) of ``--scenario``."""
     from .resources import config_path
-    from .sim.io import load_wind_source
+    from .sim.io import load_run_inputs
     from .sim.stream import MAX_T_END_S, check_end_time
     check_number(args.wind_filter_s, "--wind-filter-s", lo=0.0, hi=3600.0, unit="s")
     path = args.scenario or str(config_path("scenarios/paper_ramp.yaml"))
-    wind, t_end = load_wind_source(path, args.wind_filter_s)
+    radius = spec.driveline.aero.radius_m if spec.driveline is not None else None
+    inputs = load_run_inputs(path, args.wind_filter_s, drive, args.bts_wind, radius)
     if getattr(args, "t_end", None) is not None:
-        return wind, check_number(args.t_end, "--t-end", lo=0.0, lo_open=True, hi=MAX_T_END_S, unit="s"), "--t-end"
+        return inputs, check_number(args.t_end, "--t-end", lo=0.0, lo_open=True, hi=MAX_T_END_S, unit="s"), "--t-end"
     key = f"--scenario {path}: its end time (the default of --t-end)"
-    return wind, check_end_time(t_end, 0.0, key), key
+    return inputs, check_end_time(inputs.t_end_s, 0.0, key), key
+
+
+def _scenario(args, spec):
+    """(wind, default end time, the name of the end time in messages) of ``--scenario`` (plant mode)."""
+    inputs, t_end, key = _run_inputs(args, spec)
+    return inputs.wind, t_end, key
 
 
 def _peak_rss_mb():
@@ -75,8 +82,12 @@ def cmd_simulate(args):
     check_dof(spec, args.method, args.dof, discretize=True)
     check_number(args.dt, "--dt", lo=0.0, lo_open=True, hi=0.01, unit="s")
     check_number(args.decimate, "--decimate", lo=1, hi=1e9, integer=True)
-    wind, t_end, t_end_key = _scenario(args)
+    inputs, t_end, t_end_key = _run_inputs(args, spec, args.drive)
+    wind = inputs.wind
     if args.sensors is not None:                     # measurements with a known truth (cli_measure)
+        if inputs.speed is not None:
+            raise ConfigError(f"--sensors: runs the driveline (plant mode); {args.scenario} drives the shaft by its "
+                              f"RotSpeed (follow mode): add --drive plant")
         from .cli_measure import cmd_measure
         check_number(args.noise_seed, "--noise-seed", lo=0, hi=2**63 - 1, integer=True)
         return cmd_measure(args, spec, wind, t_end)
@@ -93,7 +104,7 @@ def cmd_simulate(args):
     stats = None
     try:
         with Progress(100, f"simulate {args.method} {args.dof or ''} ({t_end:g} s)".replace("  ", " ")) as bar:
-            stats = run_transient(spec, args.method, args.dof, wind, t_end_s=t_end, dt_s=args.dt,
+            stats = run_transient(spec, args.method, args.dof, wind, t_end_s=t_end, dt_s=args.dt, speed=inputs.speed,
                                   consumers=consumers, decimate=args.decimate if out is not None else 0,
                                   decimate_states=10 * args.decimate if suffix == ".npz" else 0,
                                   elastic=args.elastic, progress=bar if bar.enabled else None, t_end_key=t_end_key,
@@ -106,13 +117,14 @@ def cmd_simulate(args):
     failure = None
     if writer is not None:
         failure = safe.fail(writer.error) if writer.error is not None else safe.commit()
-    _report(args, stats, out if failure is None else None, fatigue)
+    _report(args, stats, out if failure is None else None, fatigue, inputs.mode)
     if failure is not None:
         raise failure
 
 
-def _report(args, stats, written, fatigue):
+def _report(args, stats, written, fatigue, mode="plant"):
     out = stats.summary()
+    out["mode"] = mode
     for b, row in zip(out["bearings"], fatigue.bearings(out["sim_s"])):
         b.update(row)
     out["peak_rss_mb"] = _peak_rss_mb()
@@ -121,7 +133,8 @@ def _report(args, stats, written, fatigue):
         json.dump(out, sys.stdout, indent=1)
         sys.stdout.write("\n")
         return
-    print(f"method {out['method']}, dof {out['dof']}, {out['sim_s']:g} s simulated at dt = {args.dt:g} s")
+    print(f"method {out['method']}, dof {out['dof']}, {out['sim_s']:g} s simulated at dt = {args.dt:g} s"
+          f"{', following the recorded shaft speed' if mode == 'follow' else ''}")
     print(f"build {out['build_s']:.3f} s, run {out['wall_s']:.4f} s (driveline {out['driveline_wall_s']:.4f}, "
           f"shaft {out['shaft_wall_s']:.4f}), run/sim {out['run_sim_ratio']:.2e}, peak RSS {out['peak_rss_mb']:.0f} MB")
     print(f"peak speed {out['peak_speed_rpm']:.3f} rpm")
@@ -139,7 +152,7 @@ def cmd_benchmark(args):
     check_number(args.dt, "--dt", lo=0.0, lo_open=True, hi=0.01, unit="s")
     check_number(args.repeats, "--repeats", lo=1, hi=1000, integer=True)
     check_number(args.reference_window, "--reference-window", lo=0.0, lo_open=True, hi=100.0, unit="s")
-    wind, t_end, _ = _scenario(args)
+    wind, t_end, _ = _scenario(args, spec)
     check_output_dir(args.out, "--out")
     report = run_benchmark(spec, wind, t_end, out_dir=args.out, quick=args.quick, repeats=args.repeats,
                            dt_s=args.dt, progress=sys.stderr.isatty(), reference_window_s=args.reference_window)
@@ -154,10 +167,14 @@ def cmd_benchmark(args):
 
 def _common(p):
     p.add_argument("model", help="model file (YAML) with a driveline section")
-    p.add_argument("--scenario", help="wind: scenario .yaml, .csv (time_s, wind_m_s) or a rosbag2 bag "
-                                      "(directory, .mcap or .db3; /wind_speed); default: the paper's ramp")
+    p.add_argument("--scenario", help="wind: scenario .yaml, .csv (time_s, wind_m_s), a rosbag2 bag "
+                                      "(directory, .mcap or .db3; /wind_speed), an OpenFAST output (.out, .outb; "
+                                      "Wind1VelX, RotSpeed) or a TurbSim file (.bts); default: the paper's ramp")
     p.add_argument("--wind-filter-s", type=float, default=None,
-                   help="rotor-effective wind filter time constant for .csv/.mcap winds [s] (default 5)")
+                   help="rotor-effective wind filter time constant for .csv, bag, OpenFAST and TurbSim winds [s] "
+                        "(default 5)")
+    p.add_argument("--bts-wind", choices=("hub", "rotor"), default="hub",
+                   help="TurbSim: the wind at the hub point, or the mean over the rotor disk (default hub)")
     p.add_argument("--dt", type=float, default=1e-3, help="time step [s] (default 0.001)")
     p.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="override a model-file value, e.g. driveline.generator.torque_rate_limit_n_m_s=5.904e7")
@@ -171,6 +188,9 @@ def register(sub):
     p.add_argument("--method", required=True, choices=METHODS, help=METHOD_HELP)
     p.add_argument("--dof", type=int, default=None, help="DOF as the paper counts them")
     p.add_argument("--t-end", type=float, default=None, help="end time [s] (default: the scenario's)")
+    p.add_argument("--drive", choices=("auto", "follow", "plant"), default="auto",
+                   help="follow: the shaft runs at the scenario's recorded speed (an OpenFAST RotSpeed); plant: the "
+                        "driveline runs on its wind; auto (default): follow when the scenario records a speed")
     p.add_argument("--out", help="write the time series to FILE.csv, .npz or .mcap (streamed while it runs)")
     p.add_argument("--decimate", type=int, default=1, metavar="N",
                    help="write every N-th step to --out (default 1: every step)")

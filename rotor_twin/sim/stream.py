@@ -15,6 +15,7 @@ A run that fits in one chunk runs the driveline once.  Chunking does not change 
 driveline and shaft states are handed over between chunks, and the chunk length is a multiple
 of both output decimations.
 """
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -27,6 +28,7 @@ from ..driveline.params import DrivelineParams
 from ..reduction import ReducedModel, build_reduced
 from ..units import RAD_S_TO_RPM
 from .discrete import discretize
+from .follow import HeldSpeed, follow_chunks
 from .shaft import run_shaft, warm_up
 from .stepper import ShaftStepper
 
@@ -165,7 +167,7 @@ def _driveline_chunks(params, wind, dt_s, t0_s, n, length):
 def run_transient(spec: ModelSpec, method: str, dof=None, wind: WindSeries = None, t_end_s=None, dt_s=1e-3,
                   consumers=(), decimate=1, decimate_states=0, model: ReducedModel = None, grid_step_rad_s=None,
                   t0_s=0.0, elastic=True, progress=None, chunk_steps=CHUNK_STEPS, t_end_key="--t-end",
-                  step_force_consumers=()) -> RunStats:
+                  step_force_consumers=(), speed: HeldSpeed = None) -> RunStats:
     """Run the driveline and a shaft model over ``wind`` in chunks; feed each chunk to ``consumers``.
 
     Parameters
@@ -183,6 +185,9 @@ def run_transient(spec: ModelSpec, method: str, dof=None, wind: WindSeries = Non
     step_force_consumers : sequence of callables
         Each is called with the bearing forces of every step of a chunk, shape (k, 2 n_bearings)
         [N], whatever ``decimate`` is (a rainflow counter needs every step).
+    speed : HeldSpeed, optional
+        Follow mode: the shaft runs at this recorded speed, held as twin_node holds it
+        (:mod:`rotor_twin.sim.follow`), instead of the driveline's; ``wind`` is then not needed.
 
     Returns
     -------
@@ -190,20 +195,25 @@ def run_transient(spec: ModelSpec, method: str, dof=None, wind: WindSeries = Non
     """
     if spec.driveline is None:
         raise ConfigError(f"{spec.source or 'model'}: has no driveline section; a transient run needs one")
-    if wind is None:
+    if wind is None and speed is None:
         raise ConfigError("a wind scenario is required")
-    t_end = check_end_time(wind.times_s[-1] if t_end_s is None else t_end_s, t0_s, t_end_key)
+    end = (wind.times_s[-1] if speed is None else speed.end_s) if t_end_s is None else t_end_s
+    t_end = check_end_time(end, t0_s, t_end_key)
     dt_s = float(dt_s)
     n = int(round((t_end - t0_s) / dt_s)) + 1
     dy, dq = int(decimate), int(decimate_states)
     length = _chunk_length(chunk_steps, dy, dq)
-    params = DrivelineParams.from_spec(spec.driveline, wind.filter_time_constant_s)
 
     tb = time.perf_counter()
-    simulate_driveline(spec, wind, dt_s, min(t0_s + 10 * dt_s, t_end), t0_s=t0_s)       # JIT warm-up
+    if speed is None:
+        params = DrivelineParams.from_spec(spec.driveline, wind.filter_time_constant_s)
+        simulate_driveline(spec, wind, dt_s, min(t0_s + 10 * dt_s, t_end), t0_s=t0_s)       # JIT warm-up
+        source = functools.partial(_driveline_chunks, params, wind, dt_s, t0_s, n, length)
+    else:
+        source = functools.partial(follow_chunks, speed, dt_s, t0_s, n, length)
     t_pass = time.perf_counter()
     lo, hi, only = math.inf, -math.inf, None
-    for a, b, out in _driveline_chunks(params, wind, dt_s, t0_s, n, length):
+    for a, b, out in source():
         lo, hi = min(lo, float(out.omega_rad_s.min())), max(hi, float(out.omega_rad_s.max()))
         only = out if (a == 0 and b == n) else None
     range_s = time.perf_counter() - t_pass
@@ -223,7 +233,7 @@ def run_transient(spec: ModelSpec, method: str, dof=None, wind: WindSeries = Non
     stepper = ShaftStepper(disc)
     driveline_s = shaft_s = 0.0
     single = only is not None
-    chunks = iter([(0, n, only)]) if single else _driveline_chunks(params, wind, dt_s, t0_s, n, length)
+    chunks = iter([(0, n, only)]) if single else source()
     while True:
         t_dl = time.perf_counter()
         item = next(chunks, None)

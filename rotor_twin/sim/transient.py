@@ -93,7 +93,7 @@ class TransientResult:
 
 def simulate(spec: ModelSpec, method: str, dof=None, wind: WindSeries = None, t_end_s=None, dt_s=1e-3,
              decimate=1, decimate_states=10, model: ReducedModel = None, grid_step_rad_s=None,
-             t0_s=0.0, elastic=True, progress=None) -> TransientResult:
+             t0_s=0.0, elastic=True, progress=None, speed=None) -> TransientResult:
     """Run the driveline over ``wind`` and integrate the chosen shaft model along its speed.
 
     Parameters
@@ -113,6 +113,9 @@ def simulate(spec: ModelSpec, method: str, dof=None, wind: WindSeries = None, t_
         Also track the elastic part K x of the bearing forces (17 % more work per step for SDE-20).
     progress : Progress, optional
         Report the shaft integration's progress (for a terminal).
+    speed : HeldSpeed, optional
+        Follow mode: integrate the shaft along this recorded speed instead of the driveline's
+        (:mod:`rotor_twin.sim.follow`; ``wind`` may then be None).
 
     Returns
     -------
@@ -121,7 +124,7 @@ def simulate(spec: ModelSpec, method: str, dof=None, wind: WindSeries = None, t_
     keep = _Collect()
     stats = run_transient(spec, method, dof, wind, t_end_s=t_end_s, dt_s=dt_s, consumers=[keep], decimate=decimate,
                           decimate_states=decimate_states, model=model, grid_step_rad_s=grid_step_rad_s, t0_s=t0_s,
-                          elastic=elastic, progress=progress)
+                          elastic=elastic, progress=progress, speed=speed)
     cols = keep.arrays(len(stats.bearing_labels), 2 * len(stats.dof_labels) if model is None else 2 * model.n)
     return TransientResult(stats=stats, **cols)
 

@@ -9,6 +9,7 @@ in-memory result, so either path gives the same file.
 writing but not the run: the run's summary is still computed, and the error, with what was
 written so far, is reported at the end.
 """
+import math
 import os
 import zipfile
 from pathlib import Path
@@ -133,7 +134,9 @@ class McapWriter:
             ns = int(round(t * 1e9))
             stamp = {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}
             self.bag.write("/shaft_speed", FLOAT64, {"data": float(chunk.omega_rad_s[k])}, ns)
-            self.bag.write("/wind_speed", FLOAT64, {"data": float(chunk.wind_m_s[k])}, ns)
+            wind = float(chunk.wind_m_s[k])
+            if math.isfinite(wind):                    # follow mode without a recorded wind: none
+                self.bag.write("/wind_speed", FLOAT64, {"data": wind}, ns)
             for b, name in enumerate(self.names):
                 self.bag.write(f"/bearing_forces/{name}", WRENCH_STAMPED,
                                {"header": {"stamp": stamp, "frame_id": name},
