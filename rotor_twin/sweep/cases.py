@@ -120,8 +120,12 @@ def _initial_speed(spec, v):
     return min(r.optimal_tsr * v / spec.driveline.aero.radius_m, rated)
 
 
-def run_case(settings: SweepSettings, wind_m_s, seed):
+def run_case(settings: SweepSettings, wind_m_s, seed, wind_series=None):
     """Run one case; returns a dict of plain numbers.
+
+    The wind is IEC normal turbulence about ``wind_m_s`` from ``seed``, or ``wind_series``
+    ``(t_s, wind_m_s)`` (arrays, shape (n,); a TurbSim or OpenFAST file's wind, linear in between and
+    covering ``lead_in_s + duration_s``), whose mean is then ``wind_m_s``.
 
     Keys: ``wind_m_s``, ``seed``, statistics of the analysed window (``mean_wind_m_s``,
     ``sigma_wind_m_s``, ``max_speed_rpm``, ``mean_power_w``, ``cut_out``: the controller shut the
@@ -136,7 +140,10 @@ def run_case(settings: SweepSettings, wind_m_s, seed):
     spec, s = settings.spec, settings
     fat = spec.fatigue or default_fatigue(len(spec.bearings))
     total_s = s.lead_in_s + s.duration_s
-    t_w, u = ntm_wind(wind_m_s, total_s, s.wind_dt_s, seed, s.turbulence_class, s.hub_height_m)
+    if wind_series is None:
+        t_w, u = ntm_wind(wind_m_s, total_s, s.wind_dt_s, seed, s.turbulence_class, s.hub_height_m)
+    else:
+        t_w, u = (np.asarray(a, dtype=float) for a in wind_series)
     n_total = int(round(total_s / s.dt_s)) + 1
     k_lead = int(round(s.lead_in_s / s.dt_s))
     disc, model, params = prep.disc, prep.model, prep.params

@@ -28,6 +28,24 @@ def parse_wind_speeds(text):
     return [round(float(x), 9) for x in v]
 
 
+def file_cases(paths, needed_s, bts_wind, rotor_radius_m):
+    """One case per wind file (TurbSim ``.bts`` or OpenFAST ``Wind1VelX``): ([(mean wind, index, (t, V))],
+    the mean winds [m/s]).  Each file must cover ``needed_s`` (lead-in + duration) [s]."""
+    from ..sim.io import load_wind_source
+    cases = []
+    for i, path in enumerate(paths):
+        wind, end_s = load_wind_source(path, bts_wind=bts_wind, rotor_radius_m=rotor_radius_m)
+        if end_s < needed_s - 1e-6:
+            raise ConfigError(f"--wind-file {path}: holds {end_s:g} s of wind; a case needs --lead-in + --duration "
+                              f"= {needed_s:g} s (shorten them)")
+        mean = round(float(np.mean(wind.wind_m_s)), 3)
+        cases.append((mean, i, (np.array(wind.times_s), np.array(wind.wind_m_s))))
+    speeds = [c[0] for c in cases]
+    if len(set(speeds)) != len(speeds):
+        raise ConfigError("--wind-file: two files have the same mean wind; the lifetime bins them by it")
+    return cases, sorted(speeds)
+
+
 def cmd_sweep(args):
     from ..progress import Progress
     from .cases import SweepSettings
@@ -46,11 +64,15 @@ def cmd_sweep(args):
         raise ConfigError(f"--dt: must lie in (0, 0.01] s, got {args.dt:g}")
     if args.workers is not None and args.workers < 0:
         raise ConfigError(f"--workers: must be >= 0 (0: serial, no Dask), got {args.workers}")
-    speeds = parse_wind_speeds(args.wind_speeds)
+    if args.wind_file:
+        cases, speeds = file_cases(args.wind_file, args.lead_in + args.duration, args.bts_wind,
+                                   spec.driveline.aero.radius_m)
+    else:
+        speeds = parse_wind_speeds(args.wind_speeds)
+        cases = case_list(speeds, args.seeds, args.base_seed)
     settings = SweepSettings(spec=spec, method=args.method, dof=args.dof, duration_s=args.duration,
                              lead_in_s=args.lead_in, dt_s=args.dt, turbulence_class=args.turbulence_class,
                              hub_height_m=args.hub_height)
-    cases = case_list(speeds, args.seeds, args.base_seed)
     with Progress(len(cases), f"sweep {len(cases)} cases") as bar:
         results, info = run_sweep(settings, cases, workers=args.workers, scheduler=args.scheduler,
                                   progress=lambda done, result: bar.update(done))
@@ -58,7 +80,8 @@ def cmd_sweep(args):
     meta = {"model": str(args.model), "method": args.method, "dof": args.dof, "duration_s": args.duration,
             "lead_in_s": args.lead_in, "dt_s": args.dt, "turbulence_class": args.turbulence_class,
             "wind_class": args.wind_class, "hub_height_m": args.hub_height, "wind_speeds_m_s": speeds,
-            "seeds": args.seeds, "base_seed": args.base_seed, "title": spec.name}
+            "seeds": args.seeds, "base_seed": args.base_seed, "title": spec.name,
+            "wind_files": [str(f) for f in args.wind_file or ()], "bts_wind": args.bts_wind}
     doc = write_outputs(results, life, meta, info, args.out)
     if args.json:
         json.dump(doc, sys.stdout, indent=1)
@@ -83,6 +106,11 @@ def register_sweep(sub):
                                                           "(default 4:24:2)")
     p.add_argument("--seeds", type=int, default=6, help="turbulence seeds per wind speed (default 6)")
     p.add_argument("--base-seed", type=int, default=1, help="first seed (seeds are base, base+1, ...)")
+    p.add_argument("--wind-file", action="append", metavar="FILE",
+                   help="instead of NTM wind: one case on the wind of FILE, a TurbSim .bts or an OpenFAST output "
+                        "(.out, .outb; Wind1VelX); repeat for more cases, binned by their mean wind")
+    p.add_argument("--bts-wind", choices=("hub", "rotor"), default="hub",
+                   help="TurbSim: the wind at the hub point, or the mean over the rotor disk (default hub)")
     p.add_argument("--duration", type=float, default=600.0, help="analysed time per case [s] (default 600)")
     p.add_argument("--lead-in", type=float, default=60.0, help="simulated first and discarded [s] (default 60)")
     p.add_argument("--dt", type=float, default=1e-3, help="time step [s] (default 0.001)")

@@ -21,14 +21,15 @@ def case_list(wind_speeds_m_s, n_seeds, base_seed=1):
 
 def _serial(settings, cases, progress):
     out = []
-    for i, (v, seed) in enumerate(cases):
-        out.append(run_case(settings, v, seed))
+    for i, case in enumerate(cases):
+        out.append(run_case(settings, *case))
         progress(i + 1, out[-1])
     return out
 
 
 def run_sweep(settings: SweepSettings, cases, workers=None, scheduler=None, progress=None):
-    """Run ``cases`` [(wind_m_s, seed)]; returns (results in case order, info dict).
+    """Run ``cases`` [(wind_m_s, seed)] or [(wind_m_s, seed, (t_s, wind_m_s))]; returns (results in case
+    order, info dict).
 
     Parameters
     ----------
@@ -66,8 +67,8 @@ def run_sweep(settings: SweepSettings, cases, workers=None, scheduler=None, prog
         engine = f"scheduler {scheduler}"
     try:
         spec_future = client.scatter(settings, broadcast=True)
-        futures = [client.submit(run_case, spec_future, v, seed, key=f"case-{i}-{v:g}-{seed}", pure=False)
-                   for i, (v, seed) in enumerate(cases)]
+        futures = [client.submit(run_case, spec_future, *case, key=f"case-{i}-{case[0]:g}-{case[1]}", pure=False)
+                   for i, case in enumerate(cases)]
         index = {f.key: i for i, f in enumerate(futures)}
         results = [None] * len(futures)
         done = 0
