@@ -111,8 +111,9 @@ def _check_range(path, channel, values, lo, hi, unit, shown=1.0):
     out = (values < lo) | (values > hi)
     if out.any():
         k = int(np.argmax(out))
-        raise ConfigError(f"{path}: channel {channel}: {int(out.sum())} rows outside the allowed range "
-                          f"[{lo * shown:g}, {hi * shown:g}] {unit} (row {k + 1}: {values[k] * shown:g} {unit})")
+        allowed = f">= {lo * shown:g} {unit}" if np.isinf(hi) else f"in [{lo * shown:g}, {hi * shown:g}] {unit}"
+        raise ConfigError(f"{path}: channel {channel}: {int(out.sum())} rows outside the allowed range, which is "
+                          f"{allowed} (row {k + 1}: {values[k] * shown:g} {unit})")
 
 
 def read_openfast(path) -> ToolchainSeries:
