@@ -157,3 +157,33 @@ def test_cli_rejects_bad_input_with_one_line(tmp_path, capsys, args, key):
     code = main(["sweep", str(config_path("turbine_10mw.yaml")), "--out", str(tmp_path), *args])
     err = capsys.readouterr().err
     assert code == 2 and err.startswith(f"rotor-twin: error: {key}") and err.count("\n") == 1
+
+
+def test_a_case_on_a_given_wind_series_is_the_ntm_case_when_given_the_ntm_series(spec):
+    """run_case(..., wind_series=(t, V)) runs on that wind: given the NTM series it gives the NTM case's numbers."""
+    from rotor_twin.sweep.cases import run_case
+    s = tiny(spec)
+    t, u = ntm_wind(10.0, s.lead_in_s + s.duration_s, s.wind_dt_s, 3, s.turbulence_class, s.hub_height_m)
+    a, b = run_case(s, 10.0, 3), run_case(s, 10.0, 3, wind_series=(t, u))
+    assert a["bearings"] == b["bearings"] and a["mean_wind_m_s"] == b["mean_wind_m_s"]
+
+
+def test_cli_wind_files_one_case_each_binned_by_their_mean(tmp_path, capsys):
+    """--wind-file: a TurbSim file (openfast-io's writer) and an OpenFAST output's Wind1VelX, one case each."""
+    from openfast_files import write_binary_outb, write_bts
+
+    from rotor_twin.toolchain import read_toolchain_file
+    bts, outb = tmp_path / "turb.bts", tmp_path / "run.outb"
+    write_bts(bts, duration_s=5.0, u_hub_m_s=8.0)
+    t = np.arange(101) * 0.05
+    write_binary_outb(outb, ["Time", "Wind1VelX"], ["(s)", "(m/s)"], [t, 12.0 + np.sin(t)], file_id=3)
+    argv = ["sweep", str(config_path("turbine_10mw.yaml")), "--duration", "3", "--lead-in", "1", "--workers", "0",
+            "--wind-file", str(bts), "--wind-file", str(outb), "--json"]
+    assert main([*argv, "--out", str(tmp_path / "sw")]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    means = [round(float(np.mean(read_toolchain_file(p).wind_m_s)), 3) for p in (bts, outb)]
+    assert [(c["wind_m_s"], c["seed"]) for c in doc["cases"]] == [(means[0], 0), (means[1], 1)]
+    assert [b["wind_m_s"] for b in doc["lifetime"]["bins"]] == sorted(means)
+    assert main([*argv[:3], "30", *argv[4:], "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"rotor-twin: error: --wind-file {bts}: holds 5") and err.count("\n") == 1
