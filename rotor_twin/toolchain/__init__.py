@@ -10,10 +10,12 @@ deg, kN m) and checks them, each problem one line naming the file and what is wr
     run.times_ns, run.shaft_speed_rad_s, run.wind_m_s  # int64 ns from the first row; SI arrays or None
 
 - :mod:`~rotor_twin.toolchain.series`: :class:`ToolchainSeries`, what every reader returns;
+- :mod:`~rotor_twin.toolchain.read`: :func:`read_toolchain_file`, the reader by suffix;
 - :mod:`~rotor_twin.toolchain.openfast`: OpenFAST ``.out`` (text) and ``.outb`` (binary);
 - :mod:`~rotor_twin.toolchain.turbsim`: TurbSim ``.bts``, hub-point or rotor-averaged wind;
 - :mod:`~rotor_twin.toolchain.bag`: a series as a rosbag2 bag for replay_node.
 """
-from .series import SUFFIXES, ToolchainSeries, is_toolchain_file, read_toolchain_file
+from .read import is_toolchain_file, read_toolchain_file
+from .series import SUFFIXES, ToolchainSeries
 
 __all__ = ["SUFFIXES", "ToolchainSeries", "is_toolchain_file", "read_toolchain_file"]

@@ -2,17 +2,15 @@
 
 :class:`ToolchainSeries` holds the times of a file's rows (integer ns from its first row, the way
 a bag and twin_node count time) and the channels the twin takes, each converted to SI and checked,
-or None when the file does not have it.  :func:`read_toolchain_file` picks the reader by suffix.
+or None when the file does not have it.
 """
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from ..config import ConfigError
 
-__all__ = ["SUFFIXES", "ToolchainSeries", "is_toolchain_file", "read_toolchain_file", "BTS_WIND_CHOICES",
-           "times_ns_from_s"]
+__all__ = ["SUFFIXES", "ToolchainSeries", "BTS_WIND_CHOICES", "times_ns_from_s"]
 
 SUFFIXES = (".out", ".outb", ".bts")
 """OpenFAST text and binary outputs, TurbSim full-field binary."""
@@ -84,38 +82,3 @@ class ToolchainSeries:
         names = (("shaft_speed", self.shaft_speed_rad_s), ("wind", self.wind_m_s),
                  ("gen_torque", self.gen_torque_n_m), ("pitch", self.pitch_rad))
         return [k for k, v in names if v is not None]
-
-
-def is_toolchain_file(path):
-    """Whether ``path`` names an OpenFAST output or a TurbSim file (by its suffix)."""
-    return Path(path).suffix.lower() in SUFFIXES
-
-
-def read_toolchain_file(path, bts_wind="hub", rotor_radius_m=None) -> ToolchainSeries:
-    """Read an OpenFAST ``.out``/``.outb`` or a TurbSim ``.bts`` file as a :class:`ToolchainSeries`.
-
-    Parameters
-    ----------
-    path : str or Path
-    bts_wind : str
-        TurbSim only: ``hub`` (the hub point) or ``rotor`` (the mean over the rotor disk).
-    rotor_radius_m : float, optional
-        TurbSim ``rotor`` wind: the disk's radius [m].
-
-    Raises
-    ------
-    ConfigError
-        One line naming the file and what is wrong (missing, unreadable, truncated, a bad unit,
-        time not increasing, values out of range).
-    """
-    p = Path(path)
-    suffix = p.suffix.lower()
-    if suffix not in SUFFIXES:
-        raise ConfigError(f"{p}: not an OpenFAST output (.out, .outb) or a TurbSim file (.bts)")
-    if not p.is_file():
-        raise ConfigError(f"{p}: file not found")
-    if suffix == ".bts":
-        from .turbsim import read_turbsim
-        return read_turbsim(p, bts_wind, rotor_radius_m)
-    from .openfast import read_openfast
-    return read_openfast(p)
