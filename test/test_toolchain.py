@@ -226,3 +226,30 @@ def test_held_speed_steps_as_twin_node_s_follow_mode():
         th = np.concatenate([c.theta_rad for _, _, c in follow_chunks(held, dt_s, 0.0, n, length)])
         np.testing.assert_array_equal(om, om_ref)
         np.testing.assert_allclose(th, th_ref, rtol=1e-12, atol=1e-15)
+
+
+def test_follow_mode_at_a_constant_recorded_speed_reaches_the_frequency_domain_steady_state(tmp_path):
+    """An OpenFAST RotSpeed held at 8 rpm: the last two revolutions of simulate's follow-mode forces, fitted
+    onto cos/sin of each source's order p theta, have the amplitudes of analysis.harmonic_response (the
+    state-space solve at that speed): measured 6e-12 relative (2026-12-24); test 1e-8."""
+    from rotor_twin.analysis import harmonic_response
+    from rotor_twin.config import load_model
+    from rotor_twin.reduction import build_reduced
+    from rotor_twin.resources import config_path
+    from rotor_twin.sim.transient import simulate
+    rpm, dt_s = 8.0, 1e-3
+    t = np.arange(0, 20.001, 0.05)
+    path = tmp_path / "const.outb"
+    write_binary_outb(path, ["Time", "RotSpeed"], ["(s)", "(rpm)"], [t, np.full(t.size, rpm)], file_id=3)
+    spec = load_model(config_path("turbine_10mw.yaml"))
+    model = build_reduced(spec, "sde", 12)
+    inputs = load_run_inputs(path)
+    res = simulate(spec, "sde", 12, None, dt_s=dt_s, speed=inputs.speed, elastic=False, model=model)
+    w = rpm * math.pi / 30.0
+    ref = harmonic_response(model, [w])
+    n = 2 * int(round(2 * math.pi / w / dt_s))
+    theta, y = res.theta_rad[-n:], res.forces_n[-n:]
+    basis = np.column_stack([f(p * theta) for p in ref.orders for f in (np.cos, np.sin)])
+    coef = np.linalg.lstsq(basis, y, rcond=None)[0]
+    amp = np.hypot(coef[0::2], coef[1::2])                    # (orders, outputs)
+    np.testing.assert_allclose(amp, np.abs(ref.phasors_n[0]), rtol=1e-8)
