@@ -64,6 +64,13 @@ def test_convert_writes_a_bag_replay_node_takes(inputs, capsys, tmp_path):
     assert tq.max() == pytest.approx(4000e3, rel=1e-3)                     # 4000 kN m in the file
     assert main(["convert", str(inputs["bts"]), "--out", str(tmp_path / "w.mcap"), "--bts-wind", "rotor"]) == 0
     assert "/wind_speed (121)" in capsys.readouterr().out
+    # the text output of the same run gives the same bag, to the text's 4 significant digits
+    assert main(["convert", str(inputs["out"]), "--out", str(tmp_path / "text.mcap")]) == 0
+    for topic in doc["topics"]:
+        (ta, a), (tb, b) = read_float64_series(tmp_path / "bag", topic), read_float64_series(tmp_path / "text.mcap",
+                                                                                              topic)
+        np.testing.assert_array_equal(ta, tb)
+        np.testing.assert_allclose(a, b, rtol=6e-4, atol=1e-3 * np.abs(a).max())
 
 
 @pytest.mark.parametrize("argv, expect", [
