@@ -11,10 +11,10 @@ running in :class:`RunStats`; nothing per step outlives its chunk.
 Two passes over the driveline: the first keeps only the speed range, which the shaft model's
 speed grid must cover before the first shaft step (:func:`~rotor_twin.sim.discrete.discretize`);
 the second feeds the shaft kernel chunk by chunk (the driveline costs a few percent of a run).
-A run that fits in one chunk runs the driveline once.  In follow mode (``speed``: a recorded shaft
-speed, :mod:`rotor_twin.sim.follow`) the recorded speed takes the driveline's place in both passes.  Chunking does not change a number: the
-driveline and shaft states are handed over between chunks, and the chunk length is a multiple
-of both output decimations.
+A run that fits in one chunk runs the driveline once.  In follow mode (``speed``: a recorded
+shaft speed, :mod:`rotor_twin.sim.follow`) the recorded speed takes the driveline's place in both
+passes.  Chunking does not change a number: the driveline and shaft states are handed over
+between chunks, and the chunk length is a multiple of both output decimations.
 """
 import functools
 import math
