@@ -31,6 +31,8 @@ ROS_WHEELS = [
 
 # load-case sweeps (rotor-twin sweep): tasks on dask.distributed, results as Parquet
 SWEEP = ["dask[distributed]>=2024.1", "pyarrow>=14"]
+# OpenFAST outputs (.out, .outb) and TurbSim files (.bts): NREL's readers (pulls in pandas, ~90 MB)
+OPENFAST = ["openfast-io>=5.0"]
 
 setup(
     name=PACKAGE,
@@ -53,8 +55,9 @@ setup(
         # rainflow: an independent ASTM E1049 count the tests check ours against
         # pytest-xdist: the suite on both cores (README, dependencies)
         "test": ["pytest>=7", "pytest-xdist>=3", "ruff>=0.4", "colcon-core", "colcon-ros", "ros-ament-package",
-                 "rainflow>=3.2", *SWEEP],
+                 "rainflow>=3.2", *SWEEP, *OPENFAST],
         "sweep": SWEEP,
+        "openfast": OPENFAST,
         "colcon": ["colcon-core", "colcon-ros", "ros-ament-package"],
     },
     zip_safe=True,
