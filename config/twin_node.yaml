@@ -54,7 +54,7 @@ twin_node:
       sensors_file: ""                                # the sensors (a YAML sensors list; empty: the model file's sensors section), sampling at 1 / dt_s
       sensors_topic: sensors                          # prefix: trajectory_msgs/JointTrajectory batches at <prefix>/<sensor>
       force_std_topic: bearing_force_std              # prefix: WrenchStamped per bearing, force x, y the estimates' stds [N]
-      excitation_topic: excitation                    # prefix: WrenchStamped per source (F_x, F_y [N]); <prefix>_identified: amplitude, phase and stds
+      excitation_topic: excitation                    # prefix: WrenchStamped per source (F_x, F_y [N]); <prefix>_identified: amplitude [N], phase [rad], stds
       status_topic: estimator/status                  # Float64MultiArray of the estimator's numbers, with every estimate
       variant: steady                                 # steady: blended steady-state gains; full: covariance update every step
       delay_s: 0.06                                   # the filter runs this far behind the twin: samples up to this late are used [s]
