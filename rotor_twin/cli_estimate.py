@@ -1,19 +1,31 @@
-"""``rotor-twin estimate MODEL --measurements BAG``: the estimator over a measurement bag (issue 17, item 7).
+"""``rotor-twin estimate MODEL --measurements BAG``: twin_node's estimator over a measurement bag (issue 17, item 7).
+
+**The same code as the node.**  The bag's inputs go into the live loop twin_node runs
+(:class:`~rotor_twin.twin.loop.LiveLoop` with its :class:`~rotor_twin.twin.estimation.LiveEstimation`,
+follow mode, sim time) exactly as a lock-step replay hands them to twin_node
+(:class:`~rotor_twin.twin.lockstep.LockstepFeed`): per log time, the /shaft_speed and sensor messages
+logged then, then /clock at that time.  The twin holds each speed sample until the next (the speed
+and shaft angle of each filter step are the twin's), and the filter runs ``estimator.delay_s``
+behind it.  So ``replay_node`` (rate 0, topics /shaft_speed and /sensors/*) into twin_node with
+the parameters the summary lists under ``twin_params`` gives the estimates of this command (to
+1e-9; test/test_twin_node_estimator.py).  After the bag's last message the twin's time runs on
+``estimator.delay_s`` (one /clock without inputs), so the last samples are filtered too; a
+lock-step replay ends at the bag's end, so the node's estimates are these but for that last stretch.
 
 The bag is what ``rotor-twin simulate ... --sensors`` writes (rotor_twin/sim/measure_bag.py), or any
 rosbag2 bag (MCAP or sqlite3, any writer, stamps from any epoch) with the same topics:
 
-- ``/shaft_speed`` (std_msgs/Float64 [rad/s], log time the stamp): the speed; the shaft angle is
-  integrated from it trapezoidally, as the driveline does, with theta = 0 at its first sample
-  (the phases are those of the run that starts there; :func:`rotor_twin.estimate.offline.shaft_angle`);
+- ``/shaft_speed`` (std_msgs/Float64 [rad/s], log time the stamp): the speed;
 - ``/sensors/<name>`` (trajectory_msgs/JointTrajectory, ``header.stamp`` + each point's
   ``time_from_start``, ``positions[0]`` [SI]) for each sensor of the model file's ``sensors``
-  section or of ``--sensors FILE``.  All sensors share one sample rate, which is the filter's step;
-  each sample must lie on that grid (within 1 % of a period); a step some sensor lacks only predicts;
+  section or of ``--sensors FILE``.  All sensors share one sample rate, which is the twin's step
+  (``dt_s``); the estimator checks every sample as the node does (its counts are in the summary);
 - optional ``/truth/bearing_forces/<bearing>`` and ``/truth/excitation/<source>`` (WrenchStamped):
   then the summary scores the estimate and the open-loop twin against them.
 
-Times are relative to the first ``/shaft_speed`` sample, so a wall-clock bag reads as one from 0.
+Times in the summary and ``--out FILE.csv|npz`` are relative to the first ``/shaft_speed`` sample, so a
+wall-clock bag reads as one from 0; ``--out FILE.mcap`` holds the estimates as twin_node publishes them
+(:class:`~rotor_twin.twin.estimate_bag.EstimateBag`: its topics, types and stamps).
 """
 import json
 import sys
@@ -23,94 +35,46 @@ import numpy as np
 from .config import ConfigError, load_model
 from .methods import METHOD_HELP, METHODS
 
-__all__ = ["register", "cmd_estimate", "read_measurements", "OUT_SUFFIXES"]
+__all__ = ["register", "cmd_estimate", "twin_params", "OUT_SUFFIXES"]
 
-OUT_SUFFIXES = (".csv", ".npz")
-GRID_TOL = 0.01
-"""A sample may lie this share of a sample period off the filter's grid."""
+OUT_SUFFIXES = (".csv", ".npz", ".mcap")
+SPEED_TOPIC = "/shaft_speed"
 
 
 def _stamp_ns(stamp):
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
-def _bag_error(exc):
-    return ConfigError(f"--measurements: {exc}")
-
-
-def read_measurements(path, sensors, bearings, sources):
-    """Read a measurement bag: a dict of speed, the samples on the filter grid and the truth (if any).
-
-    Returns
-    -------
-    dict with ``speed_t_ns`` (n,), ``speed`` (n,), ``t_ns`` (K,) sample-grid times, ``y`` (K, m)
-    (NaN where missing), ``period_ns``, ``truth``: None or dict(``t_ns``, ``forces`` (r, 2 B),
-    ``excitation`` (r, 2 S)); all times relative to the first speed sample [ns].
-    """
-    from .replay import BagError, BagReader
-    from .sim.measure_bag import JOINT_TRAJECTORY, sensor_topic
+def _sample_period_ns(sensors):
     rates = {s.sample_rate_hz for s in sensors}
     if len(rates) != 1:
         raise ConfigError(f"--sensors: the estimator steps once per sample, so every sensor needs the same "
                           f"sample_rate_hz; got {', '.join(f'{r:g}' for r in sorted(rates))} Hz")
-    period_ns = int(round(1e9 / rates.pop()))
-    try:
-        with BagReader(path, hint="it cannot be estimated") as bag:
-            topics = bag.topics()
-            if "/shaft_speed" not in topics:
-                raise ConfigError(f"--measurements: {path} has no /shaft_speed topic (std_msgs/msg/Float64 [rad/s]); "
-                                  f"topics: {', '.join(sorted(topics)) or '(none)'}")
-            st, sw = bag.float64_series("/shaft_speed")
-            if len(st) < 2 or np.any(np.diff(st) <= 0) or not np.all(np.isfinite(sw)):
-                raise ConfigError(f"--measurements: /shaft_speed in {path} needs at least 2 finite samples at "
-                                  "increasing times")
-            t0 = int(st[0])
-            samples = []
-            for s in sensors:
-                topic = sensor_topic(s.name)
-                if topic not in topics:
-                    have = ", ".join(sorted(t for t in topics if t.startswith("/sensors/"))) or "(none)"
-                    raise ConfigError(f"--measurements: {path} has no {topic} for sensor {s.name!r}; sensor topics: "
-                                      f"{have}")
-                bag.expect_type(topic, JOINT_TRAJECTORY)
-                ts, vs = [], []
-                for m in bag.messages(topic):
-                    t_head = _stamp_ns(m.message.header.stamp)
-                    for p in m.message.points:
-                        if len(p.positions) != 1:
-                            raise ConfigError(f"--measurements: {topic} at {m.log_time_ns} ns: a point with "
-                                              f"{len(p.positions)} positions; expected 1 sample each")
-                        ts.append(t_head + _stamp_ns(p.time_from_start) - t0)
-                        vs.append(float(p.positions[0]))
-                samples.append((np.array(ts, dtype=np.int64), np.array(vs)))
-            truth = _read_truth(bag, topics, bearings, sources, t0)
-    except BagError as exc:
-        raise _bag_error(exc) from None
-    return {"speed_t_ns": st - t0, "speed": sw, "period_ns": period_ns, "truth": truth,
-            **_on_grid(samples, sensors, period_ns, int(st[-1] - t0))}
+    return int(round(1e9 / rates.pop()))
 
 
-def _on_grid(samples, sensors, period_ns, end_ns):
-    """Samples within the speed's span on a common grid of ``period_ns`` from the first one."""
-    starts = [ts[ts >= 0].min() for ts, _ in samples if np.any(ts >= 0)]
-    if not starts:
-        raise ConfigError("--measurements: no sensor sample lies within the /shaft_speed samples' time span")
-    g0 = int(min(starts))
-    n = (end_ns - g0) // period_ns + 1
-    y = np.full((n, len(sensors)), np.nan)
-    for i, (s, (ts, vs)) in enumerate(zip(sensors, samples)):
-        keep = (ts >= g0) & (ts <= end_ns)
-        ts, vs = ts[keep], vs[keep]
-        k = np.rint((ts - g0) / period_ns).astype(np.int64)
-        off = np.abs(ts - g0 - k * period_ns)
-        if np.any(off > GRID_TOL * period_ns):
-            bad = int(np.argmax(off))
-            raise ConfigError(f"--measurements: /sensors/{s.name}: the sample at {int(ts[bad])} ns lies {int(off[bad])}"
-                              f" ns off the {period_ns} ns sample grid; allowed {GRID_TOL:.0%} of a period")
-        if len(np.unique(k)) != len(k):
-            raise ConfigError(f"--measurements: /sensors/{s.name}: two samples on one {period_ns} ns grid step")
-        y[k, i] = vs
-    return {"t_ns": g0 + period_ns * np.arange(n, dtype=np.int64), "y": y}
+def _check_bag(bag, path, sensors):
+    """The input topics (speed and sensors) after checking they are there with their types; (t0, t_end) [ns]."""
+    from .replay.types import FLOAT64
+    from .sim.measure_bag import JOINT_TRAJECTORY, sensor_topic
+    topics = bag.topics()
+    if SPEED_TOPIC not in topics:
+        raise ConfigError(f"--measurements: {path} has no {SPEED_TOPIC} topic (std_msgs/msg/Float64 [rad/s]); "
+                          f"topics: {', '.join(sorted(topics)) or '(none)'}")
+    bag.expect_type(SPEED_TOPIC, FLOAT64)
+    st, sw = bag.float64_series(SPEED_TOPIC)
+    if len(st) < 2 or np.any(np.diff(st) <= 0) or not np.all(np.isfinite(sw)):
+        raise ConfigError(f"--measurements: {SPEED_TOPIC} in {path} needs at least 2 finite samples at "
+                          "increasing times")
+    names = []
+    for s in sensors:
+        topic = sensor_topic(s.name)
+        if topic not in topics:
+            have = ", ".join(sorted(t for t in topics if t.startswith("/sensors/"))) or "(none)"
+            raise ConfigError(f"--measurements: {path} has no {topic} for sensor {s.name!r}; sensor topics: {have}")
+        bag.expect_type(topic, JOINT_TRAJECTORY)
+        names.append(topic)
+    return names, int(st[0]), int(st[-1])
 
 
 def _read_truth(bag, topics, bearings, sources, t0):
@@ -130,55 +94,119 @@ def _read_truth(bag, topics, bearings, sources, t0):
     return {"t_ns": t, "forces": np.hstack(block[:nb]), "excitation": np.hstack(block[nb:])}
 
 
-def _noise(args):
-    from .cli_sim import check_number
-    from .estimate import NoiseSettings
-    kw = {}
-    for key in ("model_error", "amplitude_walk_per_sqrt_s"):
-        v = getattr(args, key)
-        if v is not None:
-            kw[key] = check_number(v, f"--{key.replace('_', '-')}", lo=0.0, lo_open=key != "model_error", hi=10.0)
-    return NoiseSettings(**kw)
+def twin_params(args, period_ns, settle_s, grid_rpm):
+    """twin_node's parameters that run the estimator of this command (``--model-error`` etc. when given)."""
+    from pathlib import Path
+    p = {"model_file": str(Path(args.model).resolve()), "mode": "follow", "dt_s": period_ns * 1e-9,
+         "method": args.method, "dof": int(args.dof or 0), "fatigue.enabled": False, "estimator.enabled": True,
+         "estimator.sensors_file": str(Path(args.sensors).resolve()) if args.sensors else "",
+         "estimator.variant": args.variant, "estimator.settle_s": settle_s, "estimator.grid_step_rpm": grid_rpm}
+    if args.model_error is not None:
+        p["estimator.model_error"] = args.model_error
+    if args.amplitude_walk_per_sqrt_s is not None:
+        p["estimator.amplitude_walk"] = args.amplitude_walk_per_sqrt_s
+    return p
+
+
+class _Steps:
+    """Every step the estimator filters: times [ns], speeds, angles, samples and the filter's batch."""
+
+    def __init__(self):
+        self.parts = []
+
+    def __call__(self, t_ns, omega, theta, y, batch):
+        self.parts.append((t_ns, omega, theta, y, batch))
+
+    def until(self, end_ns):
+        """(t_ns, omega, theta, y, EstimateBatch) of the steps at or before ``end_ns``."""
+        from .estimate.filter import FIELDS, EstimateBatch
+        if not self.parts:
+            raise ConfigError("--measurements: no sensor sample was used: nothing was estimated (the summary's "
+                              "sample counts say why)")
+        t, w, th, y = (np.concatenate([p[i] for p in self.parts]) for i in range(4))
+        keep = t <= end_ns
+        b = EstimateBatch(*(np.concatenate([getattr(p[4], f) for p in self.parts])[keep] for f in FIELDS))
+        return t[keep], w[keep], th[keep], y[keep], b
 
 
 def cmd_estimate(args):
-    """Run the estimator over ``--measurements`` and write ``--out`` / print the summary."""
-    from .cli_measure import load_sensors
+    """Run twin_node's estimator over ``--measurements`` and write ``--out`` / print the summary."""
     from .cli_sim import check_number, parse_sets
-    from .estimate import plant_from_spec
-    from .estimate.offline import run_offline, shaft_angle
+    from .config.sensor_file import load_sensors
+    from .estimate.offline import open_loop
     from .limits import check_dof
     from .outputs import check_output_file
     from .progress import Progress
-    from .reduction import build_reduced
-    from .units import RPM_TO_RAD_S
+    from .replay import BagError, BagReader
+    from .replay.playback import group_by_time
+    from .twin.build import build_loop
+    from .twin.estimate_bag import EstimateBag
+    from .twin.lockstep import LockstepFeed
+    from .twin.settings import validate
     spec = load_model(args.model, parse_sets(args.set))
     check_dof(spec, args.method, args.dof)
-    settle_s = check_number(args.settle_s, "--settle-s", lo=0.0, hi=1e6, unit="s")
+    settle_s = check_number(args.settle_s, "--settle-s", lo=0.0, hi=3600.0, unit="s")
     score_from = check_number(args.score_from_s, "--score-from-s", lo=0.0, hi=1e7, unit="s")
-    grid = check_number(args.grid_step_rpm, "--grid-step-rpm", lo=0.0, lo_open=True, hi=10.0, unit="rpm")
-    noise = _noise(args)
+    grid = check_number(args.grid_step_rpm, "--grid-step-rpm", lo=0.01, hi=10.0, unit="rpm")
+    for key in ("model_error", "amplitude_walk_per_sqrt_s"):
+        v = getattr(args, key)
+        if v is not None:
+            check_number(v, f"--{key.replace('_', '-')}", lo=0.0, lo_open=key != "model_error", hi=10.0)
     out = check_output_file(args.out, "--out", OUT_SUFFIXES) if args.out else None
     sensors = load_sensors(args.sensors, spec)
-    meas = read_measurements(args.measurements, sensors, [b.name for b in spec.bearings],
-                             [e.name for e in spec.excitation])
-    dt = meas["period_ns"] * 1e-9
-    if meas["truth"] is not None and score_from * 1e9 > meas["t_ns"][-1]:
-        raise ConfigError(f"--score-from-s: {score_from:g} s is after the last sample "
-                          f"({meas['t_ns'][-1] * 1e-9:g} s); allowed below it")
-    theta, omega = shaft_angle(meas["speed_t_ns"], meas["speed"], meas["t_ns"])
-    model = build_reduced(spec, args.method, args.dof)
+    period_ns = _sample_period_ns(sensors)
+    if not 10_000 <= period_ns <= 10_000_000:
+        raise ConfigError(f"--sensors: a sample rate of {1e9 / period_ns:g} Hz; the twin steps once per sample, so "
+                          "allowed 100 Hz to 100 kHz")
+    params = twin_params(args, period_ns, settle_s, grid)
+    settings = validate(params)
+    bearings, sources = [b.name for b in spec.bearings], [e.name for e in spec.excitation]
     try:
-        plant = plant_from_spec(model, spec, sensors)
-    except ValueError as exc:
-        raise ConfigError(f"--sensors: {exc}") from None
-    k = len(omega)
-    with Progress(2 * k, f"estimate {args.method} ({k * dt:g} s)") as bar:
-        run = run_offline(plant, dt, omega, theta, meas["y"], noise, args.variant,
-                          int(round(settle_s / dt)), grid * RPM_TO_RAD_S, progress=bar if bar.enabled else None)
-    if out is not None:
-        _write(out, meas["t_ns"], omega, theta, run.estimate, plant, spec)
-    summary = _summary(args, spec, plant, meas, theta, run, score_from, dt)
+        with BagReader(args.measurements, hint="it cannot be estimated") as bag:
+            topics, t0, t_speed_end = _check_bag(bag, args.measurements, sensors)
+            truth = _read_truth(bag, bag.topics(), bearings, sources, t0)
+            if truth is not None and score_from * 1e9 > t_speed_end - t0:
+                raise ConfigError(f"--score-from-s: {score_from:g} s is after the last sample "
+                                  f"({(t_speed_end - t0) * 1e-9:g} s); allowed below it")
+            mcap = out is not None and out.suffix.lower() == ".mcap"
+            safe = None
+            if mcap:
+                from .outputs import SafeOutput
+                safe = SafeOutput(out, "--out")
+
+            def make_sink(twin):
+                return EstimateBag(str(safe.tmp), settings, twin.bearing_names, sources) if mcap else _NullSink()
+            loop = build_loop(spec, settings, make_sink, sim_time=True)
+            est = loop.estimation
+            loop.warm_up()
+            steps = est.recorder = _Steps()
+            feed = LockstepFeed(loop, {SPEED_TOPIC: "speed"}, {t: s.name for t, s in zip(topics, sensors)})
+            counts = bag.message_counts()
+            total = sum(counts[t] for t in [SPEED_TOPIC, *topics])
+            done = 0
+            with Progress(total, f"estimate {args.method} (twin_node's estimator, lock-step)") as bar:
+                for t_ns, group in group_by_time(bag.raw_messages([SPEED_TOPIC, *topics])):
+                    feed.time(t_ns, [(m.topic, bag.check(m)) for m in group])
+                    done += len(group)
+                    if bar.enabled and done % 2000 < len(group):
+                        bar.update(done, "")
+                end_ns = feed.last_ns
+                feed.run_on(est.delay_ns)
+    except BagError as exc:
+        raise ConfigError(f"--measurements: {exc}") from None
+    if mcap:
+        loop.sink.close()
+        failure = safe.commit()
+        if failure is not None:
+            raise failure
+    t_ns, omega, theta, y, batch = steps.until(end_ns)
+    run = _Run(batch, open_loop(est.tables, omega, theta))
+    meas = {"t_ns": t_ns - t0, "y": y, "period_ns": period_ns, "truth": truth}
+    if out is not None and not mcap:
+        _write(out, meas["t_ns"], omega, theta, run.estimate, est.tables, spec)
+    summary = _summary(args, spec, est.tables, meas, theta, run, score_from, period_ns * 1e-9)
+    summary["samples"] = dict(zip(_STATUS_KEYS, (int(v) for v in est.status_values(loop.core.t_ns)[1:7])))
+    summary["twin_params"] = params
     if out is not None:
         summary["out"] = str(out)
     if args.json:
@@ -186,6 +214,39 @@ def cmd_estimate(args):
         sys.stdout.write("\n")
     else:
         print(_text(summary))
+
+
+_STATUS_KEYS = ("steps", "steps_missing_samples", "used", "rejected", "late", "sensors_stale")
+
+
+class _Run:
+    def __init__(self, estimate, open_loop):
+        self.estimate, self.open_loop = estimate, open_loop
+
+
+class _NullSink:
+    """The loop's outputs are not needed (the steps are recorded from the estimator)."""
+
+    def output(self, stamp_ns, out, peaks):
+        pass
+
+    def estimate(self, stamp_ns, report, values):
+        pass
+
+    def damage(self, stamp_ns, report, channels):
+        pass
+
+    def input(self, item, stamp_ns):
+        pass
+
+    def clock(self, item, stamp_ns):
+        pass
+
+    def status(self, stamp_ns, values, record):
+        pass
+
+    def warn(self, message):
+        pass
 
 
 def _columns(t_ns, omega, theta, est, plant, spec):
@@ -293,7 +354,8 @@ def register(sub):
                    help="random-walk rate of the amplitude factors [1/sqrt(s)] (default: estimate's)")
     p.add_argument("--score-from-s", type=float, default=5.0,
                    help="score against /truth/* from this time on [s] (default 5)")
-    p.add_argument("--out", help="write the estimates to FILE.csv or .npz")
+    p.add_argument("--out", help="write the estimates to FILE.csv or .npz (every step), or .mcap (as twin_node "
+                                 "publishes them)")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a model-file value")
     p.add_argument("--json", action="store_true", help="JSON summary on stdout")
     p.set_defaults(func=cmd_estimate)

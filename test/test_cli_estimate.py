@@ -85,7 +85,9 @@ def test_estimate_identifies_the_changed_excitation_and_beats_the_open_loop(bag,
     assert s["steps"] == n and data["t_s"].shape == (n,) and data["t_s"][0] == 0.0
     assert data["t_s"][-1] == pytest.approx(T_END, abs=1e-12)
     np.testing.assert_allclose(data["omega_rad_s"], 8.6 * np.pi / 30, rtol=1e-12)
-    np.testing.assert_allclose(data["theta_rad"], 8.6 * np.pi / 30 * data["t_s"], rtol=1e-9, atol=1e-9)
+    # the twin's shaft angle (the speed held over each step, kept modulo 2 pi) of the constant speed
+    off = np.angle(np.exp(1j * (data["theta_rad"] - 8.6 * np.pi / 30 * data["t_s"])))
+    assert np.all(np.abs(off) < 1e-9) and np.all((0 <= data["theta_rad"]) & (data["theta_rad"] < 2 * np.pi))
     assert data["excitation.amplitude_n"][-1] == src["amplitude_n"]
     assert np.all(data["bearing_3.fx_std_n"] > 0) and np.all(np.isfinite(data["nis"]))
 

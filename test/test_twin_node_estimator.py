@@ -97,3 +97,93 @@ def test_bad_sensor_data_is_counted_a_silent_sensor_goes_stale_and_the_estimate_
             assert stds and np.all(np.isfinite(stds)) and min(stds) > 0
     finally:
         assert stop(twin) == 0, (tmp_path / "twin.log").read_text()
+
+
+ESTIMATE_TOPICS = ("/bearing_forces/", "/bearing_force_std/", "/excitation/", "/excitation_identified",
+                   "/estimator/status")
+
+
+def _numbers(path):
+    """{topic: {stamp: numbers}} of the estimator's outputs in a bag (WrenchStamped force x, y; arrays' data)."""
+    from rotor_twin.replay import BagReader
+    out = {}
+    with BagReader(path) as bag:
+        topics = [t for t in bag.topics() if t.startswith(ESTIMATE_TOPICS)]
+        for m in bag.messages(topics):
+            msg = m.message
+            if hasattr(msg, "wrench"):
+                key, v = _stamp(msg.header.stamp), (msg.wrench.force.x, msg.wrench.force.y)
+            else:
+                key, v = m.log_time_ns, tuple(msg.data)
+            out.setdefault(m.topic, {})[key] = np.array(v)
+    return out
+
+
+def _stamp(s):
+    return int(s.sec) * 1_000_000_000 + int(s.nanosec)
+
+
+def test_lockstep_replay_into_twin_node_gives_the_estimates_of_rotor_twin_estimate(tmp_path):
+    """Issue 17, item 7: a measurement bag (lumped mass 200 DOF, 8.6 rpm, excitation x 1.3 and + 45 deg,
+    2 s) replayed lock-step (replay_node, rate 0) into twin_node with the estimator gives the estimates
+    ``rotor-twin estimate --out est.mcap`` writes, to 1e-9 (they are one code: the node's loop)."""
+    import json
+    import subprocess
+    import sys
+    from types import SimpleNamespace
+
+    from conftest import MODEL, ROOT
+    from twin_util import start_entry
+
+    from rotor_twin.config import load_model
+    from rotor_twin.config.faults import FaultSpec
+    from rotor_twin.config.sensor_file import load_sensors
+    from rotor_twin.sim.measure import measure
+    from rotor_twin.sim.measure_bag import MeasureBag
+    sensors_file = config_path("sensors_bearings_2_3.yaml")
+    spec = load_model(MODEL)
+    bag = tmp_path / "run.mcap"
+    dt, t_end, w = 5e-4, 2.0, 8.6 * RPM
+    t = np.arange(int(round(t_end / dt)) + 1) * dt
+    faults = (FaultSpec("excitation_amplitude", "excitation", 0.0, factor=1.3),
+              FaultSpec("excitation_phase", "excitation", 0.0, offset_rad=np.pi / 4))
+    writer = MeasureBag(str(bag), load_sensors(str(sensors_file), spec), [b.name for b in spec.bearings],
+                        [e.name for e in spec.excitation])
+    try:
+        measure(spec, "lumped", 200, SimpleNamespace(t_s=t, omega_rad_s=np.full(len(t), w), theta_rad=w * t),
+                writer.sensors, writer, noise_seed=4, faults=faults, decimate=4)
+    finally:
+        writer.close()
+    est_bag = tmp_path / "est.mcap"
+    res = subprocess.run([sys.executable, "-m", "rotor_twin", "estimate", str(MODEL), "--measurements", str(bag),
+                          "--sensors", str(sensors_file), "--method", "sde", "--dof", "20", "--settle-s", "0.5",
+                          "--score-from-s", "1",
+                          "--out", str(est_bag), "--json"], capture_output=True, text=True, timeout=600, cwd=ROOT)
+    assert res.returncode == 0, res.stderr
+    summary = json.loads(res.stdout)
+    domain_id = fresh_domain_id()
+    rec = tmp_path / "twin.mcap"
+    twin = start_twin(domain_id, tmp_path, use_sim_time=True, record_file=str(rec), **summary["twin_params"])
+    topics = ["/shaft_speed", *(f"/sensors/{n}" for n in SENSORS)]
+    replay = start_entry("replay_node", domain_id, {"bag": str(bag), "rate": 0.0, "topics": topics,
+                                                    "wait_for_subscribers_s": 120.0}, log_path=tmp_path / "replay.log")
+    try:
+        assert replay.wait(360) == 0, (tmp_path / "replay.log").read_text()
+    finally:
+        stop(replay)
+        assert stop(twin) == 0, (tmp_path / "twin.log").read_text()
+    assert "0 ack timeouts" in (tmp_path / "replay.log").read_text()
+    node, offline = _numbers(rec), _numbers(est_bag)
+    assert sorted(node) == sorted(offline) and len(node) == 4 + 4 + 1 + 2, sorted(node)
+    delay_ns, period_ns = 60 * MS, 10 * MS
+    for topic, rows in node.items():
+        theirs = offline[topic]
+        # the node ends with the bag; estimate runs on estimator.delay_s after it to filter the last samples
+        assert len(rows) > 150 and len(theirs) - len(rows) <= delay_ns // period_ns + 1, (topic, len(rows))
+        assert set(rows) <= set(theirs), topic
+        a = np.array([rows[k] for k in sorted(rows)])
+        b = np.array([theirs[k] for k in sorted(rows)])
+        err = np.abs(a - b) / np.maximum(np.max(np.abs(b), axis=0), 1e-300)     # relative to each column's largest
+        assert np.all(err <= 1e-9), (topic, float(err.max()), np.argwhere(err > 1e-9)[:3])
+    amp = offline["/excitation_identified"]
+    assert abs(amp[max(amp)][0] / (1.3 * 20000.0) - 1) < 0.05        # the estimator worked: ~ x 1.3 identified

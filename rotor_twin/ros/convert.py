@@ -7,6 +7,8 @@ fields are :data:`rotor_twin.twin.sink.STATUS_FIELDS`, next to the loop that com
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
+from ..twin.lockstep import batch_samples
+
 __all__ = ["stamp", "diagnostic_array", "MODAL_LAYOUT", "trajectory_samples", "stamp_ns"]
 
 MODAL_LAYOUT = "q_qdot"
@@ -24,16 +26,9 @@ def stamp_ns(t):
 
 
 def trajectory_samples(msg):
-    """A sensor batch (trajectory_msgs/JointTrajectory, one sample per point) as numbers.
-
-    Returns (first stamp [ns] = ``header.stamp``, offsets (n,) [ns] = each point's ``time_from_start``,
-    values [SI] = every point's ``positions`` in order).  A point without exactly one position
-    makes the values' length differ from the offsets' (the estimator rejects the batch: wrong size).
-    """
-    points = msg.points
-    offsets = [stamp_ns(p.time_from_start) for p in points]
-    values = [v for p in points for v in p.positions]
-    return stamp_ns(msg.header.stamp), offsets, values
+    """A sensor batch (trajectory_msgs/JointTrajectory) as numbers: :func:`rotor_twin.twin.lockstep.batch_samples`
+    (the one reading of a batch, shared with ``rotor-twin estimate``)."""
+    return batch_samples(msg)
 
 
 def diagnostic_array(t_ns, statuses, hardware_id="rotor_twin"):

@@ -11,6 +11,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
 
+from ..twin.estimation import IDENTIFIED_FIELDS
 from ..twin.modes import Mode
 from ..twin.sink import STATUS_FIELDS
 from .cdr import RawMessage
@@ -19,9 +20,6 @@ from .qos import CLOCK_QOS, DIAGNOSTICS_QOS, INPUT_QOS, OUTPUT_QOS, STATUS_QOS
 
 __all__ = ["TwinPublishers", "PLANT_TOPICS", "wrench_raw", "modal_raw", "status_raw", "fill_wrenches", "array_raw",
            "IDENTIFIED_FIELDS"]
-
-IDENTIFIED_FIELDS = ("amplitude_n", "amplitude_std_n", "phase_rad", "phase_std_rad")
-"""Rows of ``<estimator.excitation_topic>_identified`` (one column per source)."""
 
 PLANT_TOPICS = (("speed", None), ("pitch", "driveline/pitch"), ("torque", "driveline/generator_torque"),
                 ("power", "driveline/power"))

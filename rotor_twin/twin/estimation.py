@@ -55,7 +55,7 @@ from ..estimate import (
 from ..estimate.thresholds import OK, STALE, WARN
 
 __all__ = ["LiveEstimation", "EstimateReport", "StepEstimates", "QUANTITY_LIMITS", "REASONS", "GRID_TOL",
-           "MAX_BATCH", "ESTIMATOR_STATUS_FIELDS"]
+           "MAX_BATCH", "ESTIMATOR_STATUS_FIELDS", "IDENTIFIED_FIELDS"]
 
 QUANTITY_LIMITS = {"displacement": 0.01, "velocity": 10.0, "acceleration": 500.0}
 """Largest |value| a sample may have [m, m/s, m/s^2]: beyond it the reading is absurd (a 10 mm journal
@@ -80,6 +80,10 @@ ESTIMATOR_STATUS_FIELDS = ("estimate_time_s", "steps", "steps_missing_samples", 
 """The estimator's numbers in :meth:`LiveEstimation.status_values`, in this order: the time of the last
 estimate [s] (-1: none yet), steps filtered, steps with some sample missing, samples used, samples
 rejected (every reason), samples dropped late, sensors STALE, the last step's NIS (-1: no sample used)."""
+
+IDENTIFIED_FIELDS = ("amplitude_n", "amplitude_std_n", "phase_rad", "phase_std_rad")
+"""Each source's identified numbers as published (rows of ``<estimator.excitation_topic>_identified``,
+one column per source): the :class:`EstimateReport` fields of those names."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -166,6 +170,7 @@ class LiveEstimation:
         self.settle_steps = int(round(s.estimator_settle_s * 1e9 / self.dt_ns))
         self.accelerometers = [i for i, x in enumerate(self.sensors) if x.quantity == "acceleration"]
         self.unknown = {}                          # unknown sensor name -> samples (at most 16 names kept)
+        self.recorder = None                       # recorder(t_ns, omega, theta, y, batch) of every filtered run
         self.restarts = 0
         self.reset()
 
@@ -313,6 +318,8 @@ class LiveEstimation:
                                           float(theta[0]), settle_steps=self.settle_steps, **self._gate())
             self.start_ns = int(t[0])
         b = self.filter.run(omega, theta, y)
+        if self.recorder is not None:
+            self.recorder(t, omega, theta, y, b)
         self.next_k = k_end + 1
         self.steps += len(k)
         self.steps_missing += int(np.isnan(y).any(axis=1).sum())
