@@ -63,7 +63,7 @@ def cmd_bench_twin(args):
     rest = ["--duration", str(args.duration), "--dt", str(args.dt), "--rate", str(args.rate),
             "--speed-rpm", str(args.speed_rpm), "--twins", str(args.twins), "--method", args.method]
     rest += ["--one-process"] * args.one_process + ["--busy"] * args.busy + ["--json"] * args.json
-    rest += ["--with-floor"] * args.with_floor
+    rest += ["--with-floor"] * args.with_floor + ["--estimator"] * args.estimator
     if args.pin_core is not None:
         rest += ["--pin-core", str(args.pin_core)]
     check_twin_params(args.param)
@@ -101,5 +101,7 @@ def register(sub):
                    "(the limit): CPU as a ratio to it, in the same run")
     p.add_argument("--param", action="append", default=[], metavar="NAME:=VALUE",
                    help="another twin_node parameter for the twins (repeatable), e.g. fatigue.enabled:=false")
+    p.add_argument("--estimator", action="store_true", help="twin_node without and with the estimator side by "
+                   "side in one run, the second fed sensor batches (4 accelerometers, 2 kHz): the CPU ratio")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_bench_twin)

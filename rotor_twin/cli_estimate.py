@@ -108,6 +108,14 @@ def twin_params(args, period_ns, settle_s, grid_rpm):
     return p
 
 
+def _payload(bag, m):
+    """What twin_node reads of a bag message: a Float64's value, a sensor batch's numbers (from its bytes)."""
+    from .twin.batch_cdr import batch_numbers
+    if m.topic == SPEED_TOPIC:
+        return bag.check(m).data
+    return batch_numbers(m.data, lambda _data: bag.check(m))
+
+
 class _Steps:
     """Every step the estimator filters: times [ns], speeds, angles, samples and the filter's batch."""
 
@@ -186,7 +194,7 @@ def cmd_estimate(args):
             done = 0
             with Progress(total, f"estimate {args.method} (twin_node's estimator, lock-step)") as bar:
                 for t_ns, group in group_by_time(bag.raw_messages([SPEED_TOPIC, *topics])):
-                    feed.time(t_ns, [(m.topic, bag.check(m)) for m in group])
+                    feed.time(t_ns, [(m.topic, _payload(bag, m)) for m in group])
                     done += len(group)
                     if bar.enabled and done % 2000 < len(group):
                         bar.update(done, "")

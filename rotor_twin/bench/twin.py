@@ -17,6 +17,15 @@ over ``duration_s``:
   (``messages``); they are equal when every output was delivered; and the steps it integrated
   between them (the span of their stamps, which lie on the step grid, over the step).  For the floor: the ticks it
   published (its own count, printed when it stops) and the force messages received from it.
+
+``estimator=True`` (``--estimator``): two twin_node processes side by side in one run, ``/without``
+(the twin alone) and ``/with_estimator`` (``estimator.enabled``, the sensors of
+``config/sensors_bearings_2_3.yaml``: four accelerometers at 2 kHz), fed the same speed; the second
+also gets, every :data:`BATCH_S`, one trajectory_msgs/JointTrajectory batch per sensor (noise of
+the sensor's std, stamped on one 2 kHz sample grid of ROS time, published when its last sample is
+due, as a live sensor driver would).  Reported beside the rows: the CPU ratio with / without, and
+the work the estimator did (estimates received on ``estimator/status`` in the window, its own counts
+of samples used, late and rejected, and of steps filtered).
 """
 import json
 import math
@@ -27,6 +36,7 @@ import tempfile
 import threading
 import time
 
+import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
@@ -37,9 +47,12 @@ from ..ros.qos import INPUT_QOS, PROBE_QOS
 from ..twin.sink import STATUS_FIELDS
 from ..units import RPM_TO_RAD_S
 
-__all__ = ["run_bench", "cpu_seconds", "check_twin_params"]
+__all__ = ["run_bench", "cpu_seconds", "check_twin_params", "BATCH_S"]
 
 _FIELD = {name: i for i, name in enumerate(STATUS_FIELDS)}
+BATCH_S = 0.05
+"""``estimator``: each sensor batch carries this long a stretch of samples [s] (as ``simulate --sensors`` writes)."""
+ESTIMATOR_NS = ("/without", "/with_estimator")
 
 
 def cpu_seconds(pid):
@@ -85,9 +98,75 @@ def _busy_loop():
     return subprocess.Popen([sys.executable, "-c", "while True: pass"])
 
 
+class _Sensors:
+    """``estimator``: the sensor batches of one twin, and what its ``estimator/status`` says."""
+
+    def __init__(self, node, ns, lock, dt_s):
+        from trajectory_msgs.msg import JointTrajectory
+
+        from ..config import load_model
+        from ..config.sensor_file import load_sensors
+        from ..resources import config_path, default_model_path
+        self.lock, self.dt_ns = lock, int(round(dt_s * 1e9))
+        spec = load_model(default_model_path())
+        self.sensors = load_sensors(str(config_path("sensors_bearings_2_3.yaml")), spec)
+        for s in self.sensors:
+            if int(round(1e9 / s.sample_rate_hz)) != self.dt_ns:
+                raise ValueError(f"--estimator: the sensors sample at {s.sample_rate_hz:g} Hz; run with --dt "
+                                 f"{1.0 / s.sample_rate_hz:g}")
+        self.file = str(config_path("sensors_bearings_2_3.yaml"))
+        self.n = max(1, int(round(BATCH_S / dt_s)))
+        self.pubs = [node.create_publisher(JointTrajectory, f"{ns}/sensors/{s.name}", INPUT_QOS) for s in self.sensors]
+        self.status = []                          # (received [monotonic s], data)
+        node.create_subscription(Float64MultiArray, f"{ns}/estimator/status", self._on_status, PROBE_QOS)
+        self.rng = np.random.default_rng(1)
+        self.grid0_ns = None
+        self.sent = 0
+
+    def _on_status(self, m):
+        with self.lock:
+            self.status.append((time.monotonic(), tuple(m.data)))
+
+    def start(self, ros_now_ns):
+        self.grid0_ns = int(ros_now_ns)
+
+    def due(self, ros_now_ns):
+        """Publish every batch whose last sample is due by ROS time ``ros_now_ns`` [ns]."""
+        from builtin_interfaces.msg import Duration, Time
+        from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+        while self.grid0_ns + ((self.sent + 1) * self.n - 1) * self.dt_ns <= ros_now_ns:
+            t0 = self.grid0_ns + self.sent * self.n * self.dt_ns
+            offsets = [Duration(sec=0, nanosec=i * self.dt_ns) for i in range(self.n)]
+            for s, pub in zip(self.sensors, self.pubs):
+                msg = JointTrajectory(joint_names=[s.name])
+                msg.header.stamp = Time(sec=t0 // 1_000_000_000, nanosec=t0 % 1_000_000_000)
+                msg.header.frame_id = s.name
+                values = s.noise_std * self.rng.standard_normal(self.n)
+                msg.points = [JointTrajectoryPoint(positions=[float(v)], time_from_start=d)
+                              for v, d in zip(values, offsets)]
+                pub.publish(msg)
+            self.sent += 1
+
+    def work(self, t0, t1):
+        """Estimates received in [t0, t1) (monotonic s) and the estimator's own counts at the last one."""
+        from ..twin.estimation import ESTIMATOR_STATUS_FIELDS
+        with self.lock:
+            inside = [d for x, d in self.status if t0 <= x < t1]
+            received = len(self.status)
+        out = {"estimates_received": len(inside), "estimates_received_total": received,
+               "batches_sent_per_sensor": self.sent}
+        if inside:
+            out.update({k: v for k, v in zip(ESTIMATOR_STATUS_FIELDS, inside[-1])})
+            first = dict(zip(ESTIMATOR_STATUS_FIELDS, inside[0]))
+            out["steps_in_window"] = out["steps"] - first["steps"]
+        return out
+
+
 def run_bench(duration_s=60.0, dt_s=5e-4, rate_hz=100.0, method="sde", dof=0, speed_rpm=8.6, twins=1,
-              one_process=False, busy=False, pin_core=None, with_floor=False, progress=True, twin_params=()):
-    """Run the benchmark; ``twin_params``: extra ``name:=value`` ROS parameters for the twins."""
+              one_process=False, busy=False, pin_core=None, with_floor=False, progress=True, twin_params=(),
+              estimator=False):
+    """Run the benchmark; ``twin_params``: extra ``name:=value`` ROS parameters for the twins; ``estimator``:
+    a twin without and one with the estimator side by side (module docstring)."""
     env = dict(os.environ)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env.setdefault("ROS_DOMAIN_ID", str(40 + os.getpid() % 50))
@@ -99,6 +178,11 @@ def run_bench(duration_s=60.0, dt_s=5e-4, rate_hz=100.0, method="sde", dof=0, sp
             os.sched_setaffinity(0, others)
     width = max(2, len(str(twins)))
     names = [f"/turbine_{k:0{width}d}" for k in range(1, twins + 1)] if twins > 1 or one_process else [""]
+    if estimator:
+        if twins != 1 or one_process or with_floor:
+            raise ValueError("--estimator: runs its own two twins (without and with the estimator); not with "
+                             "--twins, --one-process or --with-floor")
+        names = list(ESTIMATOR_NS)
     rclpy.init()
     node = rclpy.create_node("bench_twin")
     lock = threading.Lock()
@@ -116,6 +200,7 @@ def run_bench(duration_s=60.0, dt_s=5e-4, rate_hz=100.0, method="sde", dof=0, sp
     ex.add_node(node)
     spin = threading.Thread(target=ex.spin, daemon=True)
     spin.start()
+    feeds = _Sensors(node, ESTIMATOR_NS[1], lock, dt_s) if estimator else None
     params = ["-p", f"dt_s:={dt_s!r}", "-p", f"publish_rate_hz:={float(rate_hz)!r}", "-p", f"method:={method}",
               "-p", f"dof:={int(dof)}", "-p", "diagnostics_rate_hz:=1.0"]
     for p in twin_params:
@@ -126,6 +211,8 @@ def run_bench(duration_s=60.0, dt_s=5e-4, rate_hz=100.0, method="sde", dof=0, sp
         cmds = [[*entry, "twin_farm", "--count", str(twins), "--ros-args", *params]]
     else:
         cmds = [[*entry, "twin_node", "--ros-args", *(["-r", f"__ns:={ns}"] if ns else []), *params] for ns in names]
+    if estimator:
+        cmds[1] += ["-p", "estimator.enabled:=true", "-p", f"estimator.sensors_file:={feeds.file}"]
     floor = None
     if with_floor:                  # the limit: the same model and publishing, nothing else (rotor_twin/bench/floor.py)
         floor = _Twin(node, "/floor", lock, status=False)
@@ -137,6 +224,10 @@ def run_bench(duration_s=60.0, dt_s=5e-4, rate_hz=100.0, method="sde", dof=0, sp
              for c, log in zip(cmds, logs)]
     fed = seen + ([floor] if floor is not None else [])
     load = None
+    def ros_now():
+        return node.get_clock().now().nanoseconds
+    if feeds is not None:
+        feeds.start(ros_now())
     try:
         while not all(t.forces for t in fed):
             for p, log in zip(procs, logs):
@@ -146,6 +237,8 @@ def run_bench(duration_s=60.0, dt_s=5e-4, rate_hz=100.0, method="sde", dof=0, sp
                                        + (log.read()[-2000:] if p.poll() is not None else "no output in time"))
             for t in fed:
                 t.pub.publish(Float64(data=speed_rpm * RPM_TO_RAD_S))
+            if feeds is not None:
+                feeds.due(ros_now())
             time.sleep(0.01)
         startup_s = max(t.forces[0][0] for t in seen) - t_launch
         if busy:
@@ -161,6 +254,8 @@ def run_bench(duration_s=60.0, dt_s=5e-4, rate_hz=100.0, method="sde", dof=0, sp
             msg = Float64(data=w)
             for tw in fed:
                 tw.pub.publish(msg)
+            if feeds is not None:
+                feeds.due(ros_now())
             k += 1
             time.sleep(max(0.0, t0 + k / 100.0 - time.monotonic()))
             if progress and k % 500 == 0:
@@ -224,6 +319,9 @@ def run_bench(duration_s=60.0, dt_s=5e-4, rate_hz=100.0, method="sde", dof=0, sp
            "cpu_model": _cpu_model(),
            "min_rate_hz": min(r["rate_hz"] for r in rows), "max_late_pct": max(r["late_pct"] for r in rows),
            "total_cpu_pct": sum(per_proc_cpu), "twins_detail": rows}
+    if feeds is not None:
+        out["estimator"] = {"cpu_ratio_with_to_without": rows[1]["cpu_pct_of_one_core"]
+                            / max(rows[0]["cpu_pct_of_one_core"], 1e-9), **feeds.work(t0, t1)}
     if floor_row is not None:
         out["floor"] = floor_row
         out["cpu_ratio_to_floor"] = rows[0]["cpu_pct_of_one_core"] / max(floor_row["cpu_pct_of_one_core"], 1e-9)
@@ -281,6 +379,8 @@ def main(argv=None):
                     help="run the minimal same-work process (bench.floor) beside the twin: CPU as a ratio to it")
     ap.add_argument("--param", action="append", default=[], metavar="NAME:=VALUE",
                     help="another twin_node parameter (repeatable), e.g. fatigue.enabled:=false")
+    ap.add_argument("--estimator", action="store_true",
+                    help="a twin without and one with the estimator side by side, fed sensor batches: CPU ratio")
     ap.add_argument("--json", action="store_true", help="JSON only (no progress)")
     a = ap.parse_args(argv)
     try:
@@ -288,6 +388,6 @@ def main(argv=None):
     except ValueError as exc:               # ConfigError
         ap.error(str(exc))
     out = run_bench(a.duration, a.dt, a.rate, a.method, 0, a.speed_rpm, a.twins, a.one_process, a.busy, a.pin_core,
-                    a.with_floor, progress=not a.json, twin_params=a.param)
+                    a.with_floor, progress=not a.json, twin_params=a.param, estimator=a.estimator)
     print(json.dumps(out, indent=1))
     return 0

@@ -7,9 +7,7 @@ fields are :data:`rotor_twin.twin.sink.STATUS_FIELDS`, next to the loop that com
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-from ..twin.lockstep import batch_samples
-
-__all__ = ["stamp", "diagnostic_array", "MODAL_LAYOUT", "trajectory_samples", "stamp_ns"]
+__all__ = ["stamp", "diagnostic_array", "MODAL_LAYOUT", "stamp_ns"]
 
 MODAL_LAYOUT = "q_qdot"
 
@@ -23,12 +21,6 @@ def stamp(t_ns):
 def stamp_ns(t):
     """Integer ns of a builtin_interfaces Time or Duration."""
     return int(t.sec) * 1_000_000_000 + int(t.nanosec)
-
-
-def trajectory_samples(msg):
-    """A sensor batch (trajectory_msgs/JointTrajectory) as numbers: :func:`rotor_twin.twin.lockstep.batch_samples`
-    (the one reading of a batch, shared with ``rotor-twin estimate``)."""
-    return batch_samples(msg)
 
 
 def diagnostic_array(t_ns, statuses, hardware_id="rotor_twin"):

@@ -37,11 +37,12 @@ from std_msgs.msg import Float64
 
 from ..config import load_model
 from ..resources import default_model_path
+from ..twin.batch_cdr import batch_numbers
 from ..twin.build import build_loop, check_twin
 from ..twin.modes import Controller, Mode
 from ..twin.settings import PARAMS
 from ..twin.sim_inputs import NEVER_NS
-from .convert import diagnostic_array, trajectory_samples
+from .convert import diagnostic_array
 from .params import declare_twin_parameters, live_changes, read_twin_parameters, start_values, twin_settings
 from .qos import CLOCK_QOS, INPUT_QOS
 from .spin import run_nodes
@@ -126,15 +127,19 @@ class TwinWiring:
                         self.loop.offer(k, m.data, self._now_ns(), item=t and (t, m))
             self.input_subs.append(self.create_subscription(Float64, topic, cb, INPUT_QOS, event_callbacks=events))
         if self.loop.estimation is not None:        # sensor batches, drained and counted as the inputs are
+            from rclpy.serialization import deserialize_message
             from trajectory_msgs.msg import JointTrajectory
-            for sensor in self.loop.estimation.sensors:
-                def on_batch(m, *_info, name=sensor.name):
+
+            def message(data):
+                return deserialize_message(data, JointTrajectory)
+            for sensor in self.loop.estimation.sensors:   # raw: the numbers read from the bytes (twin/batch_cdr.py)
+                def on_batch(data, *_info, name=sensor.name):
                     if self.active:
-                        self.loop.offer_samples(name, *trajectory_samples(m),
+                        self.loop.offer_samples(name, *batch_numbers(data, message),
                                                 now_ns=0 if self.sim_time else self._now_ns())
                 self.input_subs.append(self.create_subscription(
                     JointTrajectory, f"{s.estimator_sensors_topic}/{sensor.name}", on_batch, INPUT_QOS,
-                    event_callbacks=events))
+                    event_callbacks=events, raw=True))
         if self.sim_time:
             self._subs.append(self.create_subscription(ClockMsg, "/clock", self._on_clock, CLOCK_QOS))
         try:

@@ -21,6 +21,7 @@ from ..reduction import ReducedModel
 from ..sim.discrete import discretize
 from ..sim.shaft import warm_up
 from ..sim.stepper import TWO_PI, ShaftStepper
+from ._samples import steps_at
 from .modes import Mode
 
 __all__ = ["TickOutput", "TwinCore", "StepHistory"]
@@ -133,13 +134,11 @@ class StepHistory:
     def at(self, t_ns):
         """(omega (K,), theta (K,)) at times (K,) [ns] inside the kept steps: the step's speed and its
         angle carried on at that speed (theta_j + omega_j (t - t_j)); ValueError outside them."""
-        t = np.asarray(t_ns, dtype=np.int64)
-        times = self._t[:self.n]
-        j = np.searchsorted(times, t, side="right") - 1
-        if self.n == 0 or np.any(j < 0) or np.any(t - times[np.maximum(j, 0)] >= self.dt_ns):
+        t = np.ascontiguousarray(t_ns, dtype=np.int64).reshape(-1)
+        w, th = np.empty(len(t)), np.empty(len(t))
+        if not steps_at(self._t, self._w, self._th, self.n, self.dt_ns, t, w, th):
             raise ValueError("StepHistory.at: a time outside the kept steps")
-        w = self._w[j]
-        return w, self._th[j] + w * ((t - times[j]) * 1e-9)
+        return w, th
 
 
 class TwinCore:

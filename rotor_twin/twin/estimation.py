@@ -53,6 +53,7 @@ from ..estimate import (
     TrackedTest,
 )
 from ..estimate.thresholds import OK, STALE, WARN
+from ._samples import place, screen
 
 __all__ = ["LiveEstimation", "EstimateReport", "StepEstimates", "QUANTITY_LIMITS", "REASONS", "GRID_TOL",
            "MAX_BATCH", "ESTIMATOR_STATUS_FIELDS", "IDENTIFIED_FIELDS"]
@@ -170,6 +171,7 @@ class LiveEstimation:
         self.settle_steps = int(round(s.estimator_settle_s * 1e9 / self.dt_ns))
         self.accelerometers = [i for i, x in enumerate(self.sensors) if x.quantity == "acceleration"]
         self.unknown = {}                          # unknown sensor name -> samples (at most 16 names kept)
+        self._orders = np.array(tables.orders, dtype=float)
         self.recorder = None                       # recorder(t_ns, omega, theta, y, batch) of every filtered run
         self.restarts = 0
         self.reset()
@@ -187,6 +189,8 @@ class LiveEstimation:
         self.grid0_ns = None
         self.next_k = 0                              # the next grid step to filter
         self.ybuf = np.full((self.L, self.m), np.nan)
+        self._seen = np.zeros(self.L, dtype=np.int64)    # the batch that last took each ring row (place)
+        self._batch_id = 0
         self.filter = None
         self.last = None
         self.steps = self.steps_missing = 0
@@ -233,43 +237,27 @@ class LiveEstimation:
             sen.counts["size"] += max(len(v), 1)
             return 0
         t = int(first_ns) + off
-        ok = np.isfinite(v)
-        sen.counts["non_finite"] += int(len(v) - ok.sum())
-        absurd = ok & (np.abs(np.where(ok, v, 0.0)) > sen.limit)
-        sen.counts["absurd"] += int(absurd.sum())
-        ok &= ~absurd
-        if not ok.any():
+        ok = np.empty(len(v), dtype=np.bool_)
+        nonfinite, absurd, first = screen(v, sen.limit, ok)
+        sen.counts["non_finite"] += nonfinite
+        sen.counts["absurd"] += absurd
+        if first < 0:
             return 0
-        if self.grid0_ns is None or (not self._on_grid(t[ok][:1]).all() and self._all_stale(now_ns)):
-            self._lock(int(t[ok][0]))
-        on = self._on_grid(t)
-        sen.counts["off_grid"] += int((ok & ~on).sum())
-        ok &= on
-        future = ok & (t > now_ns + self.future_ns)
-        sen.counts["future"] += int(future.sum())
-        ok &= ~future
-        k = np.rint((t - self.grid0_ns) / self.dt_ns).astype(np.int64)
-        late = ok & (k < self.next_k)
-        sen.counts["late"] += int(late.sum())
-        ok &= ~late
-        if ok.any() and sen.newest_ns is not None and int(t[ok].min()) < sen.newest_ns:
+        if self.grid0_ns is None or (not self._on_grid(t[first:first + 1]).all() and self._all_stale(now_ns)):
+            self._lock(int(t[first]))
+        self._batch_id += 1
+        off_grid, future, late, dup, n, newest, oldest = place(
+            t, v, ok, self.grid0_ns, self.dt_ns, self.tol_ns, now_ns + self.future_ns, self.next_k, self.L,
+            self.ybuf, i, self._seen, self._batch_id)
+        c = sen.counts
+        c["off_grid"] += off_grid
+        c["future"] += future
+        c["late"] += late
+        c["duplicate"] += dup
+        if oldest >= 0 and sen.newest_ns is not None and oldest < sen.newest_ns:
             sen.out_of_order += 1                    # within the delay: used
-        beyond = ok & (k >= self.next_k + self.L)     # beyond the buffer: ahead of any tolerance it keeps
-        sen.counts["future"] += int(beyond.sum())
-        ok &= ~beyond
-        rows = k[ok] % self.L
-        col = self.ybuf[:, i]
-        fresh = np.isnan(col[rows])
-        _, first = np.unique(rows, return_index=True)       # two samples of one step within the batch
-        once = np.zeros(len(rows), dtype=bool)
-        once[first] = True
-        take = fresh & once
-        sen.counts["duplicate"] += int(len(rows) - take.sum())
-        col[rows[take]] = v[ok][take]
-        n = int(take.sum())
         if n:
             sen.used += n
-            newest = int(t[ok][take].max())
             sen.newest_ns = newest if sen.newest_ns is None else max(sen.newest_ns, newest)
         return n
 
@@ -311,8 +299,13 @@ class LiveEstimation:
             self.reset("a gap in the twin's steps")
             return None
         rows = k % self.L
-        y = self.ybuf[rows]
-        self.ybuf[rows] = np.nan
+        r0 = int(rows[0])
+        if r0 + len(k) <= self.L:                     # one stretch of the ring (as a rule)
+            y = self.ybuf[r0:r0 + len(k)].copy()
+            self.ybuf[r0:r0 + len(k)] = np.nan
+        else:
+            y = self.ybuf[rows]
+            self.ybuf[rows] = np.nan
         if self.filter is None:
             self.filter = KalmanEstimator(self.tables, self.settings.estimator_variant, float(omega[0]),
                                           float(theta[0]), settle_steps=self.settle_steps, **self._gate())
@@ -322,11 +315,11 @@ class LiveEstimation:
             self.recorder(t, omega, theta, y, b)
         self.next_k = k_end + 1
         self.steps += len(k)
-        self.steps_missing += int(np.isnan(y).any(axis=1).sum())
+        self.steps_missing += int(np.count_nonzero(np.isnan(y).any(axis=1)))
         self._count_gate(b, rows)
         self._detect(t, y, b)
         j = len(k) - 1
-        phi = np.array(self.tables.orders) * theta[j] + b.phase_rad[j]
+        phi = self._orders * theta[j] + b.phase_rad[j]
         exc = b.amplitude_n[j, :, None] * np.stack([np.cos(phi), np.sin(phi)], axis=1)
         self.last = EstimateReport(int(t[j]), float(omega[j]), float(theta[j]), b.forces_n[j].copy(),
                                    b.force_std_n[j].copy(), b.amplitude_n[j].copy(), b.amplitude_std_n[j].copy(),
@@ -346,14 +339,18 @@ class LiveEstimation:
     def _detect(self, t, y, b):
         """Feed the detectors the steps after the filter's settling (its first covariances are not converged),
         in chunks of :data:`DETECT_S`."""
-        keep = t >= self.start_ns + self.settle_steps * self.dt_ns
-        if not keep.any():
+        settled = self.start_ns + self.settle_steps * self.dt_ns
+        if t[-1] < settled:
             return
-        amp = b.amplitude_n[keep]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            std = np.where(amp > 0, b.amplitude_std_n[keep] * b.amplitude_factor[keep] / amp, np.nan)
-        self._pending.append((t[keep], y[keep], b.nis[keep], b.amplitude_factor[keep], std))
-        self._pending_n += int(keep.sum())
+        if t[0] >= settled:                            # as a rule: all of them (views, no copies)
+            amp, a_std, alpha, nis = b.amplitude_n, b.amplitude_std_n, b.amplitude_factor, b.nis
+        else:
+            keep = t >= settled
+            t, y = t[keep], y[keep]
+            amp, a_std, alpha, nis = b.amplitude_n[keep], b.amplitude_std_n[keep], b.amplitude_factor[keep], b.nis[keep]
+        std = np.divide(a_std * alpha, amp, out=np.full(amp.shape, np.nan), where=amp > 0)
+        self._pending.append((t, y, nis, alpha, std))
+        self._pending_n += len(t)
         if self._pending_n * self.dt_ns >= DETECT_S * 1e9:
             self._judge()
 

@@ -18,25 +18,7 @@ import numpy as np
 
 from .loop import LiveLoop
 
-__all__ = ["batch_samples", "LockstepFeed"]
-
-
-def _ns(t):
-    return int(t.sec) * 1_000_000_000 + int(t.nanosec)
-
-
-def batch_samples(msg):
-    """A sensor batch (trajectory_msgs/JointTrajectory, one sample per point; an rclpy or a ``rosbags``
-    message) as numbers.
-
-    Returns (first stamp [ns] = ``header.stamp``, offsets (n,) [ns] = each point's ``time_from_start``,
-    values [SI] = every point's ``positions`` in order).  A point without exactly one position
-    makes the values' length differ from the offsets' (the estimator rejects the batch: wrong size).
-    """
-    points = msg.points
-    offsets = [_ns(p.time_from_start) for p in points]
-    values = [float(v) for p in points for v in p.positions]
-    return _ns(msg.header.stamp), offsets, values
+__all__ = ["LockstepFeed"]
 
 
 class LockstepFeed:
@@ -64,14 +46,16 @@ class LockstepFeed:
         return self.source_ns
 
     def time(self, t_ns, messages):
-        """The messages logged at ``t_ns`` [ns] ((topic, decoded message) pairs), then ``/clock(t_ns)``."""
+        """The messages logged at ``t_ns`` [ns], then ``/clock(t_ns)``: (topic, what the node reads of it)
+        pairs, a Float64 input's value [SI] or a batch's (first stamp [ns], offsets [ns], values [SI])
+        (:func:`~rotor_twin.twin.batch_cdr.batch_numbers`)."""
         loop = self.loop
-        for topic, msg in messages:
+        for topic, item in messages:
             key = self.inputs.get(topic)
             if key is not None:
-                loop.offer(key, float(msg.data), source_ns=self._source())
+                loop.offer(key, float(item), source_ns=self._source())
             elif topic in self.sensors:
-                loop.offer_samples(self.sensors[topic], *batch_samples(msg), now_ns=0)
+                loop.offer_samples(self.sensors[topic], *item, now_ns=0)
         self.clock(t_ns)
 
     def clock(self, t_ns):
