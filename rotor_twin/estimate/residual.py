@@ -31,6 +31,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ._detect_kernels import NONE, residual_loop
 from .thresholds import (
     ERROR,
     OK,
@@ -45,6 +46,14 @@ from .thresholds import (
 )
 
 __all__ = ["ResidualSettings", "ResidualThresholds", "ResidualTest", "ResidualRun", "Alarm"]
+
+
+def _stamp(t_ns):
+    return NONE if t_ns is None else int(t_ns)
+
+
+def _none(v):
+    return None if v == NONE else int(v)
 
 
 @dataclass(frozen=True)
@@ -187,52 +196,23 @@ class ResidualTest:
         slope, offset, h, hw = th.slope, th.offset, th.cusum_error, th.window_error
         K = len(x)
         q_out, g_out, w_out = np.full(K, np.nan), np.empty(K), np.full(K, np.nan)
-        new = []
-        tl, xl = t.tolist(), x.tolist()
-        g, g_on = self.g, self.g_onset_ns
-        ws, wn, w0 = self.w_sum, self.w_n, self.w_start_ns
-        for k in range(K):
-            tk, v = tl[k], xl[k]
-            if self.t0_ns is None:
-                self.t0_ns = tk
-            if self.baseline is None:                      # learning mu_0
-                if tk - self.t0_ns < settle_ns:
-                    if v == v:
-                        self._settle_sum += v
-                        self._settle_n += 1
-                    g_out[k] = g
-                    continue
-                self.baseline = self._settle_sum / self._settle_n if self._settle_n else m
-            if v - v != 0.0:                             # NaN or inf: skipped
-                g_out[k] = g
-                continue
-            q = m * v / self.baseline
-            q_out[k] = q
-            g_new = g + slope * q - offset
-            if g_new <= 0.0:
-                g, g_on = 0.0, None
-            else:
-                if g == 0.0:
-                    g_on = tk                              # first sample after the last reset
-                g = g_new
-                if g >= h:
-                    new.append(Alarm("cusum", tk, g_on, g))
-                    g, g_on = 0.0, None
-            g_out[k] = g
-            if wn == 0:
-                w0 = tk
-            ws += q
-            wn += 1
-            if wn == W:
-                w_out[k] = ws
-                self.last_window_sum = ws
-                if ws >= hw:
-                    new.append(Alarm("window", tk, w0, ws))
-                ws, wn = 0.0, 0
-        self.g, self.g_onset_ns = g, g_on
-        self.w_sum, self.w_n, self.w_start_ns = ws, wn, w0
+        st = np.array([self._settle_sum, np.nan if self.baseline is None else self.baseline, self.g, self.w_sum,
+                       self.last_window_sum])
+        it = np.array([_stamp(self.t0_ns), self._settle_n, _stamp(self.g_onset_ns), self.w_n, _stamp(self.w_start_ns)],
+                      dtype=np.int64)
+        al_kind, al_t, al_on = (np.empty(2 * K, dtype=np.int64) for _ in range(3))
+        al_v = np.empty(2 * K)
+        na = residual_loop(t, x, m, settle_ns, W, slope, offset, h, hw, st, it, q_out, g_out, w_out,
+                           al_kind, al_t, al_on, al_v)         # the per-sample loop, compiled (bit for bit)
+        self._settle_sum, self.g, self.w_sum, self.last_window_sum = (float(v) for v in st[[0, 2, 3, 4]])
+        if self.baseline is None and st[1] == st[1]:
+            self.baseline = float(st[1])
+        self.t0_ns, self._settle_n, self.g_onset_ns, self.w_n, self.w_start_ns = (
+            _none(it[0]), int(it[1]), _none(it[2]), int(it[3]), _none(it[4]))
+        new = [Alarm(("cusum", "window")[int(al_kind[i])], int(al_t[i]), _none(al_on[i]), float(al_v[i]))
+               for i in range(na)]
         if K:
-            self.t_ns = tl[-1]
+            self.t_ns = int(t[-1])
         self.alarms.extend(new)
         return ResidualRun(q_out, g_out, w_out, new)
 
