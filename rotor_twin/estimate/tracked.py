@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._detect_kernels import NONE, next_judged
 from .residual import Alarm
 from .thresholds import (
     ERROR,
@@ -153,16 +154,19 @@ class TrackedTest:
         step_ns, settle_ns = int(round(s.decorrelation_s * 1e9)), int(round(s.settle_s * 1e9))
         K = len(t)
         z_out, g_out, new = np.full(K, np.nan), np.empty(K), []
-        for k, (tk, ak, sk) in enumerate(zip(t.tolist(), a.tolist(), sd.tolist())):
-            if not (ak - ak == 0.0 and sk - sk == 0.0 and sk > 0.0):      # NaN, inf or std <= 0
-                g_out[k] = self.g_up
-                continue
+        valid = np.isfinite(a) & np.isfinite(sd) & (sd > 0.0)          # not NaN, inf or std <= 0
+        k, done = -1, 0                 # g_out is filled up to ``done`` (it changes only where a sample is judged)
+        while True:
+            # the next sample judged: valid and at or after next_ns (the first valid one before any)
+            k = next_judged(t, valid, k + 1, NONE if self.next_ns is None else self.next_ns)
+            if k < 0:
+                break
+            g_out[done:k] = self.g_up
+            done = k + 1
+            tk, ak, sk = int(t[k]), float(a[k]), float(sd[k])
             if self.t0_ns is None:
                 self.t0_ns, self.next_ns = tk, tk
                 self.zero_up_ns = self.zero_dn_ns = tk
-            if tk < self.next_ns:
-                g_out[k] = self.g_up
-                continue
             self.next_ns = tk + step_ns
             if self.baseline is None:
                 if tk - self.t0_ns < settle_ns:
@@ -192,6 +196,7 @@ class TrackedTest:
                     new.append(Alarm("decrease", tk, self.zero_dn_ns, self.g_dn))
                     self.g_dn, self.zero_dn_ns = 0.0, tk
             g_out[k] = self.g_up
+        g_out[done:] = self.g_up
         self.alarms.extend(new)
         return z_out, g_out, new
 
