@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
+from ._detect_kernels import sos_cascade
 from .thresholds import ERROR, OK, STALE, WARN, Detection, check_positive
 
 __all__ = ["ZoneLimits", "BandRmsSettings", "BandRms", "velocity_filter", "acceleration_filter", "zone_of", "STALE"]
@@ -137,8 +138,8 @@ class BandRms:
         if not self.names:
             raise ValueError("names: at least one accelerometer is needed")
         fs = float(s.sample_rate_hz)
-        self.sos = {"velocity": velocity_filter(fs, *s.velocity_band_hz, s.order),
-                    "acceleration": acceleration_filter(fs, *s.acceleration_band_hz, s.order)}
+        self.sos = {"velocity": np.ascontiguousarray(velocity_filter(fs, *s.velocity_band_hz, s.order)),
+                    "acceleration": np.ascontiguousarray(acceleration_filter(fs, *s.acceleration_band_hz, s.order))}
         self.block_steps = int(round(s.block_s * fs))
         self.n_blocks = max(1, int(round(s.window_s / s.block_s)))
         self.reset()
@@ -164,10 +165,13 @@ class BandRms:
         if len(x) == 0:
             return
         if self._zi is None:
-            self._zi = {q: signal.sosfilt_zi(sos)[:, :, None] * x[0][None, None, :] for q, sos in self.sos.items()}
+            self._zi = {q: np.ascontiguousarray(signal.sosfilt_zi(sos)[:, :, None] * x[0][None, None, :])
+                        for q, sos in self.sos.items()}
         y = {}
-        for q, sos in self.sos.items():
-            y[q], self._zi[q] = signal.sosfilt(sos, x, axis=0, zi=self._zi[q])
+        x = np.ascontiguousarray(x)
+        for q, sos in self.sos.items():                   # scipy's sosfilt recursion, compiled, state kept
+            y[q] = np.empty(x.shape, order="F")           # sosfilt's layout: the block sums below add alike
+            sos_cascade(sos, x, self._zi[q], y[q])
         k, K, B = 0, len(x), self.block_steps
         while k < K:
             take = min(B - self._n_in_block, K - k)
