@@ -38,6 +38,7 @@ budget ``alarms_per_day``), a :class:`~rotor_twin.estimate.tracked.TrackedTest` 
 identified amplitude factor (the other half, shared between the sources) and a
 :class:`~rotor_twin.estimate.iso20816.BandRms` over the accelerometers.
 """
+import copy
 import math
 from dataclasses import dataclass
 
@@ -53,7 +54,7 @@ from ..estimate import (
     TrackedTest,
 )
 from ..estimate.thresholds import OK, STALE, WARN
-from ._samples import place, screen
+from ._samples import place, screen, steps_at
 
 __all__ = ["LiveEstimation", "EstimateReport", "StepEstimates", "QUANTITY_LIMITS", "REASONS", "GRID_TOL",
            "MAX_BATCH", "ESTIMATOR_STATUS_FIELDS", "IDENTIFIED_FIELDS"]
@@ -211,12 +212,23 @@ class LiveEstimation:
 
     def warm_up(self):
         """Compile (or load from numba's cache) the filter's kernels on a throwaway filter: a step with
-        samples and one without, in the variant's update and, when settling, the full one."""
+        samples and one without, in the variant's update and, when settling, the full one; and the
+        detectors' and the sample checks' loops on throwaway copies."""
         for variant in {self.settings.estimator_variant, "full" if self.settle_steps else "steady"}:
             f = KalmanEstimator(self.tables, variant, 0.0, 0.0, **self._gate())
             y = np.zeros((2, self.m))
             y[1] = np.nan
             f.run(np.zeros(2), np.zeros(2), y)
+        t, x = np.array([0, self.dt_ns]), np.array([1.0, np.nan])       # the detectors' loops, on copies
+        copy.deepcopy(self.residual).run(t, x)
+        for test in self.tracked:
+            copy.deepcopy(test).run(t, x, x)
+        if self.band is not None:
+            copy.deepcopy(self.band).update(0, np.zeros((2, len(self.accelerometers))))
+        ok, ring = np.empty(2, dtype=np.bool_), np.full((4, self.m), np.nan)
+        screen(x, 1.0, ok)
+        place(t, x, ok, 0, self.dt_ns, self.tol_ns, 1 << 62, 0, 4, ring, 0, np.zeros(4, dtype=np.int64), 1)
+        steps_at(t, x, x, 2, self.dt_ns, t, np.empty(2), np.empty(2))
 
     # -- samples -------------------------------------------------------------------------------
     def offer(self, name, first_ns, offsets_ns, values, now_ns):
@@ -225,7 +237,7 @@ class LiveEstimation:
         ``now_ns``: the twin's time [ns].  Returns the number of samples taken (the rest are counted
         by reason, :data:`REASONS`)."""
         i = self.index.get(name)
-        v = np.asarray(values, dtype=float).reshape(-1)
+        v = np.ascontiguousarray(values, dtype=float).reshape(-1)
         if i is None:
             if name in self.unknown or len(self.unknown) < 16:
                 self.unknown[name] = self.unknown.get(name, 0) + max(len(v), 1)
