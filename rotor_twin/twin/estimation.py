@@ -38,6 +38,7 @@ budget ``alarms_per_day``), a :class:`~rotor_twin.estimate.tracked.TrackedTest` 
 identified amplitude factor (the other half, shared between the sources) and a
 :class:`~rotor_twin.estimate.iso20816.BandRms` over the accelerometers.
 """
+import copy
 import math
 from dataclasses import dataclass
 
@@ -53,9 +54,10 @@ from ..estimate import (
     TrackedTest,
 )
 from ..estimate.thresholds import OK, STALE, WARN
+from ._samples import place, screen, steps_at
 
 __all__ = ["LiveEstimation", "EstimateReport", "StepEstimates", "QUANTITY_LIMITS", "REASONS", "GRID_TOL",
-           "MAX_BATCH", "ESTIMATOR_STATUS_FIELDS"]
+           "MAX_BATCH", "ESTIMATOR_STATUS_FIELDS", "IDENTIFIED_FIELDS"]
 
 QUANTITY_LIMITS = {"displacement": 0.01, "velocity": 10.0, "acceleration": 500.0}
 """Largest |value| a sample may have [m, m/s, m/s^2]: beyond it the reading is absurd (a 10 mm journal
@@ -80,6 +82,10 @@ ESTIMATOR_STATUS_FIELDS = ("estimate_time_s", "steps", "steps_missing_samples", 
 """The estimator's numbers in :meth:`LiveEstimation.status_values`, in this order: the time of the last
 estimate [s] (-1: none yet), steps filtered, steps with some sample missing, samples used, samples
 rejected (every reason), samples dropped late, sensors STALE, the last step's NIS (-1: no sample used)."""
+
+IDENTIFIED_FIELDS = ("amplitude_n", "amplitude_std_n", "phase_rad", "phase_std_rad")
+"""Each source's identified numbers as published (rows of ``<estimator.excitation_topic>_identified``,
+one column per source): the :class:`EstimateReport` fields of those names."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -166,6 +172,8 @@ class LiveEstimation:
         self.settle_steps = int(round(s.estimator_settle_s * 1e9 / self.dt_ns))
         self.accelerometers = [i for i, x in enumerate(self.sensors) if x.quantity == "acceleration"]
         self.unknown = {}                          # unknown sensor name -> samples (at most 16 names kept)
+        self._orders = np.array(tables.orders, dtype=float)
+        self.recorder = None                       # recorder(t_ns, omega, theta, y, batch) of every filtered run
         self.restarts = 0
         self.reset()
 
@@ -182,6 +190,8 @@ class LiveEstimation:
         self.grid0_ns = None
         self.next_k = 0                              # the next grid step to filter
         self.ybuf = np.full((self.L, self.m), np.nan)
+        self._seen = np.zeros(self.L, dtype=np.int64)    # the batch that last took each ring row (place)
+        self._batch_id = 0
         self.filter = None
         self.last = None
         self.steps = self.steps_missing = 0
@@ -202,12 +212,23 @@ class LiveEstimation:
 
     def warm_up(self):
         """Compile (or load from numba's cache) the filter's kernels on a throwaway filter: a step with
-        samples and one without, in the variant's update and, when settling, the full one."""
+        samples and one without, in the variant's update and, when settling, the full one; and the
+        detectors' and the sample checks' loops on throwaway copies."""
         for variant in {self.settings.estimator_variant, "full" if self.settle_steps else "steady"}:
             f = KalmanEstimator(self.tables, variant, 0.0, 0.0, **self._gate())
             y = np.zeros((2, self.m))
             y[1] = np.nan
             f.run(np.zeros(2), np.zeros(2), y)
+        t, x = np.array([0, self.dt_ns]), np.array([1.0, np.nan])       # the detectors' loops, on copies
+        copy.deepcopy(self.residual).run(t, x)
+        for test in self.tracked:
+            copy.deepcopy(test).run(t, x, x)
+        if self.band is not None:
+            copy.deepcopy(self.band).update(0, np.zeros((2, len(self.accelerometers))))
+        ok, ring = np.empty(2, dtype=np.bool_), np.full((4, self.m), np.nan)
+        screen(x, 1.0, ok)
+        place(t, x, ok, 0, self.dt_ns, self.tol_ns, 1 << 62, 0, 4, ring, 0, np.zeros(4, dtype=np.int64), 1)
+        steps_at(t, x, x, 2, self.dt_ns, t, np.empty(2), np.empty(2))
 
     # -- samples -------------------------------------------------------------------------------
     def offer(self, name, first_ns, offsets_ns, values, now_ns):
@@ -216,7 +237,7 @@ class LiveEstimation:
         ``now_ns``: the twin's time [ns].  Returns the number of samples taken (the rest are counted
         by reason, :data:`REASONS`)."""
         i = self.index.get(name)
-        v = np.asarray(values, dtype=float).reshape(-1)
+        v = np.ascontiguousarray(values, dtype=float).reshape(-1)
         if i is None:
             if name in self.unknown or len(self.unknown) < 16:
                 self.unknown[name] = self.unknown.get(name, 0) + max(len(v), 1)
@@ -228,43 +249,27 @@ class LiveEstimation:
             sen.counts["size"] += max(len(v), 1)
             return 0
         t = int(first_ns) + off
-        ok = np.isfinite(v)
-        sen.counts["non_finite"] += int(len(v) - ok.sum())
-        absurd = ok & (np.abs(np.where(ok, v, 0.0)) > sen.limit)
-        sen.counts["absurd"] += int(absurd.sum())
-        ok &= ~absurd
-        if not ok.any():
+        ok = np.empty(len(v), dtype=np.bool_)
+        nonfinite, absurd, first = screen(v, sen.limit, ok)
+        sen.counts["non_finite"] += nonfinite
+        sen.counts["absurd"] += absurd
+        if first < 0:
             return 0
-        if self.grid0_ns is None or (not self._on_grid(t[ok][:1]).all() and self._all_stale(now_ns)):
-            self._lock(int(t[ok][0]))
-        on = self._on_grid(t)
-        sen.counts["off_grid"] += int((ok & ~on).sum())
-        ok &= on
-        future = ok & (t > now_ns + self.future_ns)
-        sen.counts["future"] += int(future.sum())
-        ok &= ~future
-        k = np.rint((t - self.grid0_ns) / self.dt_ns).astype(np.int64)
-        late = ok & (k < self.next_k)
-        sen.counts["late"] += int(late.sum())
-        ok &= ~late
-        if ok.any() and sen.newest_ns is not None and int(t[ok].min()) < sen.newest_ns:
+        if self.grid0_ns is None or (not self._on_grid(t[first:first + 1]).all() and self._all_stale(now_ns)):
+            self._lock(int(t[first]))
+        self._batch_id += 1
+        off_grid, future, late, dup, n, newest, oldest = place(
+            t, v, ok, self.grid0_ns, self.dt_ns, self.tol_ns, now_ns + self.future_ns, self.next_k, self.L,
+            self.ybuf, i, self._seen, self._batch_id)
+        c = sen.counts
+        c["off_grid"] += off_grid
+        c["future"] += future
+        c["late"] += late
+        c["duplicate"] += dup
+        if oldest >= 0 and sen.newest_ns is not None and oldest < sen.newest_ns:
             sen.out_of_order += 1                    # within the delay: used
-        beyond = ok & (k >= self.next_k + self.L)     # beyond the buffer: ahead of any tolerance it keeps
-        sen.counts["future"] += int(beyond.sum())
-        ok &= ~beyond
-        rows = k[ok] % self.L
-        col = self.ybuf[:, i]
-        fresh = np.isnan(col[rows])
-        _, first = np.unique(rows, return_index=True)       # two samples of one step within the batch
-        once = np.zeros(len(rows), dtype=bool)
-        once[first] = True
-        take = fresh & once
-        sen.counts["duplicate"] += int(len(rows) - take.sum())
-        col[rows[take]] = v[ok][take]
-        n = int(take.sum())
         if n:
             sen.used += n
-            newest = int(t[ok][take].max())
             sen.newest_ns = newest if sen.newest_ns is None else max(sen.newest_ns, newest)
         return n
 
@@ -306,20 +311,27 @@ class LiveEstimation:
             self.reset("a gap in the twin's steps")
             return None
         rows = k % self.L
-        y = self.ybuf[rows]
-        self.ybuf[rows] = np.nan
+        r0 = int(rows[0])
+        if r0 + len(k) <= self.L:                     # one stretch of the ring (as a rule)
+            y = self.ybuf[r0:r0 + len(k)].copy()
+            self.ybuf[r0:r0 + len(k)] = np.nan
+        else:
+            y = self.ybuf[rows]
+            self.ybuf[rows] = np.nan
         if self.filter is None:
             self.filter = KalmanEstimator(self.tables, self.settings.estimator_variant, float(omega[0]),
                                           float(theta[0]), settle_steps=self.settle_steps, **self._gate())
             self.start_ns = int(t[0])
         b = self.filter.run(omega, theta, y)
+        if self.recorder is not None:
+            self.recorder(t, omega, theta, y, b)
         self.next_k = k_end + 1
         self.steps += len(k)
-        self.steps_missing += int(np.isnan(y).any(axis=1).sum())
+        self.steps_missing += int(np.count_nonzero(np.isnan(y).any(axis=1)))
         self._count_gate(b, rows)
         self._detect(t, y, b)
         j = len(k) - 1
-        phi = np.array(self.tables.orders) * theta[j] + b.phase_rad[j]
+        phi = self._orders * theta[j] + b.phase_rad[j]
         exc = b.amplitude_n[j, :, None] * np.stack([np.cos(phi), np.sin(phi)], axis=1)
         self.last = EstimateReport(int(t[j]), float(omega[j]), float(theta[j]), b.forces_n[j].copy(),
                                    b.force_std_n[j].copy(), b.amplitude_n[j].copy(), b.amplitude_std_n[j].copy(),
@@ -339,14 +351,18 @@ class LiveEstimation:
     def _detect(self, t, y, b):
         """Feed the detectors the steps after the filter's settling (its first covariances are not converged),
         in chunks of :data:`DETECT_S`."""
-        keep = t >= self.start_ns + self.settle_steps * self.dt_ns
-        if not keep.any():
+        settled = self.start_ns + self.settle_steps * self.dt_ns
+        if t[-1] < settled:
             return
-        amp = b.amplitude_n[keep]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            std = np.where(amp > 0, b.amplitude_std_n[keep] * b.amplitude_factor[keep] / amp, np.nan)
-        self._pending.append((t[keep], y[keep], b.nis[keep], b.amplitude_factor[keep], std))
-        self._pending_n += int(keep.sum())
+        if t[0] >= settled:                            # as a rule: all of them (views, no copies)
+            amp, a_std, alpha, nis = b.amplitude_n, b.amplitude_std_n, b.amplitude_factor, b.nis
+        else:
+            keep = t >= settled
+            t, y = t[keep], y[keep]
+            amp, a_std, alpha, nis = b.amplitude_n[keep], b.amplitude_std_n[keep], b.amplitude_factor[keep], b.nis[keep]
+        std = np.divide(a_std * alpha, amp, out=np.full(amp.shape, np.nan), where=amp > 0)
+        self._pending.append((t, y, nis, alpha, std))
+        self._pending_n += len(t)
         if self._pending_n * self.dt_ns >= DETECT_S * 1e9:
             self._judge()
 
