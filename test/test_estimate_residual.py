@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from rotor_twin.estimate.residual import ResidualSettings, ResidualTest
+from rotor_twin.estimate.residual import ResidualSettings, ResidualTest, nis_speed_profile
 from rotor_twin.estimate.thresholds import SECONDS_PER_DAY, Detection, chi2_llr, cusum_arl, cusum_height, siegmund_arl
 from rotor_twin.monitor import levels
 
@@ -143,3 +143,42 @@ def test_warn_between_the_warn_and_error_heights():
     assert st.level == 1 and "near the limit" in st.message and test.g == pytest.approx(k)
     st = test.update(k * 10_000_000, 0.0)             # a small NIS pulls it back
     assert test.g < th.cusum_warn and st.level == 0
+
+
+def test_a_speed_dependent_baseline_is_judged_against_its_shape():
+    """Healthy NIS of mean mu(Omega) = 3.9 shape(Omega), the speed wandering over the table (turbulence-like):
+    with the shape the level is learned and an hour is quiet; without it the speed itself raises alarms."""
+    rng = np.random.default_rng(7)
+    n = int(3600 * RATE)
+    t = np.arange(n) / RATE
+    speeds, shape = (0.6, 0.8, 1.0), (1.0, 0.98, 0.90)
+    omega = 0.8 + 0.2 * np.sin(2 * np.pi * t / 300.0)
+    nis = 3.9 / 4.0 * np.interp(omega, speeds, shape) * rng.chisquare(M, n)
+    s = ResidualSettings(M, RATE, settle_s=60.0, baseline_shape_speeds_rad_s=speeds, baseline_shape=shape)
+    test = ResidualTest(s)
+    run = test.run(stamps(n), nis, omega)
+    c = 3.9 * np.mean(np.interp(omega[:int(60 * RATE)], speeds, shape)) / np.mean(np.interp(omega[:int(60 * RATE)],
+                                                                                            speeds, shape))
+    assert test.baseline == pytest.approx(c, rel=0.01) and run.alarms == []
+    flat = ResidualTest(ResidualSettings(M, RATE, settle_s=60.0)).run(stamps(n), nis)
+    assert len(flat.alarms) > 5
+    with pytest.raises(ValueError, match="^omega_rad_s: "):
+        ResidualTest(s).run(stamps(10), nis[:10])
+
+
+def test_the_speed_profile_of_a_record_is_its_binned_mean():
+    w = np.array([1.0, 1.04, 0.96, 2.0, 2.02, 3.0])
+    x = np.array([1.0, 2.0, 3.0, 4.0, 6.0, 9.0])
+    speeds, mean, counts = nis_speed_profile(w, x, 0.5, min_samples=2)
+    assert np.allclose(speeds, [1.0, 2.0]) and np.allclose(mean, [2.0, 5.0]) and list(counts) == [3, 2]
+
+
+@pytest.mark.parametrize("kw, key", [({"baseline_shape": (1.0, 2.0), "baseline_shape_speeds_rad_s": (1.0,)},
+                                      "baseline_shape"),
+                                     ({"baseline_shape": (1.0, 0.0), "baseline_shape_speeds_rad_s": (1.0, 2.0)},
+                                      "baseline_shape"),
+                                     ({"baseline_shape": (1.0, 1.0), "baseline_shape_speeds_rad_s": (2.0, 1.0)},
+                                      "baseline_shape_speeds_rad_s")])
+def test_bad_shapes_name_their_key(kw, key):
+    with pytest.raises(ValueError, match=f"^{key}: "):
+        ResidualSettings(M, RATE, **kw)

@@ -104,3 +104,32 @@ def test_streaming_equals_batch():
 def test_bad_settings_name_their_key(kw, key):
     with pytest.raises(ValueError, match=f"^{key}: "):
         TrackedSettings(**kw)
+
+
+def test_a_learned_scale_keeps_the_budget_when_the_filter_is_over_confident():
+    """The amplitude wanders 1.3 times the reported std (the 10 MW shaft's cm 40 twin in turbulence): the
+    learned scale is about 1.3 and 6 h at 1 alarm a day stay quiet; without it the alarms come far too often."""
+    rng = np.random.default_rng(9)
+    n = int(6 * 3600 * 10)
+    t = stamps(n, 10.0)
+    a = 1.0 + 1.3 * 0.002 * rng.standard_normal(n)
+    s = TrackedSettings(decorrelation_s=1.0, settle_s=600.0, learn_scale=True)
+    test = TrackedTest(s)
+    _, _, alarms = test.run(t, a, np.full(n, 0.002))
+    assert test.scale == pytest.approx(1.3, rel=0.03) and alarms == []
+    _, _, blind = TrackedTest(TrackedSettings(decorrelation_s=1.0, settle_s=600.0)).run(t, a, np.full(n, 0.002))
+    assert len(blind) > 5
+
+
+def test_relearning_after_an_alarm_judges_from_the_new_level():
+    n = 4000
+    t = stamps(n, 10.0)
+    a = np.where(np.arange(n) >= 2000, 1.2, 1.0) + 0.002 * np.random.default_rng(2).standard_normal(n)
+    s = TrackedSettings(decorrelation_s=1.0, settle_s=60.0, relearn_after_alarm=True)
+    test = TrackedTest(s)
+    _, _, alarms = test.run(t, a, np.full(n, 0.002))
+    assert len(alarms) == 1 and test.baseline == pytest.approx(1.2, abs=0.002) and test.level == 2
+    _, _, again = TrackedTest(TrackedSettings(decorrelation_s=1.0, settle_s=60.0)).run(t, a, np.full(n, 0.002))
+    assert len(again) > 10
+    with pytest.raises(ValueError, match="^relearn_after_alarm: "):
+        TrackedSettings(baseline=1.0, relearn_after_alarm=True)

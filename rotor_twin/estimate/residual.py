@@ -21,6 +21,17 @@ so a fault must raise the NIS mean by the design ``shift`` over the healthy one,
 the scaling does not cover: model error also colours the innovations (correlated NIS samples), which
 shortens the true ARL; check it on the healthy data of the case at hand (the 6 h test).
 
+**Speed (a baseline shape).**  The model error, and so mu_0, depends on the speed: on the 10 MW
+shaft with a cm 40 twin in turbulence the healthy mean NIS falls from 3.87 below 6.75 rpm to 3.56 at
+9.25 rpm (of m = 4), the same in every wind and seed, while a 10 s window's mean has a chi-square
+spread of 0.5 % (tools/bench/fault_detection.py).  A constant baseline then raises window alarms
+whenever the speed leaves the range it was learned at.  With ``baseline_shape`` (relative mean NIS
+at ``baseline_shape_speeds_rad_s``, linear between, held at the ends; :func:`nis_speed_profile`
+makes it from a healthy record) the baseline is mu_0(Omega) = c shape(Omega), and the level c is
+learned over the settling period (sum of NIS / sum of shape) or given (``baseline_nis_mean``): the
+shape is the twin's (model and filter tuning, the same on every machine of the type), the level the
+machine's.  :meth:`ResidualTest.run` then needs the speed of each sample.
+
 A NaN NIS (a step without a sample) is skipped: it does not count in a window nor move the CUSUM.
 Alarms latch the level at ERROR until :meth:`ResidualTest.reset`; after an alarm each statistic
 restarts (so the alarm count of a long healthy run is the false-alarm count the budget is about).
@@ -44,7 +55,7 @@ from .thresholds import (
     window_threshold,
 )
 
-__all__ = ["ResidualSettings", "ResidualThresholds", "ResidualTest", "ResidualRun", "Alarm"]
+__all__ = ["ResidualSettings", "ResidualThresholds", "ResidualTest", "ResidualRun", "Alarm", "nis_speed_profile"]
 
 
 @dataclass(frozen=True)
@@ -68,7 +79,12 @@ class ResidualSettings:
     settle_s : float
         Baseline learning time from the first sample [s], >= 0 (0: no learning).
     baseline_nis_mean : float or None
-        mu_0, the healthy mean NIS, > 0; None: m, or learned when ``settle_s`` > 0.
+        mu_0, the healthy mean NIS, > 0; None: m, or learned when ``settle_s`` > 0.  With a shape, the
+        level c of mu_0(Omega) = c shape(Omega).
+    baseline_shape_speeds_rad_s : tuple of float
+        Speeds of the baseline shape [rad/s], increasing; () for a constant baseline.
+    baseline_shape : tuple of float
+        The healthy mean NIS at those speeds, relative (any scale) [-], each > 0.
     """
     n_sensors: int
     rate_hz: float
@@ -78,6 +94,8 @@ class ResidualSettings:
     shift: float = 1.5
     settle_s: float = 60.0
     baseline_nis_mean: float = None
+    baseline_shape_speeds_rad_s: tuple = ()
+    baseline_shape: tuple = ()
 
     def __post_init__(self):
         if not (isinstance(self.n_sensors, (int, np.integer)) and self.n_sensors >= 1):
@@ -90,6 +108,19 @@ class ResidualSettings:
             raise ValueError(f"shift: {self.shift!r} must be finite and > 1")
         if self.baseline_nis_mean is not None:
             check_positive("baseline_nis_mean", self.baseline_nis_mean)
+        w, v = np.asarray(self.baseline_shape_speeds_rad_s, float), np.asarray(self.baseline_shape, float)
+        if w.ndim != 1 or w.shape != v.shape:
+            raise ValueError(f"baseline_shape: {v.size} values for {w.size} speeds; give one per speed")
+        if w.size and not (np.all(np.isfinite(w)) and np.all(np.diff(w) > 0)):
+            raise ValueError("baseline_shape_speeds_rad_s: must be finite and increasing")
+        if w.size and not (np.all(np.isfinite(v)) and np.all(v > 0)):
+            raise ValueError("baseline_shape: every value must be finite and > 0")
+
+    def shape_at(self, omega_rad_s):
+        """shape(Omega) [-]: 1 without a shape, else linear in the table, held at its ends."""
+        if not len(self.baseline_shape):
+            return np.ones(np.shape(omega_rad_s))
+        return np.interp(omega_rad_s, self.baseline_shape_speeds_rad_s, self.baseline_shape)
 
     @property
     def window_steps(self):
@@ -135,7 +166,7 @@ class Alarm(NamedTuple):
 class ResidualRun(NamedTuple):
     """Per-sample statistics of :meth:`ResidualTest.run` over K samples.
 
-    q : (K,) the normalised NIS m NIS / mu_0 (NaN while settling or skipped) [-].
+    q : (K,) the normalised NIS m NIS / mu_0(Omega) (NaN while settling or skipped) [-].
     cusum : (K,) the CUSUM after the sample [-].
     window_sum : (K,) the window sum of q at a window's last sample, NaN elsewhere [-].
     alarms : list of Alarm raised in these samples.
@@ -170,18 +201,33 @@ class ResidualTest:
             self.baseline = None
         else:
             self.baseline = float(s.n_sensors)
+        self.alarms = []
+        self.t_ns = None
+        self.restart()
+
+    def restart(self):
+        """Start the statistics afresh (CUSUM 0, an empty window), keeping the baseline and the alarms.
+
+        A detector that knows the NIS is disturbed for a while (the filter re-tracking an excitation
+        step, :mod:`.detect`) restarts the test when that is over, so only what persists is judged.
+        """
         self.g, self.g_onset_ns = 0.0, None
         self.w_sum, self.w_n, self.w_start_ns = 0.0, 0, None
         self.last_window_sum = np.nan
-        self.alarms = []
-        self.t_ns = None
 
-    def run(self, t_ns, nis) -> ResidualRun:
-        """Judge K samples: stamps (K,) [ns, int], NIS (K,) [-]; the test's state carries over between calls."""
+    def run(self, t_ns, nis, omega_rad_s=None) -> ResidualRun:
+        """Judge K samples: stamps (K,) [ns, int], NIS (K,) [-] and, with a baseline shape, the speeds (K,)
+        [rad/s]; the test's state carries over between calls."""
         t = np.asarray(t_ns, dtype=np.int64).reshape(-1)
         x = np.asarray(nis, dtype=float).reshape(-1)
         if t.shape != x.shape:
             raise ValueError(f"nis: {x.shape} samples for {t.shape} stamps")
+        if len(self.settings.baseline_shape):
+            if omega_rad_s is None or np.shape(omega_rad_s) != t.shape:
+                raise ValueError(f"omega_rad_s: the baseline shape needs the speed of each of the {len(t)} samples")
+            shl = self.settings.shape_at(np.asarray(omega_rad_s, dtype=float)).tolist()
+        else:
+            shl = None
         s, th = self.settings, self.thresholds
         m, W, settle_ns = float(s.n_sensors), s.window_steps, int(round(s.settle_s * 1e9))
         slope, offset, h, hw = th.slope, th.offset, th.cusum_error, th.window_error
@@ -195,18 +241,19 @@ class ResidualTest:
             tk, v = tl[k], xl[k]
             if self.t0_ns is None:
                 self.t0_ns = tk
-            if self.baseline is None:                      # learning mu_0
+            sh = 1.0 if shl is None else shl[k]
+            if self.baseline is None:                      # learning mu_0 (the level c of c shape)
                 if tk - self.t0_ns < settle_ns:
-                    if v == v:
+                    if v - v == 0.0:
                         self._settle_sum += v
-                        self._settle_n += 1
+                        self._settle_n += sh
                     g_out[k] = g
                     continue
                 self.baseline = self._settle_sum / self._settle_n if self._settle_n else m
             if v - v != 0.0:                             # NaN or inf: skipped
                 g_out[k] = g
                 continue
-            q = m * v / self.baseline
+            q = m * v / (self.baseline * sh)
             q_out[k] = q
             g_new = g + slope * q - offset
             if g_new <= 0.0:
@@ -236,9 +283,9 @@ class ResidualTest:
         self.alarms.extend(new)
         return ResidualRun(q_out, g_out, w_out, new)
 
-    def update(self, t_ns, nis) -> Detection:
-        """Judge one sample (stamp [ns], NIS [-]) and return :meth:`status`."""
-        self.run([t_ns], [nis])
+    def update(self, t_ns, nis, omega_rad_s=None) -> Detection:
+        """Judge one sample (stamp [ns], NIS [-], speed [rad/s] with a baseline shape) and return :meth:`status`."""
+        self.run([t_ns], [nis], None if omega_rad_s is None else [omega_rad_s])
         return self.status()
 
     @property
@@ -270,3 +317,36 @@ class ResidualTest:
         msg = (f"model fit: CUSUM {self.g:.3g} of {th.cusum_error:.3g}, window NIS mean "
                f"{self.last_window_sum / W:.3g} of {th.window_error / W:.3g}")
         return Detection(lvl, msg + (" (near the limit)" if lvl == WARN else ""), values)
+
+
+def nis_speed_profile(omega_rad_s, nis, step_rad_s, min_samples=1000):
+    """The mean NIS of a healthy record in speed bins: a baseline shape for :class:`ResidualSettings`.
+
+    Parameters
+    ----------
+    omega_rad_s, nis : (K,)
+        Speed [rad/s] and NIS [-] of each sample (NaN NIS skipped).
+    step_rad_s : float
+        Bin width [rad/s]; bins are centred on multiples of it.
+    min_samples : int
+        Bins with fewer samples are left out.
+
+    Returns
+    -------
+    speeds_rad_s, mean_nis, counts : ndarray
+        Bin centres with enough samples, their mean NIS [-] and sample counts.
+    """
+    w = np.asarray(omega_rad_s, dtype=float).reshape(-1)
+    x = np.asarray(nis, dtype=float).reshape(-1)
+    if w.shape != x.shape:
+        raise ValueError(f"nis: {x.shape} samples for {w.shape} speeds")
+    check_positive("step_rad_s", step_rad_s)
+    ok = np.isfinite(x) & np.isfinite(w)
+    b = np.rint(w[ok] / step_rad_s).astype(np.int64)
+    if not b.size:
+        raise ValueError("nis: no finite sample to profile")
+    b0 = b.min()
+    n = np.bincount(b - b0)
+    tot = np.bincount(b - b0, weights=x[ok])
+    keep = n >= min_samples
+    return (b0 + np.flatnonzero(keep)) * step_rad_s, tot[keep] / n[keep], n[keep]

@@ -21,6 +21,15 @@ judgements are nearly independent, and the budget counts 86400 / decorrelation_s
 The onset is the stamp of the last judged sample at which the CUSUM was 0 (the change happened after
 it), late by up to about tau, the filter's lag.  A NaN sample or std is skipped.  Alarms latch
 ERROR until :meth:`TrackedTest.reset`; the CUSUM restarts after each.
+
+**Scale (model error).**  The filter's std is that of its own model; against a different machine
+(the lumped-mass truth) in turbulence the amplitude factor wanders more, with the speed: on the
+10 MW shaft with a cm 40 twin the deviations from a learned baseline are 1.3 of the filter's std
+(tools/bench/fault_detection.py), so z is not N(0, 1) and the budget is not kept.  With
+``learn_scale`` the test learns c^2 = var(alpha) / mean(sigma^2) over every sample of the settling
+period (not only the judged ones: more samples, correlated but unbiased) and judges
+z = (alpha - alpha_0) / (c sqrt(sigma^2 + sigma_0^2)), with c >= 1 (never more confident than the
+filter).
 """
 from dataclasses import dataclass
 
@@ -74,6 +83,13 @@ class TrackedSettings:
         alpha_0, the healthy amplitude factor, > 0; None: learned.
     direction : {'up', 'both'}
         Growth only, or growth and decrease (each with half the budget).
+    learn_scale : bool
+        Learn the scale c of the filter's std over the settling period (module docstring); needs
+        ``baseline`` None.
+    relearn_after_alarm : bool
+        After an alarm, learn the baseline (and scale) again over ``settle_s`` from the next sample, so
+        the test then judges changes from the new level (the alarm stays latched); needs ``baseline``
+        None.  Else the CUSUM restarts against the old baseline and alarms again while the change lasts.
     """
     alarms_per_day: float = 1.0
     warn_per_day: float = 24.0
@@ -82,6 +98,8 @@ class TrackedSettings:
     settle_s: float = 120.0
     baseline: float = None
     direction: str = "up"
+    learn_scale: bool = False
+    relearn_after_alarm: bool = False
 
     def __post_init__(self):
         check_budgets(self.alarms_per_day, self.warn_per_day)
@@ -93,6 +111,10 @@ class TrackedSettings:
             check_positive("baseline", self.baseline)
         if self.direction not in DIRECTIONS:
             raise ValueError(f"direction: {self.direction!r} is not one of {', '.join(DIRECTIONS)}")
+        if self.learn_scale and self.baseline is not None:
+            raise ValueError("learn_scale: the scale is learned with the baseline; give no baseline")
+        if self.relearn_after_alarm and self.baseline is not None:
+            raise ValueError("relearn_after_alarm: needs a learned baseline; give no baseline")
 
     def heights(self):
         """(error, warn) CUSUM heights [-] for the budgets, split between the directions."""
@@ -120,15 +142,20 @@ class TrackedTest:
 
     def reset(self):
         """Forget the learned baseline, the CUSUMs and the alarms."""
+        self.alarms = []
+        self._relearn()
+
+    def _relearn(self):
         s = self.settings
         self.baseline = None if s.baseline is None else float(s.baseline)
         self.baseline_std = 0.0
+        self.scale = 1.0
         self._acc = [0.0, 0.0, 0]                        # sum alpha, sum sigma^2, n judged while settling
+        self._all = [0.0, 0.0, 0.0, 0]                   # sum alpha, alpha^2, sigma^2, n of every settling sample
         self.t0_ns = self.next_ns = None
         self.g_up = self.g_dn = 0.0
         self.zero_up_ns = self.zero_dn_ns = None         # last judged stamp with the CUSUM at 0
         self.z = np.nan
-        self.alarms = []
 
     def run(self, t_ns, amplitude_factor, std):
         """Judge K samples: stamps (K,) [ns], amplitude factors (K,) [-] and their stds (K,) [-].
@@ -161,6 +188,8 @@ class TrackedTest:
                 self.t0_ns, self.next_ns = tk, tk
                 self.zero_up_ns = self.zero_dn_ns = tk
             if tk < self.next_ns:
+                if self.baseline is None and tk - self.t0_ns < settle_ns:
+                    self._learn_all(ak, sk)
                 g_out[k] = self.g_up
                 continue
             self.next_ns = tk + step_ns
@@ -170,13 +199,18 @@ class TrackedTest:
                     acc[0] += ak
                     acc[1] += sk * sk
                     acc[2] += 1
+                    self._learn_all(ak, sk)
                     g_out[k] = self.g_up
                     self.zero_up_ns = self.zero_dn_ns = tk
                     continue
                 n = self._acc[2]
                 self.baseline = self._acc[0] / n
                 self.baseline_std = (self._acc[1] / n / n) ** 0.5
-            z = (ak - self.baseline) / (sk * sk + self.baseline_std ** 2) ** 0.5
+                if s.learn_scale:
+                    sa, saa, sss, na = self._all
+                    var = max(saa / na - (sa / na) ** 2, 0.0)
+                    self.scale = max(1.0, (var / (sss / na)) ** 0.5)
+            z = (ak - self.baseline) / (self.scale * (sk * sk + self.baseline_std ** 2) ** 0.5)
             self.z = z_out[k] = z
             self.g_up = max(0.0, self.g_up + d * z - half_d2)
             if self.g_up == 0.0:
@@ -192,8 +226,17 @@ class TrackedTest:
                     new.append(Alarm("decrease", tk, self.zero_dn_ns, self.g_dn))
                     self.g_dn, self.zero_dn_ns = 0.0, tk
             g_out[k] = self.g_up
+            if s.relearn_after_alarm and new and new[-1].t_ns == tk:
+                self._relearn()
         self.alarms.extend(new)
         return z_out, g_out, new
+
+    def _learn_all(self, ak, sk):
+        acc = self._all
+        acc[0] += ak
+        acc[1] += ak * ak
+        acc[2] += sk * sk
+        acc[3] += 1
 
     def update(self, t_ns, amplitude_factor, std) -> Detection:
         """Judge one sample (stamp [ns], amplitude factor [-], its std [-]) and return :meth:`status`."""
@@ -212,6 +255,7 @@ class TrackedTest:
         n = self.name
         base = np.nan if self.baseline is None else self.baseline
         values = {"amplitude_baseline": f"{base:.6g}", "baseline_std": f"{self.baseline_std:.6g}",
+                  "std_scale": f"{self.scale:.6g}",
                   "z": f"{self.z:.6g}", "cusum_growth": f"{self.g_up:.6g}", "cusum_decrease": f"{self.g_dn:.6g}",
                   "cusum_limit": f"{self.height:.6g}", "alarms": str(len(self.alarms))}
         if self.baseline is None:

@@ -1,0 +1,110 @@
+"""The fault detector: one budget over both tests, and the attribution rule that names the cause.
+
+Synthetic streams, drawn from the hypotheses the tests are built on: a healthy NIS is chi-square with m
+dof (Bar-Shalom et al. 2001, section 5.4); an identified amplitude factor is its value plus Gaussian
+noise of the reported std.  The faults are shaped as the 10 MW shaft shows them in turbulence
+(tools/bench/fault_detection.py, docs/validation.md): an excitation step moves the amplitude and
+spikes the NIS for about a second; a bearing change leaves the NIS raised for good.
+"""
+import numpy as np
+import pytest
+
+from rotor_twin.estimate.detect import DetectorSettings, FaultDetector
+
+M, RATE, AMP_RATE = 4, 200.0, 20.0
+STD = 0.002
+FAST = dict(settle_s=20.0, amplitude_settle_s=30.0, decorrelation_s=1.0, start_s=2.0, attribution_s=5.0)
+
+
+def streams(seconds, rng, nis_scale=None, alpha=None):
+    """(t_ns, nis, amplitude stamps, alpha, std) with optional per-sample NIS scale and true alpha (callables of t)."""
+    n, j = int(seconds * RATE), int(seconds * AMP_RATE)
+    t = np.arange(n) / RATE
+    ta = np.arange(j) / AMP_RATE
+    nis = rng.chisquare(M, n) * (1.0 if nis_scale is None else nis_scale(t))
+    a = (1.0 if alpha is None else alpha(ta)) + STD * rng.standard_normal(j)
+    return (np.round(t * 1e9).astype(np.int64), nis, np.round(ta * 1e9).astype(np.int64), a, np.full(j, STD))
+
+
+def run(settings, data, chunks=1):
+    det = FaultDetector(settings, M, RATE)
+    t, x, ta, a, s = data
+    for c in range(chunks):
+        i0, i1 = len(t) * c // chunks, len(t) * (c + 1) // chunks
+        j0, j1 = len(ta) * c // chunks, len(ta) * (c + 1) // chunks
+        det.run(t[i0:i1], x[i0:i1], ta[j0:j1], a[j0:j1], s[j0:j1])
+    det.flush()
+    return det
+
+
+def test_one_budget_is_split_between_the_residual_and_each_source():
+    s = DetectorSettings(alarms_per_day=2.0, warn_per_day=8.0, residual_share=0.25)
+    r, t = s.residual(M, RATE), s.tracked(2)
+    assert (r.alarms_per_day, r.warn_per_day) == (0.5, 2.0)
+    assert (t.alarms_per_day, t.warn_per_day) == (0.75, 3.0)
+    det = FaultDetector(s, M, RATE, sources=("a", "b"))
+    assert [x.name for x in det.tracked] == ["a", "b"] and det.tracked[0].settings == t
+
+
+def test_an_excitation_step_that_spikes_the_nis_is_named_the_excitation():
+    step = 60.0
+    data = streams(100.0, np.random.default_rng(1), nis_scale=lambda t: np.where((t >= step) & (t < step + 1), 30.0, 1.0),
+                   alpha=lambda t: np.where(t >= step, 1.2, 1.0))
+    det = run(DetectorSettings(**FAST), data)
+    assert det.alarms, det.status().message
+    assert {a.cause for a in det.alarms} == {"excitation"}
+    assert {a.test for a in det.alarms} == {"residual", "amplitude"}   # the spike tripped the residual too
+    first = min(det.alarms, key=lambda a: a.t_ns)
+    assert step <= first.t_ns * 1e-9 < step + 2.0
+    assert det.status().level == 2 and "excitation change" in det.status().message
+
+
+@pytest.mark.parametrize("persists", [True, False])
+def test_a_nis_rise_without_an_amplitude_change_is_a_model_change(persists):
+    step = 60.0
+    data = streams(100.0, np.random.default_rng(2),
+                   nis_scale=lambda t: np.where(t >= step, 1.3, 1.0) if persists else
+                   np.where((t >= step) & (t < step + 1), 30.0, 1.0))
+    det = run(DetectorSettings(**FAST), data)
+    assert det.alarms and {a.cause for a in det.alarms} == {"model"}
+    a = det.alarms[0]
+    assert step <= a.t_ns * 1e-9 < step + 12.0
+    assert a.named_ns - a.t_ns == pytest.approx(FAST["attribution_s"] * 1e9)      # it waited for a claim
+    assert "model change" in det.status().message
+
+
+def test_a_model_change_that_also_moves_the_amplitude_is_named_again_after_the_restart():
+    step = 60.0
+    data = streams(120.0, np.random.default_rng(3), nis_scale=lambda t: np.where(t >= step, 1.3, 1.0),
+                   alpha=lambda t: np.where(t >= step, 1.05, 1.0))
+    det = run(DetectorSettings(**FAST), data)
+    causes = [a.cause for a in sorted(det.alarms, key=lambda a: a.named_ns)]
+    assert causes[0] == "excitation" and "model" in causes
+    first_model = min(a.t_ns for a in det.alarms if a.cause == "model") * 1e-9
+    amp = min(a.t_ns for a in det.alarms if a.test == "amplitude") * 1e-9
+    assert first_model >= amp + FAST["attribution_s"]       # judged afresh after the interval
+
+
+def test_healthy_streams_raise_nothing_and_the_tails_stay_below_one():
+    det = run(DetectorSettings(**FAST), streams(600.0, np.random.default_rng(4)))
+    assert det.alarms == [] and det.status().level == 0
+    assert all(0.0 < v < 1.0 for v in det.tails.values()), det.tails
+    assert det.baselines["nis_mean"] == pytest.approx(M, rel=0.02)
+
+
+def test_chunks_give_the_batch_result_and_the_start_is_not_learned():
+    step = 60.0
+    data = streams(100.0, np.random.default_rng(5), nis_scale=lambda t: np.where(t >= step, 1.3, 1.0))
+    data[3][:int(FAST["start_s"] * AMP_RATE)] = 0.2          # the filter's initial guess before it locks on
+    one, many = run(DetectorSettings(**FAST), data), run(DetectorSettings(**FAST), data, chunks=7)
+    assert one.alarms == many.alarms and one.tails == many.tails
+    assert one.baselines["excitation.amplitude_factor"] == pytest.approx(1.0, abs=0.002)
+
+
+@pytest.mark.parametrize("kw, key", [({"alarms_per_day": 0.0}, "alarms_per_day"), ({"residual_share": 1.0}, "residual_share"),
+                                     ({"attribution_s": 0.0}, "attribution_s"), ({"start_s": -1.0}, "start_s"),
+                                     ({"direction": "down"}, "direction"), ({"window_s": 0.0}, "window_s"),
+                                     ({"baseline_shape": (1.0,)}, "baseline_shape")])
+def test_bad_settings_name_their_key(kw, key):
+    with pytest.raises(ValueError, match=f"^{key}: "):
+        DetectorSettings(**kw)

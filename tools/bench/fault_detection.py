@@ -1,0 +1,313 @@
+"""Fault detection in turbulence (issue 17, Must-show "Faults"): delays, which test named it, false alarms.
+
+For each wind (IEC 61400-1 NTM, Kaimal, the sweep's generator :func:`rotor_twin.sweep.wind.ntm_wind`)
+a turbulent run of the driveline drives the truth (lumped mass 200 DOF at dt 0.5 ms, the same
+:func:`rotor_twin.sim.measure.measure` that ``rotor-twin simulate --sensors --faults`` runs), whose
+sensor samples (accelerometers x, y at bearings 2 and 3, 1e-4 m/s^2) the estimator (cm 40, the
+steady variant, ``settle_s`` of full update) filters as ``rotor-twin estimate`` does.  The samples
+stay in memory (a 600 s bag would be 200 MB).  Cases:
+
+- **faults**: per wind, a healthy run and the two faults at ``--fault-time`` (300 s): bearing 3
+  stiffness x 0.8 and excitation amplitude x 1.2; the detector (:mod:`rotor_twin.estimate.detect`)
+  reports each alarm, its delay and the fault it names;
+- **healthy**: ``--healthy-seeds`` runs per wind (seeds not used in tuning), e.g. 12 x 3 x 600 s
+  = 6 h, reporting false alarms and the tail: the maximum over the run of each statistic against
+  its threshold.
+
+Each case's filter outputs that the detectors need (NIS at every step, the amplitude factor and its
+std every :data:`DECIMATE` steps, the speed) are cached in ``--cache`` as ``.npz`` keyed by the
+case, so the detectors can be re-run over the same data without simulating again.  Progress on
+stderr; a Markdown table on stdout; JSON and PNGs in ``--out``.
+
+Run (the full set takes hours on a loaded 2-core machine: nohup it)::
+
+    python tools/bench/fault_detection.py --out /tmp/fdet/out --cache /tmp/fdet/cache
+    python tools/bench/fault_detection.py --part healthy --healthy-seeds 101-112 --out ... --cache ...
+"""
+import argparse
+import hashlib
+import json
+import sys
+import time
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
+
+from rotor_twin.config import load_model  # noqa: E402
+from rotor_twin.config.faults import FaultSpec  # noqa: E402
+from rotor_twin.driveline import simulate_driveline  # noqa: E402
+from rotor_twin.driveline.scenario import WindSeries  # noqa: E402
+from rotor_twin.estimate import KalmanEstimator, NoiseSettings, build_tables, plant_from_spec, speed_grid  # noqa: E402
+from rotor_twin.estimate.detect import DetectorSettings, FaultDetector  # noqa: E402
+from rotor_twin.estimate.residual import nis_speed_profile  # noqa: E402
+from rotor_twin.reduction import build_reduced  # noqa: E402
+from rotor_twin.sim.measure import measure  # noqa: E402
+from rotor_twin.sweep.wind import ntm_wind  # noqa: E402
+from rotor_twin.units import RAD_S_TO_RPM, RPM_TO_RAD_S  # noqa: E402
+
+DECIMATE = 20
+"""The amplitude factor, its std and the speed are kept every this many steps (10 ms at 0.5 ms)."""
+
+FAULTS = {
+    "healthy": (),
+    "bearing_3_stiffness_x0.8": (("bearing_stiffness", "bearing_3", 0.8),),
+    "excitation_amplitude_x1.2": (("excitation_amplitude", "excitation", 1.2),),
+}
+EXPECTED = {"healthy": None, "bearing_3_stiffness_x0.8": "model", "excitation_amplitude_x1.2": "excitation"}
+CACHE_VERSION = 1
+
+
+@dataclass(frozen=True)
+class CaseSetup:
+    """What every case shares: model file, sensors, truth and twin, step, speed grid of the filter tables."""
+
+    model: str = str(ROOT / "config" / "turbine_10mw.yaml")
+    sensors: str = str(ROOT / "config" / "sensors_bearings_2_3.yaml")
+    truth_method: str = "lumped"
+    truth_dof: int = 200
+    twin_method: str = "cm"
+    twin_dof: int = 40
+    dt_s: float = 5e-4
+    settle_s: float = 5.0
+    grid_lo_rpm: float = 4.0
+    grid_hi_rpm: float = 11.0
+    grid_step_rpm: float = 0.25
+    turbulence_class: str = "A"
+
+
+def _initial_speed(spec, v):
+    r = spec.driveline.rating
+    return min(r.optimal_tsr * v, r.optimal_tsr * r.rated_wind_m_s) / spec.driveline.aero.radius_m
+
+
+class Runner:
+    """Builds the twin's tables once; :meth:`case` simulates (or loads) one case's filter outputs."""
+
+    def __init__(self, setup: CaseSetup, cache_dir=None, log=print):
+        from rotor_twin.cli_measure import load_sensors
+        self.setup, self.log = setup, log
+        self.spec = load_model(setup.model)
+        self.sensors = load_sensors(setup.sensors, self.spec)
+        self.cache = Path(cache_dir) if cache_dir else None
+        self._tables = None
+
+    def tables(self):
+        if self._tables is None:
+            s = self.setup
+            t0 = time.perf_counter()
+            model = build_reduced(self.spec, s.twin_method, s.twin_dof)
+            plant = plant_from_spec(model, self.spec, self.sensors)
+            grid = speed_grid(s.grid_lo_rpm * RPM_TO_RAD_S, s.grid_hi_rpm * RPM_TO_RAD_S, s.grid_step_rpm * RPM_TO_RAD_S)
+            self._tables = build_tables(plant, s.dt_s, grid, NoiseSettings())
+            self.log(f"twin {s.twin_method} {s.twin_dof}: tables on {len(grid)} speeds in {time.perf_counter() - t0:.0f} s")
+        return self._tables
+
+    def key(self, wind_m_s, seed, fault, duration_s, fault_time_s):
+        text = json.dumps([CACHE_VERSION, asdict(self.setup), self.spec.sha256, float(wind_m_s), int(seed), fault,
+                           float(duration_s), float(fault_time_s)])
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    def case(self, wind_m_s, seed, fault, duration_s, fault_time_s):
+        """dict of ``nis`` (K,) float32, ``alpha``, ``alpha_std``, ``omega`` every DECIMATE steps, ``dt_s``, timings."""
+        name = f"{fault}_v{wind_m_s:g}_s{seed}_{duration_s:g}s"
+        path = None
+        if self.cache is not None:
+            path = self.cache / f"{name}_{self.key(wind_m_s, seed, fault, duration_s, fault_time_s)}.npz"
+            if path.exists():
+                with np.load(path) as z:
+                    return {k: z[k] for k in z.files} | {"name": name, "cached": True}
+        out = self._simulate(wind_m_s, seed, fault, duration_s, fault_time_s)
+        if path is not None:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_suffix(".tmp.npz")
+            np.savez(tmp, **out)
+            tmp.replace(path)
+        return out | {"name": name, "cached": False}
+
+    def _simulate(self, wind_m_s, seed, fault, duration_s, fault_time_s):
+        s, spec = self.setup, self.spec
+        tb = self.tables()
+        t0 = time.perf_counter()
+        tw, u = ntm_wind(wind_m_s, duration_s, 0.05, seed, s.turbulence_class)
+        wind = WindSeries(tw, u, 5.0)
+        dl = simulate_driveline(spec, wind, s.dt_s, duration_s, initial_speed_rad_s=_initial_speed(spec, wind_m_s))
+        om = np.asarray(dl.omega_rad_s)
+        lo, hi = om.min() * RAD_S_TO_RPM, om.max() * RAD_S_TO_RPM
+        if lo < s.grid_lo_rpm or hi > s.grid_hi_rpm:
+            self.log(f"  warning: speed {lo:.2f}-{hi:.2f} rpm leaves the tables' {s.grid_lo_rpm}-{s.grid_hi_rpm} rpm")
+        faults = tuple(FaultSpec(kind, target, fault_time_s, factor=f) for kind, target, f in FAULTS[fault])
+        K = len(om)
+        Y = np.full((K, len(self.sensors)), np.nan)
+        step_ns = int(round(s.dt_s * 1e9))
+
+        def consumer(chunk):
+            for i, (ts, v, _) in enumerate(chunk.samples):
+                Y[ts // step_ns, i] = v
+
+        t1 = time.perf_counter()
+        measure(spec, s.truth_method, s.truth_dof, dl, self.sensors, consumer,
+                noise_seed=int(seed) * 1000 + int(round(wind_m_s * 10)), faults=faults, decimate=K)
+        t2 = time.perf_counter()
+        est = KalmanEstimator(tb, "steady", om[0], dl.theta_rad[0], settle_steps=int(round(s.settle_s / s.dt_s)))
+        nis = np.empty(K, dtype=np.float32)
+        keep = np.arange(0, K, DECIMATE)
+        alpha, astd = np.empty(len(keep)), np.empty(len(keep))
+        chunk = 20000                                  # a multiple of DECIMATE
+        for a in range(0, K, chunk):
+            b = min(a + chunk, K)
+            e = est.run(om[a:b], dl.theta_rad[a:b], Y[a:b])
+            nis[a:b] = e.nis
+            sel = slice(a // DECIMATE, (b - 1) // DECIMATE + 1)
+            amp = e.amplitude_n[::DECIMATE, 0] / e.amplitude_factor[::DECIMATE, 0]
+            alpha[sel] = e.amplitude_factor[::DECIMATE, 0]
+            astd[sel] = e.amplitude_std_n[::DECIMATE, 0] / amp
+        t3 = time.perf_counter()
+        self.log(f"  {fault} {wind_m_s:g} m/s seed {seed}: speed {lo:.2f}-{hi:.2f} rpm, driveline {t1 - t0:.0f} s, "
+                 f"truth {t2 - t1:.0f} s ({(t2 - t1) / K * 1e6:.0f} us/step), filter {t3 - t2:.0f} s")
+        return {"nis": nis, "alpha": alpha, "alpha_std": astd, "omega": om[keep], "dt_s": np.float64(s.dt_s),
+                "wind": np.interp(keep * s.dt_s, tw, u), "truth_s": np.float64(t2 - t1),
+                "filter_s": np.float64(t3 - t2)}
+
+
+def detect(case, settings: DetectorSettings, n_sensors=4):
+    """Run the detector over a case's stored outputs; the detector after it (alarms, tails, baselines)."""
+    dt = float(case["dt_s"])
+    K = len(case["nis"])
+    t_ns = np.round(np.arange(K) * dt * 1e9).astype(np.int64)
+    det = FaultDetector(settings, n_sensors, 1.0 / dt)
+    det.run(t_ns, case["nis"], t_ns[::DECIMATE], case["alpha"], case["alpha_std"], nis_speeds(case))
+    det.flush()
+    return det
+
+
+def parse_seeds(text):
+    out = []
+    for part in text.split(","):
+        a, _, b = part.partition("-")
+        out.extend(range(int(a), int(b or a) + 1))
+    return out
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawTextHelpFormatter)
+    p.add_argument("--part", choices=("faults", "healthy", "all"), default="all")
+    p.add_argument("--winds", default="8,11,14", help="mean winds [m/s] (default 8,11,14)")
+    p.add_argument("--fault-seeds", default="1", help="wind seeds of the fault runs (default 1)")
+    p.add_argument("--healthy-seeds", default="101-112", help="wind seeds of the healthy runs (default 101-112)")
+    p.add_argument("--duration", type=float, default=600.0, help="each run [s] (default 600)")
+    p.add_argument("--fault-time", type=float, default=300.0, help="fault onset [s] (default 300)")
+    p.add_argument("--cache", default="", help="directory of cached case outputs")
+    p.add_argument("--out", default="", help="directory for the JSON report and PNGs")
+    p.add_argument("--simulate-only", action="store_true", help="fill the cache, run no detector")
+    a = p.parse_args(argv)
+    return run(a)
+
+
+def _log(msg):
+    print(msg, file=sys.stderr, flush=True)
+
+
+def profile(cases, settings: DetectorSettings, step_rpm=0.25):
+    """The healthy NIS baseline shape over speed from tuning cases (after ``start_s``): (speeds [rad/s], shape)."""
+    w, x = [], []
+    for c in cases:
+        k0 = int(round(settings.start_s / float(c["dt_s"])))
+        w.append(nis_speeds(c)[k0:])
+        x.append(np.asarray(c["nis"][k0:], dtype=float))
+    speeds, mean, _ = nis_speed_profile(np.concatenate(w), np.concatenate(x), step_rpm * RPM_TO_RAD_S)
+    return tuple(speeds.tolist()), tuple((mean / mean.mean()).tolist())
+
+
+def nis_speeds(case):
+    """The speed at each NIS sample (the stored speed held over its DECIMATE steps) [rad/s]."""
+    return np.repeat(case["omega"], DECIMATE)[:len(case["nis"])]
+
+
+def run(a, setup=CaseSetup(), settings=None):
+    """Simulate (or load) the cases, learn the NIS shape from the tuning seeds' healthy runs, judge every case."""
+    settings = DetectorSettings() if settings is None else settings
+    winds = [float(w) for w in a.winds.split(",")]
+    runner = Runner(setup, a.cache or None, _log)
+    jobs = []
+    if a.part in ("faults", "all"):
+        jobs += [(w, sd, f) for w in winds for sd in parse_seeds(a.fault_seeds) for f in FAULTS]
+    if a.part in ("healthy", "all"):
+        jobs += [(w, sd, "healthy") for sd in parse_seeds(a.healthy_seeds) for w in winds]
+    t_start = time.perf_counter()
+    cases = []
+    for i, (w, sd, f) in enumerate(jobs):
+        _log(f"[{i + 1}/{len(jobs)}] {f} at {w:g} m/s, seed {sd} ({time.perf_counter() - t_start:.0f} s so far)")
+        cases.append(runner.case(w, sd, f, a.duration, a.fault_time))
+    if a.simulate_only:
+        return []
+    if not settings.baseline_shape:
+        tuning = [runner.case(w, sd, "healthy", a.duration, a.fault_time) for w in winds
+                  for sd in parse_seeds(a.fault_seeds)]
+        speeds, shape = profile(tuning, settings)
+        settings = replace(settings, baseline_shape_speeds_rad_s=speeds, baseline_shape=shape)
+        _log(f"NIS baseline shape from {len(tuning)} tuning runs: {len(speeds)} speeds, "
+             f"{speeds[0] * RAD_S_TO_RPM:.2f}-{speeds[-1] * RAD_S_TO_RPM:.2f} rpm, {min(shape):.3f}-{max(shape):.3f}")
+    rows = []
+    for (w, sd, f), case in zip(jobs, cases):
+        rows.append(evaluate(case, settings, w, sd, f, a.fault_time, a.duration))
+        _log(f"judged {case['name']}: {rows[-1]['false_alarms']} false alarms")
+    report = {"setup": asdict(setup), "settings": asdict(settings), "rows": rows}
+    print(table(rows))
+    if a.out:
+        out = Path(a.out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "fault_detection.json").write_text(json.dumps(report, indent=1))
+        _log(f"wrote {out / 'fault_detection.json'}")
+    return rows
+
+
+def head(case, t_end_s):
+    """The case's outputs before ``t_end_s`` [s]."""
+    k = int(round(t_end_s / float(case["dt_s"])))
+    return case | {"nis": case["nis"][:k], "alpha": case["alpha"][:(k + DECIMATE - 1) // DECIMATE],
+                   "alpha_std": case["alpha_std"][:(k + DECIMATE - 1) // DECIMATE]}
+
+
+def evaluate(case, settings, wind, seed, fault, fault_time_s, duration_s):
+    """One table row: the first alarm at or after the onset, its delay and named cause; false alarms; the
+    tails (each statistic's maximum over its threshold) of the healthy stretch (before the onset)."""
+    onset = fault_time_s if fault != "healthy" else None
+    res = detect(case, settings)
+    healthy = res if onset is None else detect(head(case, onset), settings)
+    alarms = [{"t_s": al.t_ns * 1e-9, "onset_s": al.onset_ns * 1e-9, "named_s": al.named_ns * 1e-9, "test": al.test,
+               "kind": al.kind, "cause": al.cause, "source": al.source} for al in res.alarms]
+    false = [al for al in alarms if onset is None or al["t_s"] < onset]
+    after = [al for al in alarms if onset is not None and al["t_s"] >= onset]
+    row = {"case": case["name"], "wind_m_s": wind, "seed": seed, "fault": fault, "duration_s": duration_s,
+           "speed_rpm": [float(case["omega"].min() * RAD_S_TO_RPM), float(case["omega"].max() * RAD_S_TO_RPM)],
+           "false_alarms": len(false), "alarms": alarms, "tails": healthy.tails,
+           "baselines": res.baselines, "window_ratios": healthy.window_ratios}
+    if after:
+        first = after[0]
+        row.update(delay_s=first["t_s"] - onset, named_delay_s=first["named_s"] - onset, named=first["cause"],
+                   test=f"{first['test']}.{first['kind']}",
+                   correct=first["cause"] == EXPECTED[fault])
+    elif onset is not None:
+        row.update(delay_s=None, named=None, test=None, correct=False)
+    return row
+
+
+def table(rows):
+    lines = ["| fault | wind [m/s] | seed | speed [rpm] | detected after [s] | named after [s] | named | by | "
+             "false alarms | tail: NIS CUSUM / window / amplitude |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        d, t = r.get("delay_s"), r["tails"]
+        det = "-" if d is None else f"{d:.2f}"
+        nam = "-" if d is None else f"{r['named_delay_s']:.2f}"
+        lines.append(f"| {r['fault']} | {r['wind_m_s']:g} | {r['seed']} | {r['speed_rpm'][0]:.2f}-{r['speed_rpm'][1]:.2f}"
+                     f" | {det} | {nam} | {r.get('named') or '-'} | {r.get('test') or '-'} | {r['false_alarms']} | "
+                     f"{t['cusum']:.2f} / {t['window']:.2f} / {t['amplitude']:.2f} |")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    main()
