@@ -48,7 +48,8 @@ def test_one_budget_is_split_between_the_residual_and_each_source():
 
 def test_an_excitation_step_that_spikes_the_nis_is_named_the_excitation():
     step = 60.0
-    data = streams(100.0, np.random.default_rng(1), nis_scale=lambda t: np.where((t >= step) & (t < step + 1), 30.0, 1.0),
+    data = streams(100.0, np.random.default_rng(1),
+                   nis_scale=lambda t: np.where((t >= step) & (t < step + 1), 30.0, 1.0),
                    alpha=lambda t: np.where(t >= step, 1.2, 1.0))
     det = run(DetectorSettings(**FAST), data)
     assert det.alarms, det.status().message
@@ -101,7 +102,8 @@ def test_chunks_give_the_batch_result_and_the_start_is_not_learned():
     assert one.baselines["excitation.amplitude_factor"] == pytest.approx(1.0, abs=0.002)
 
 
-@pytest.mark.parametrize("kw, key", [({"alarms_per_day": 0.0}, "alarms_per_day"), ({"residual_share": 1.0}, "residual_share"),
+@pytest.mark.parametrize("kw, key", [({"alarms_per_day": 0.0}, "alarms_per_day"),
+                                     ({"residual_share": 1.0}, "residual_share"),
                                      ({"attribution_s": 0.0}, "attribution_s"), ({"start_s": -1.0}, "start_s"),
                                      ({"direction": "down"}, "direction"), ({"window_s": 0.0}, "window_s"),
                                      ({"baseline_shape": (1.0,)}, "baseline_shape")])

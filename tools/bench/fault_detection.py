@@ -77,6 +77,8 @@ class CaseSetup:
     grid_hi_rpm: float = 11.0
     grid_step_rpm: float = 0.25
     turbulence_class: str = "A"
+    sets: tuple = ()
+    """Model-file overrides (``--set`` pairs ``key=value``), e.g. a coarser mesh for a smoke test."""
 
 
 def _initial_speed(spec, v):
@@ -89,8 +91,9 @@ class Runner:
 
     def __init__(self, setup: CaseSetup, cache_dir=None, log=print):
         from rotor_twin.cli_measure import load_sensors
+        from rotor_twin.cli_sim import parse_sets
         self.setup, self.log = setup, log
-        self.spec = load_model(setup.model)
+        self.spec = load_model(setup.model, parse_sets(list(setup.sets)))
         self.sensors = load_sensors(setup.sensors, self.spec)
         self.cache = Path(cache_dir) if cache_dir else None
         self._tables = None
@@ -101,9 +104,11 @@ class Runner:
             t0 = time.perf_counter()
             model = build_reduced(self.spec, s.twin_method, s.twin_dof)
             plant = plant_from_spec(model, self.spec, self.sensors)
-            grid = speed_grid(s.grid_lo_rpm * RPM_TO_RAD_S, s.grid_hi_rpm * RPM_TO_RAD_S, s.grid_step_rpm * RPM_TO_RAD_S)
+            grid = speed_grid(s.grid_lo_rpm * RPM_TO_RAD_S, s.grid_hi_rpm * RPM_TO_RAD_S,
+                              s.grid_step_rpm * RPM_TO_RAD_S)
             self._tables = build_tables(plant, s.dt_s, grid, NoiseSettings())
-            self.log(f"twin {s.twin_method} {s.twin_dof}: tables on {len(grid)} speeds in {time.perf_counter() - t0:.0f} s")
+            self.log(f"twin {s.twin_method} {s.twin_dof}: tables on {len(grid)} speeds in "
+                     f"{time.perf_counter() - t0:.0f} s")
         return self._tables
 
     def key(self, wind_m_s, seed, fault, duration_s, fault_time_s):
@@ -192,7 +197,7 @@ def parse_seeds(text):
     return out
 
 
-def main(argv=None):
+def parser():
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawTextHelpFormatter)
     p.add_argument("--part", choices=("faults", "healthy", "all"), default="all")
     p.add_argument("--winds", default="8,11,14", help="mean winds [m/s] (default 8,11,14)")
@@ -203,8 +208,11 @@ def main(argv=None):
     p.add_argument("--cache", default="", help="directory of cached case outputs")
     p.add_argument("--out", default="", help="directory for the JSON report and PNGs")
     p.add_argument("--simulate-only", action="store_true", help="fill the cache, run no detector")
-    a = p.parse_args(argv)
-    return run(a)
+    return p
+
+
+def main(argv=None):
+    return run(parser().parse_args(argv))
 
 
 def _log(msg):
@@ -255,14 +263,99 @@ def run(a, setup=CaseSetup(), settings=None):
     for (w, sd, f), case in zip(jobs, cases):
         rows.append(evaluate(case, settings, w, sd, f, a.fault_time, a.duration))
         _log(f"judged {case['name']}: {rows[-1]['false_alarms']} false alarms")
-    report = {"setup": asdict(setup), "settings": asdict(settings), "rows": rows}
+    det = FaultDetector(settings, len(runner.sensors), 1.0 / setup.dt_s)
+    th = det.residual.thresholds
+    healthy = [r for r in rows if r["fault"] == "healthy" and r["seed"] not in parse_seeds(a.fault_seeds)]
+    summary = {"healthy_runs": len(healthy), "healthy_hours": sum(r["duration_s"] for r in healthy) / 3600.0,
+               "false_alarms": sum(r["false_alarms"] for r in healthy),
+               "tails": {k: max((r["tails"][k] for r in healthy), default=float("nan"))
+                         for k in ("cusum", "window", "amplitude")},
+               "thresholds": {"window_sum": th.window_error, "window_steps": det.residual.settings.window_steps,
+                              "cusum": th.cusum_error, "amplitude_cusum": det.tracked[0].height}}
+    report = {"setup": asdict(setup), "settings": asdict(settings), "summary": summary, "rows": rows}
     print(table(rows))
+    print(f"\nvalidation (seeds not used in tuning): {summary['healthy_runs']} healthy runs, "
+          f"{summary['healthy_hours']:.2f} h, {summary['false_alarms']} false alarms; largest statistic over its "
+          f"threshold: NIS CUSUM {summary['tails']['cusum']:.3f}, window {summary['tails']['window']:.3f}, "
+          f"amplitude CUSUM {summary['tails']['amplitude']:.3f}")
     if a.out:
         out = Path(a.out)
         out.mkdir(parents=True, exist_ok=True)
         (out / "fault_detection.json").write_text(json.dumps(report, indent=1))
         _log(f"wrote {out / 'fault_detection.json'}")
+        for f in plots(report, cases, jobs, out, settings):
+            _log(f"wrote {f}")
     return rows
+
+
+def plots(report, cases, jobs, out, settings):
+    """PNGs: the tail (each healthy run's maxima and the window statistic's survival against chi-square) and
+    the fault timelines (NIS over its baseline, amplitude factor, alarms)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from scipy import stats
+    files = []
+    rows, th = report["rows"], report["summary"]["thresholds"]
+    healthy = [r for r in rows if r["fault"] == "healthy"]
+    if healthy:
+        fig, ax = plt.subplots(1, 2, figsize=(12, 4.5))
+        for k, mk in (("cusum", "o"), ("window", "s"), ("amplitude", "^")):
+            ax[0].plot(range(len(healthy)), [r["tails"][k] for r in healthy], mk, label=k, alpha=0.8)
+        ax[0].axhline(1.0, color="r", lw=1, label="alarm")
+        ax[0].set_xlabel("healthy run")
+        ax[0].set_ylabel("max over the run / threshold")
+        ax[0].set_title("the tail: each statistic's maximum per run")
+        ax[0].legend()
+        r = np.sort(np.concatenate([x["window_ratios"] for x in healthy]))
+        if len(r):
+            dof = 4 * th["window_steps"]
+            ax[1].semilogy(r, 1.0 - np.arange(len(r)) / len(r), ".", ms=3, label=f"{len(r)} healthy windows")
+            x = np.linspace(min(r.min(), 0.97), 1.01, 200)
+            ax[1].semilogy(x, stats.chi2.sf(x * th["window_sum"], dof), "k-", label=f"chi2({dof}) (consistent)")
+            ax[1].axvline(1.0, color="r", lw=1, label="threshold")
+            ax[1].set_xlabel("window sum of q / threshold")
+            ax[1].set_ylabel("P(larger)")
+            ax[1].set_title("10 s window NIS: survival")
+            ax[1].legend()
+        fig.tight_layout()
+        files.append(out / "fault_detection_tail.png")
+        fig.savefig(files[-1], dpi=90)
+        plt.close(fig)
+    faulty = [(j, c, r) for j, c, r in zip(jobs, cases, rows) if r["fault"] != "healthy"]
+    if faulty:
+        fig, axs = plt.subplots(len(faulty), 2, figsize=(13, 2.2 * len(faulty)), squeeze=False)
+        for i, ((w, _, f), c, r) in enumerate(faulty):
+            dt = float(c["dt_s"])
+            W = int(round(0.5 / dt))
+            n = len(c["nis"]) // W
+            t = (np.arange(n) + 0.5) * W * dt
+            om = nis_speeds(c)[:n * W].reshape(n, W).mean(1)
+            base = r["baselines"]["nis_mean"] * np.interp(om, settings.baseline_shape_speeds_rad_s,
+                                                          settings.baseline_shape)
+            q = np.asarray(c["nis"][:n * W], dtype=float).reshape(n, W).mean(1) / base
+            ax = axs[i, 0]
+            ax.semilogy(t, q, lw=0.7)
+            ax.set_ylabel("NIS / baseline")
+            ax.set_title(f"{f}, {w:g} m/s: 0.5 s means", fontsize=9)
+            ax2 = axs[i, 1]
+            ta = np.arange(len(c["alpha"])) * DECIMATE * dt
+            ax2.plot(ta, c["alpha"], lw=0.7)
+            vis = (ta >= 250) & (ta <= 350)
+            if np.any(vis):
+                ax2.set_ylim(c["alpha"][vis].min() - 0.01, c["alpha"][vis].max() + 0.01)
+            ax2.set_ylabel("amplitude factor")
+            for al in r["alarms"][:50]:
+                col = "C3" if al["cause"] == "model" else "C2"
+                (ax if al["test"] == "residual" else ax2).axvline(al["t_s"], color=col, lw=0.6, alpha=0.6)
+            for a_ in (ax, ax2):
+                a_.set_xlim(250, 350)
+        axs[-1, 0].set_xlabel("t [s] (red: named model change, green: named excitation)")
+        fig.tight_layout()
+        files.append(out / "fault_detection_faults.png")
+        fig.savefig(files[-1], dpi=80)
+        plt.close(fig)
+    return files
 
 
 def head(case, t_end_s):
@@ -303,8 +396,9 @@ def table(rows):
         d, t = r.get("delay_s"), r["tails"]
         det = "-" if d is None else f"{d:.2f}"
         nam = "-" if d is None else f"{r['named_delay_s']:.2f}"
-        lines.append(f"| {r['fault']} | {r['wind_m_s']:g} | {r['seed']} | {r['speed_rpm'][0]:.2f}-{r['speed_rpm'][1]:.2f}"
-                     f" | {det} | {nam} | {r.get('named') or '-'} | {r.get('test') or '-'} | {r['false_alarms']} | "
+        lo, hi = r["speed_rpm"]
+        lines.append(f"| {r['fault']} | {r['wind_m_s']:g} | {r['seed']} | {lo:.2f}-{hi:.2f} | {det} | {nam} | "
+                     f"{r.get('named') or '-'} | {r.get('test') or '-'} | {r['false_alarms']} | "
                      f"{t['cusum']:.2f} / {t['window']:.2f} / {t['amplitude']:.2f} |")
     return "\n".join(lines)
 
