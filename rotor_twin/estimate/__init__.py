@@ -19,6 +19,8 @@ module                 what it does
                        the model cannot explain), with a learned baseline and the onset
 :mod:`.tracked`        :class:`TrackedTest`: CUSUM of an identified amplitude against its baseline
                        (a change the filter tracks: excitation growth)
+:mod:`.detect`         :class:`FaultDetector`: both tests on one budget, and the rule that names
+                       the cause (a model change or the excitation)
 :mod:`.iso20816`       :class:`BandRms`: each accelerometer's RMS velocity 10-1000 Hz and RMS
                        acceleration 0.1-10 Hz (ISO 20816-21) over a window, against zone limits
 =====================  ==========================================================================
@@ -27,6 +29,7 @@ Layer (docs/architecture.md): above analysis, monitor and fatigue, below twin; i
 reduction and sim only.
 """
 from .consistency import nees, nis_bounds, window_nis_fraction
+from .detect import DetectorSettings, FaultAlarm, FaultDetector
 from .filter import VARIANTS, EstimateBatch, KalmanEstimator
 from .iso20816 import BandRms, BandRmsSettings, ZoneLimits
 from .observability import amplitude_std_after, harmonic_sensor_response
@@ -41,4 +44,5 @@ __all__ = ["Plant", "ReducedPlant", "SpecSensors", "plant_from_spec",
            "FilterTables", "NoiseSettings", "build_tables", "speed_grid", "steady_state_gain", "KalmanEstimator",
            "EstimateBatch", "VARIANTS", "nis_bounds", "window_nis_fraction", "nees", "Detection", "Alarm",
            "ResidualRun", "ResidualSettings", "ResidualTest", "ResidualThresholds", "TrackedSettings", "TrackedTest",
-           "amplitude_correlation_s", "BandRms", "BandRmsSettings", "ZoneLimits"]
+           "amplitude_correlation_s", "BandRms", "BandRmsSettings", "ZoneLimits", "DetectorSettings", "FaultDetector",
+           "FaultAlarm"]

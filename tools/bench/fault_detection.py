@@ -112,12 +112,16 @@ class Runner:
         return self._tables
 
     def key(self, wind_m_s, seed, fault, duration_s, fault_time_s):
-        text = json.dumps([CACHE_VERSION, asdict(self.setup), self.spec.sha256, float(wind_m_s), int(seed), fault,
+        setup = asdict(self.setup)
+        if not setup["sets"]:
+            del setup["sets"]                          # the key of the cases cached before the field existed
+        text = json.dumps([CACHE_VERSION, setup, self.spec.sha256, float(wind_m_s), int(seed), fault,
                            float(duration_s), float(fault_time_s)])
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
-    def case(self, wind_m_s, seed, fault, duration_s, fault_time_s):
-        """dict of ``nis`` (K,) float32, ``alpha``, ``alpha_std``, ``omega`` every DECIMATE steps, ``dt_s``, timings."""
+    def case(self, wind_m_s, seed, fault, duration_s, fault_time_s, simulate=True):
+        """None if not cached and not ``simulate``, else a dict of ``nis`` (K,) float32, ``alpha``,
+        ``alpha_std``, ``omega`` every DECIMATE steps, ``dt_s`` and timings."""
         name = f"{fault}_v{wind_m_s:g}_s{seed}_{duration_s:g}s"
         path = None
         if self.cache is not None:
@@ -125,6 +129,8 @@ class Runner:
             if path.exists():
                 with np.load(path) as z:
                     return {k: z[k] for k in z.files} | {"name": name, "cached": True}
+        if not simulate:
+            return None
         out = self._simulate(wind_m_s, seed, fault, duration_s, fault_time_s)
         if path is not None:
             path.parent.mkdir(parents=True, exist_ok=True)
@@ -208,6 +214,7 @@ def parser():
     p.add_argument("--cache", default="", help="directory of cached case outputs")
     p.add_argument("--out", default="", help="directory for the JSON report and PNGs")
     p.add_argument("--simulate-only", action="store_true", help="fill the cache, run no detector")
+    p.add_argument("--cached-only", action="store_true", help="judge the cached cases only, simulate none")
     return p
 
 
@@ -249,7 +256,9 @@ def run(a, setup=CaseSetup(), settings=None):
     cases = []
     for i, (w, sd, f) in enumerate(jobs):
         _log(f"[{i + 1}/{len(jobs)}] {f} at {w:g} m/s, seed {sd} ({time.perf_counter() - t_start:.0f} s so far)")
-        cases.append(runner.case(w, sd, f, a.duration, a.fault_time))
+        cases.append(runner.case(w, sd, f, a.duration, a.fault_time, simulate=not a.cached_only))
+    jobs = [j for j, c in zip(jobs, cases) if c is not None]
+    cases = [c for c in cases if c is not None]
     if a.simulate_only:
         return []
     if not settings.baseline_shape:
