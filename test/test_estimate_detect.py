@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from rotor_twin.estimate.detect import DetectorSettings, FaultDetector
+from rotor_twin.estimate.thresholds import AlarmLog
 
 M, RATE, AMP_RATE = 4, 200.0, 20.0
 STD = 0.002
@@ -102,11 +103,45 @@ def test_chunks_give_the_batch_result_and_the_start_is_not_learned():
     assert one.baselines["excitation.amplitude_factor"] == pytest.approx(1.0, abs=0.002)
 
 
+def test_a_lasting_fault_is_one_episode_and_the_log_stays_bounded():
+    """A NIS raised x2 for 20 min alarms again after every restart: one episode per kind counts them all."""
+    step = 60.0
+    data = streams(1260.0, np.random.default_rng(6), nis_scale=lambda t: np.where(t >= step, 2.0, 1.0))
+    det = run(DetectorSettings(**FAST), data, chunks=3)
+    assert det.alarm_count > 100                                   # the residual test alarms again and again
+    assert len(det.alarms) == det.alarms.count == 2 and {a.kind for a in det.alarms} == {"cusum", "window"}
+    assert {a.cause for a in det.alarms} == {"model"} and sum(a.count for a in det.alarms) == det.alarm_count
+    for ep in det.alarms:
+        assert step <= ep.t_ns * 1e-9 < step + 12.0 and ep.last_ns * 1e-9 > 1200.0
+    assert det.residual.alarms.count == det.alarm_count and len(det.residual.alarms) <= 2 * det.alarms.keep
+    st = det.status()
+    assert st.level == 2 and st.values["alarms"] == str(det.alarm_count) and st.values["episodes"] == "2"
+    apart = run(DetectorSettings(**FAST, merge_s=0.0), data)       # no merging: one episode an alarm, bounded
+    assert apart.alarm_count == det.alarm_count and apart.alarms.count == det.alarm_count
+    assert len(apart.alarms) == 2 * apart.alarms.keep and apart.alarms.dropped == det.alarm_count - len(apart.alarms)
+    assert apart.alarms[0] == det.alarms[0]._replace(count=1, last_ns=det.alarms[0].t_ns, value=apart.alarms[0].value)
+    assert all(a.count == 1 for a in apart.alarms)
+
+
+def test_the_alarm_log_keeps_the_first_and_the_latest():
+    log = AlarmLog(keep=3)
+    assert log == [] and not log and log.last is None
+    log.extend(range(10))
+    assert list(log) == [0, 1, 2, 7, 8, 9] and log.count == 10 and log.dropped == 4 and log.last == 9
+    assert log != list(range(10)) and log[3] == 7
+    log.merge(-8, key=lambda a: a % 2, extend=lambda e, a: -e)       # into the latest even one, 8
+    assert list(log) == [0, 1, 2, 7, -8, 9] and log.count == 10
+    log.merge(11, key=lambda a: a % 2, extend=lambda e, a: None)     # not the same episode: appended
+    assert list(log) == [0, 1, 2, -8, 9, 11] and log.count == 11
+    with pytest.raises(ValueError, match="^keep: "):
+        AlarmLog(keep=0)
+
+
 @pytest.mark.parametrize("kw, key", [({"alarms_per_day": 0.0}, "alarms_per_day"),
                                      ({"residual_share": 1.0}, "residual_share"),
                                      ({"attribution_s": 0.0}, "attribution_s"), ({"start_s": -1.0}, "start_s"),
                                      ({"direction": "down"}, "direction"), ({"window_s": 0.0}, "window_s"),
-                                     ({"baseline_shape": (1.0,)}, "baseline_shape")])
+                                     ({"baseline_shape": (1.0,)}, "baseline_shape"), ({"merge_s": -1.0}, "merge_s")])
 def test_bad_settings_name_their_key(kw, key):
     with pytest.raises(ValueError, match=f"^{key}: "):
         DetectorSettings(**kw)

@@ -32,6 +32,13 @@ A model change that also moves an amplitude (an amplitude alarm with the residua
 the excitation first, then a model change by the residual alarm after the restart if the NIS stays
 raised.  Measured by ``tools/bench/fault_detection.py`` (docs/validation.md).
 
+**A lasting fault** makes the tests alarm again and again (each statistic restarts after an alarm).
+:attr:`FaultDetector.alarms` is an :class:`~.thresholds.AlarmLog` of *episodes*: an alarm within
+``merge_s`` of the latest alarm of the latest episode of its test, kind, cause and source extends
+that episode (``count``, ``last_ns``) instead of adding one, and the log keeps the first
+and the latest :data:`~.thresholds.ALARMS_KEPT` episodes, so a node's memory and its diagnostic stay
+bounded however long the fault lasts.  :meth:`FaultDetector.run` still returns every alarm it named.
+
 :meth:`FaultDetector.run` takes the NIS stream and the amplitude stream of the same stretch of time
 (each in time order; state carries over between calls).  The amplitude test runs first over its
 samples in the call, so the residual restarts of step 3 are known when the NIS is judged; a
@@ -43,7 +50,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .residual import ResidualSettings, ResidualTest
-from .thresholds import ERROR, OK, WARN, Detection, check_budgets, check_positive
+from .thresholds import ERROR, OK, WARN, AlarmLog, Detection, check_budgets, check_positive
 from .tracked import DIRECTIONS, TrackedSettings, TrackedTest
 
 __all__ = ["DetectorSettings", "FaultDetector", "FaultAlarm", "CAUSES"]
@@ -79,6 +86,9 @@ class DetectorSettings:
     start_s : float
         Samples in the first ``start_s`` after the first one are not judged (the filter locking on:
         its first amplitude estimates are the initial guess) [s], >= 0.
+    merge_s : float
+        An alarm within this long of the latest alarm of the same test, kind, cause and source
+        extends that episode (module docstring) [s], >= 0 (0: only alarms at the same stamp merge).
     """
     alarms_per_day: float = 1.0
     warn_per_day: float = 24.0
@@ -95,12 +105,14 @@ class DetectorSettings:
     baseline_shape: tuple = ()
     attribution_s: float = 10.0
     start_s: float = 10.0
+    merge_s: float = 60.0
 
     def __post_init__(self):
         check_budgets(self.alarms_per_day, self.warn_per_day)
         check_positive("residual_share", self.residual_share, upper=1.0)
         check_positive("attribution_s", self.attribution_s)
         check_positive("start_s", self.start_s, strict=False)
+        check_positive("merge_s", self.merge_s, strict=False)
         if self.direction not in DIRECTIONS:
             raise ValueError(f"direction: {self.direction!r} is not one of {', '.join(DIRECTIONS)}")
         self.residual(1, 1.0)                          # the parts check their own keys
@@ -138,6 +150,10 @@ class FaultAlarm(NamedTuple):
         The source whose amplitude alarm named the excitation ('' for a model change).
     value : float
         The statistic at the alarm [-].
+    count : int
+        Alarms in this episode (1 for one alarm; :attr:`FaultDetector.alarms` merges repeats).
+    last_ns : int
+        The episode's latest alarm [ns] (``t_ns`` for one alarm).
     """
     t_ns: int
     onset_ns: int
@@ -147,6 +163,22 @@ class FaultAlarm(NamedTuple):
     cause: str
     source: str
     value: float
+    count: int = 1
+    last_ns: int = None
+
+    @classmethod
+    def of(cls, t_ns, onset_ns, named_ns, test, kind, cause, source, value):
+        """One alarm (an episode of one)."""
+        return cls(int(t_ns), int(onset_ns), int(named_ns), test, kind, cause, source, float(value), 1, int(t_ns))
+
+    def episode_key(self):
+        """What an alarm shares with the others of its episode: test, kind, cause, source."""
+        return self.test, self.kind, self.cause, self.source
+
+    def extended(self, other):
+        """This episode with ``other`` added: its count and latest stamp, the larger statistic."""
+        return self._replace(count=self.count + other.count, last_ns=max(self.last_ns, other.last_ns),
+                             value=max(self.value, other.value))
 
 
 class FaultDetector:
@@ -161,10 +193,15 @@ class FaultDetector:
         NIS samples per second [Hz].
     sources : sequence of str
         Names of the identified sources (one amplitude test each).
+    keep_window_ratios : bool
+        Keep every judged window sum over its threshold in :attr:`window_ratios` (an offline tail
+        study; a node leaves it off: the list grows with time).
     """
 
-    def __init__(self, settings: DetectorSettings, n_sensors, rate_hz, sources=("excitation",)):
+    def __init__(self, settings: DetectorSettings, n_sensors, rate_hz, sources=("excitation",),
+                 keep_window_ratios=False):
         self.settings = settings
+        self.keep_window_ratios = bool(keep_window_ratios)
         self.residual = ResidualTest(settings.residual(n_sensors, rate_hz))
         ts = settings.tracked(len(sources))
         self.tracked = [TrackedTest(ts, name) for name in sources]
@@ -176,18 +213,20 @@ class FaultDetector:
         self.residual.reset()
         for t in self.tracked:
             t.reset()
-        self.alarms = []                 # named FaultAlarms, in the order named
+        self.alarms = AlarmLog()         # named episodes (FaultAlarm), in the order named
+        self.alarm_count = 0             # every named alarm
         self._intervals = []             # (start_ns, end_ns, source) of the excitation's
         self._restarts = []              # pending residual restarts [ns], sorted
         self._pending = []               # residual Alarms waiting for a name
         self.t_ns = self.t0_ns = None
         self.tails = {"cusum": 0.0, "window": 0.0, "amplitude": 0.0}
-        self.window_ratios = []          # every judged window sum / its threshold (the tail's sample)
+        self.window_ratios = []          # judged window sums / their threshold (keep_window_ratios)
 
-    def run(self, t_ns, nis, amp_t_ns, amplitude_factor, amplitude_std, omega_rad_s=None):
+    def run(self, t_ns, nis, amp_t_ns, amplitude_factor, amplitude_std, omega_rad_s=None, nis_dof=None):
         """Judge a stretch: NIS stamps (K,) [ns] and samples (K,) [-]; amplitude stamps (J,) [ns], factors
         and stds (J, S) or (J,) for one source [-]; with a baseline shape, the speed at the NIS stamps (K,)
-        [rad/s].  Returns the alarms named in this call."""
+        [rad/s]; optionally each NIS sample's degrees of freedom (K,) (the filter's ``nis_dof``, partial
+        rows: :mod:`.residual`).  Returns the alarms named in this call (each one, not merged)."""
         s = self.settings
         att_ns, dec_ns = int(round(s.attribution_s * 1e9)), int(round(s.decorrelation_s * 1e9))
         at = np.asarray(amp_t_ns, dtype=np.int64).reshape(-1)
@@ -201,6 +240,9 @@ class FaultDetector:
         if t.shape != x.shape:
             raise ValueError(f"nis: {x.shape} samples for {t.shape} stamps")
         w = None if omega_rad_s is None else np.asarray(omega_rad_s, dtype=float).reshape(-1)
+        d = None if nis_dof is None else np.asarray(nis_dof).reshape(-1)
+        if d is not None and d.shape != t.shape:
+            raise ValueError(f"nis_dof: {d.shape} values for {t.shape} stamps")
         if self.t0_ns is None and (len(t) or len(at)):
             self.t0_ns = int(min(t[:1].tolist() + at[:1].tolist()))
         if self.t0_ns is not None:
@@ -208,6 +250,7 @@ class FaultDetector:
             ka, kn = int(np.searchsorted(at, start)), int(np.searchsorted(t, start))
             at, af, sd, t, x = at[ka:], af[ka:], sd[ka:], t[kn:], x[kn:]
             w = None if w is None else w[kn:]
+            d = None if d is None else d[kn:]
         named = []
         for j, test in enumerate(self.tracked):
             _, g, new = test.run(at, af[:, j], sd[:, j])
@@ -215,7 +258,7 @@ class FaultDetector:
                 self.tails["amplitude"] = max(self.tails["amplitude"], float(np.max(g)) / test.height)
             for a in new:
                 self.tails["amplitude"] = max(self.tails["amplitude"], a.value / test.height)
-                fa = FaultAlarm(a.t_ns, a.onset_ns, a.t_ns, "amplitude", a.kind, "excitation", test.name, a.value)
+                fa = FaultAlarm.of(a.t_ns, a.onset_ns, a.t_ns, "amplitude", a.kind, "excitation", test.name, a.value)
                 named.append(fa)
                 self._intervals.append((a.onset_ns - dec_ns, a.t_ns + att_ns, test.name))
                 self._restarts.append(a.t_ns + att_ns)
@@ -228,25 +271,34 @@ class FaultDetector:
                 self.residual.restart()
             if self._restarts:
                 cut = int(np.searchsorted(t, self._restarts[0], side="left"))
-            self._judge(t[a:cut], x[a:cut], None if w is None else w[a:cut])
+            self._judge(t[a:cut], x[a:cut], None if w is None else w[a:cut], None if d is None else d[a:cut])
             a = cut
         if len(t):
             self.t_ns = int(t[-1])
         named.extend(self._name(self.t_ns))
         named.sort(key=lambda f: f.named_ns)
-        self.alarms.extend(named)
+        self._log(named)
         return named
 
-    def _judge(self, t, x, w):
+    def _log(self, named):
+        """Add named alarms to the log of episodes (module docstring: a lasting fault)."""
+        merge_ns = int(round(self.settings.merge_s * 1e9))
+        for fa in named:
+            self.alarm_count += 1
+            self.alarms.merge(fa, FaultAlarm.episode_key,
+                              lambda e, a: e.extended(a) if a.t_ns - e.last_ns <= merge_ns else None)
+
+    def _judge(self, t, x, w, d):
         if not len(t):
             return
         th = self.residual.thresholds
-        r = self.residual.run(t, x, w)
+        r = self.residual.run(t, x, w, d)
         self.tails["cusum"] = max(self.tails["cusum"], float(np.max(r.cusum)) / th.cusum_error)
         w = r.window_sum[np.isfinite(r.window_sum)] / th.window_error
         if len(w):
             self.tails["window"] = max(self.tails["window"], float(np.max(w)))
-            self.window_ratios.extend(w.tolist())
+            if self.keep_window_ratios:
+                self.window_ratios.extend(w.tolist())
         for al in r.alarms:
             if al.kind == "cusum":
                 self.tails["cusum"] = max(self.tails["cusum"], al.value / th.cusum_error)
@@ -260,11 +312,11 @@ class FaultDetector:
             src = next((s for lo, hi, s in self._intervals if lo <= al.t_ns <= hi), None)
             if src is not None:
                 named_ns = max(al.t_ns, min(hi for lo, hi, s in self._intervals if lo <= al.t_ns <= hi) - att_ns)
-                out.append(FaultAlarm(al.t_ns, al.onset_ns, named_ns, "residual", al.kind, "excitation", src,
-                                      al.value))
+                out.append(FaultAlarm.of(al.t_ns, al.onset_ns, named_ns, "residual", al.kind, "excitation", src,
+                                         al.value))
             elif now_ns is not None and now_ns >= al.t_ns + att_ns:
-                out.append(FaultAlarm(al.t_ns, al.onset_ns, al.t_ns + att_ns, "residual", al.kind, "model", "",
-                                      al.value))
+                out.append(FaultAlarm.of(al.t_ns, al.onset_ns, al.t_ns + att_ns, "residual", al.kind, "model", "",
+                                         al.value))
             else:
                 keep.append(al)
         self._pending = keep
@@ -274,7 +326,7 @@ class FaultDetector:
         """Name every pending residual alarm now (the end of a record): unclaimed ones are model changes."""
         now = None if self.t_ns is None else self.t_ns + int(round(self.settings.attribution_s * 1e9))
         named = self._name(now)
-        self.alarms.extend(named)
+        self._log(named)
         return named
 
     @property
@@ -288,15 +340,19 @@ class FaultDetector:
     def status(self) -> Detection:
         """The ``model fit`` diagnostic: ERROR with the first named alarm's cause, WARN from either test, else OK."""
         parts = [self.residual.status()] + [t.status() for t in self.tracked]
-        values = {"alarms": str(len(self.alarms)), "pending": str(len(self._pending))}
+        values = {"alarms": str(self.alarm_count), "episodes": str(self.alarms.count),
+                  "pending": str(len(self._pending))}
         for p, d in zip(["residual"] + [f"amplitude.{n}" for n in self.sources], parts):
             values.update({f"{p}.{k}": v for k, v in d.values.items()})
         if self.alarms:
             a = self.alarms[0]
             what = "a model change (bearing stiffness or damping?)" if a.cause == "model" else \
                 f"an excitation change ({a.source} amplitude)"
+            last = self.alarms.last
+            values["last_alarm_s"] = f"{last.last_ns * 1e-9:.6g}"
             return Detection(ERROR, f"model fit: {what} at {a.t_ns * 1e-9:.1f} s, since about "
-                             f"{a.onset_ns * 1e-9:.1f} s ({len(self.alarms)} alarms)", values)
+                             f"{a.onset_ns * 1e-9:.1f} s ({self.alarm_count} alarms, the latest at "
+                             f"{last.last_ns * 1e-9:.1f} s)", values)
         level = max(p.level for p in parts)
         level = WARN if level >= WARN else OK
         return Detection(level, "; ".join(p.message for p in parts), values)

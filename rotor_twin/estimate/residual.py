@@ -55,6 +55,7 @@ from .thresholds import (
     ERROR,
     OK,
     WARN,
+    AlarmLog,
     Detection,
     check_budgets,
     check_positive,
@@ -212,7 +213,7 @@ class ResidualTest:
             self.baseline = None
         else:
             self.baseline = float(s.n_sensors)
-        self.alarms = []
+        self.alarms = AlarmLog()
         self.t_ns = None
         self.restart()
 
@@ -346,7 +347,7 @@ class ResidualTest:
         lvl = self.level
         values = {"cusum": f"{self.g:.6g}", "cusum_limit": f"{th.cusum_error:.6g}",
                   "window_nis_mean": f"{self.last_window_sum / W:.6g}",
-                  "window_nis_limit": f"{self.last_window_error / W:.6g}", "alarms": str(len(self.alarms)),
+                  "window_nis_limit": f"{self.last_window_error / W:.6g}", "alarms": str(self.alarms.count),
                   "baseline_nis_mean": f"{self.baseline if self.baseline is not None else np.nan:.6g}"}
         if self.baseline is None:
             return Detection(OK, "model fit: learning the healthy NIS baseline", values)
@@ -355,7 +356,7 @@ class ResidualTest:
             values["onset_s"] = f"{a.onset_ns * 1e-9:.6g}"
             values["alarm_s"] = f"{a.t_ns * 1e-9:.6g}"
             return Detection(lvl, f"model fit: NIS {a.kind} alarm at {a.t_ns * 1e-9:.1f} s, change since about "
-                             f"{a.onset_ns * 1e-9:.1f} s ({len(self.alarms)} alarms)", values)
+                             f"{a.onset_ns * 1e-9:.1f} s ({self.alarms.count} alarms)", values)
         msg = (f"model fit: CUSUM {self.g:.3g} of {th.cusum_error:.3g}, window NIS mean "
                f"{self.last_window_sum / W:.3g} of {self.last_window_error / W:.3g}")
         return Detection(lvl, msg + (" (near the limit)" if lvl == WARN else ""), values)

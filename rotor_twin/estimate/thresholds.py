@@ -26,16 +26,101 @@ The levels are those of ``diagnostic_msgs/DiagnosticStatus`` and of :mod:`rotor_
 (OK = 0, WARN = 1, ERROR = 2, STALE = 3), and :class:`Detection` has the fields of its ``Status``
 (level, message, values), so the node copies either into a DiagnosticStatus the same way.
 """
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import optimize, stats
 
 __all__ = ["OK", "WARN", "ERROR", "STALE", "SECONDS_PER_DAY", "Detection", "check_positive", "judgements_per_alarm",
-           "window_threshold", "cusum_arl", "siegmund_arl", "cusum_height", "chi2_llr", "gaussian_cusum_height"]
+           "window_threshold", "cusum_arl", "siegmund_arl", "cusum_height", "chi2_llr", "gaussian_cusum_height",
+           "AlarmLog", "ALARMS_KEPT"]
 
 OK, WARN, ERROR, STALE = 0, 1, 2, 3
 SECONDS_PER_DAY = 86400.0
+ALARMS_KEPT = 50
+"""How many alarms an :class:`AlarmLog` keeps at each end of a long run (the first and the latest)."""
+
+
+class AlarmLog:
+    """The alarms of a test, bounded for a node that runs for months: the first ``keep`` and the latest ``keep``.
+
+    A lasting fault makes a test alarm again after each restart, so a plain list grows without end.
+    The log keeps the first ``keep`` alarms (the onset: what the diagnostic names) and a ring of the
+    latest ``keep``, and counts every alarm (:attr:`count`).  Iterating, indexing and ``len`` see the
+    kept alarms in time order; a log equals a list of the same alarms when none were dropped.
+
+    Parameters
+    ----------
+    keep : int
+        Alarms kept at each end, >= 1.
+    """
+
+    def __init__(self, keep=ALARMS_KEPT):
+        if not (isinstance(keep, (int, np.integer)) and keep >= 1):
+            raise ValueError(f"keep: {keep!r} must be an integer >= 1")
+        self.keep = int(keep)
+        self.first, self.latest, self.count = [], deque(maxlen=self.keep), 0
+
+    def append(self, alarm):
+        """Log one alarm."""
+        self.count += 1
+        (self.first if len(self.first) < self.keep else self.latest).append(alarm)
+
+    def extend(self, alarms):
+        """Log alarms in time order."""
+        for a in alarms:
+            self.append(a)
+
+    @property
+    def last(self):
+        """The latest logged alarm, or None."""
+        return self.latest[-1] if self.latest else (self.first[-1] if self.first else None)
+
+    def merge(self, alarm, key, extend):
+        """Fold ``alarm`` into the latest kept entry with its ``key(entry)`` as ``extend(entry, alarm)``, which
+        returns the grown entry or None (not the same episode: ``alarm`` is appended).  Not a new count."""
+        k = key(alarm)
+        for part in (self.latest, self.first):
+            for i in range(len(part) - 1, -1, -1):
+                if key(part[i]) == k:
+                    grown = extend(part[i], alarm)
+                    if grown is None:
+                        break
+                    part[i] = grown
+                    return
+            else:
+                continue
+            break
+        self.append(alarm)
+
+    @property
+    def dropped(self):
+        """Alarms counted but no longer kept (between the first and the latest)."""
+        return self.count - len(self)
+
+    def __len__(self):
+        return len(self.first) + len(self.latest)
+
+    def __iter__(self):
+        yield from self.first
+        yield from self.latest
+
+    def __getitem__(self, i):
+        return list(self)[i]
+
+    def __bool__(self):
+        return self.count > 0
+
+    def __eq__(self, other):
+        if isinstance(other, AlarmLog):
+            return self.count == other.count and list(self) == list(other)
+        if isinstance(other, (list, tuple)):
+            return self.dropped == 0 and list(self) == list(other)
+        return NotImplemented
+
+    def __repr__(self):
+        return f"AlarmLog({list(self)!r}, count={self.count})"
 
 
 @dataclass(frozen=True)

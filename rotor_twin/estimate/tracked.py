@@ -40,6 +40,7 @@ from .thresholds import (
     ERROR,
     OK,
     WARN,
+    AlarmLog,
     Detection,
     check_budgets,
     check_positive,
@@ -142,7 +143,7 @@ class TrackedTest:
 
     def reset(self):
         """Forget the learned baseline, the CUSUMs and the alarms."""
-        self.alarms = []
+        self.alarms = AlarmLog()
         self._relearn()
 
     def _relearn(self):
@@ -257,7 +258,7 @@ class TrackedTest:
         values = {"amplitude_baseline": f"{base:.6g}", "baseline_std": f"{self.baseline_std:.6g}",
                   "std_scale": f"{self.scale:.6g}",
                   "z": f"{self.z:.6g}", "cusum_growth": f"{self.g_up:.6g}", "cusum_decrease": f"{self.g_dn:.6g}",
-                  "cusum_limit": f"{self.height:.6g}", "alarms": str(len(self.alarms))}
+                  "cusum_limit": f"{self.height:.6g}", "alarms": str(self.alarms.count)}
         if self.baseline is None:
             return Detection(OK, f"{n}: learning the amplitude baseline", values)
         if self.alarms:
@@ -265,7 +266,7 @@ class TrackedTest:
             values["onset_s"] = f"{a.onset_ns * 1e-9:.6g}"
             values["alarm_s"] = f"{a.t_ns * 1e-9:.6g}"
             return Detection(ERROR, f"{n}: amplitude {a.kind} at {a.t_ns * 1e-9:.1f} s, change since about "
-                             f"{a.onset_ns * 1e-9:.1f} s ({len(self.alarms)} alarms)", values)
+                             f"{a.onset_ns * 1e-9:.1f} s ({self.alarms.count} alarms)", values)
         lvl = self.level
         return Detection(lvl, f"{n}: amplitude {self.z:+.2f} std from its baseline {base:.4g}, CUSUM "
                          f"{max(self.g_up, self.g_dn):.3g} of {self.height:.3g}", values)

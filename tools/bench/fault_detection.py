@@ -1,15 +1,17 @@
 """Fault detection in turbulence (issue 17, Must-show "Faults"): delays, which test named it, false alarms.
 
 For each wind (IEC 61400-1 NTM, Kaimal, the sweep's generator :func:`rotor_twin.sweep.wind.ntm_wind`)
-a turbulent run of the driveline drives the truth (lumped mass 200 DOF at dt 0.5 ms, the same
-:func:`rotor_twin.sim.measure.measure` that ``rotor-twin simulate --sensors --faults`` runs), whose
+a turbulent run of the driveline drives the truth (lumped mass 200 DOF at dt 0.5 ms on the
+benchmark's 0.05 rpm table grid, the same :func:`rotor_twin.sim.measure.measure` that ``rotor-twin
+simulate --sensors --faults`` runs), whose
 sensor samples (accelerometers x, y at bearings 2 and 3, 1e-4 m/s^2) the estimator (cm 40, the
 steady variant, ``settle_s`` of full update) filters as ``rotor-twin estimate`` does.  The samples
 stay in memory (a 600 s bag would be 200 MB).  Cases:
 
-- **faults**: per wind, a healthy run and the two faults at ``--fault-time`` (300 s): bearing 3
-  stiffness x 0.8 and excitation amplitude x 1.2; the detector (:mod:`rotor_twin.estimate.detect`)
-  reports each alarm, its delay and the fault it names;
+- **faults**: per wind, a healthy run and the two faults from ``--fault-time`` (300 s), ramped over
+  ``CaseSetup.fault_ramp_s`` (1 s: a truth that switches its tables at once spikes the NIS as no
+  machine does): bearing 3 stiffness x 0.8 and excitation amplitude x 1.2; the detector
+  (:mod:`rotor_twin.estimate.detect`) reports each alarm, its delay and the fault it names;
 - **healthy**: ``--healthy-seeds`` runs per wind (seeds not used in tuning), e.g. 12 x 3 x 600 s
   = 6 h, reporting false alarms and the tail: the maximum over the run of each statistic against
   its threshold.
@@ -37,6 +39,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
+from rotor_twin.bench.estimator import TRUTH_GRID_STEP_RPM  # noqa: E402
 from rotor_twin.config import load_model  # noqa: E402
 from rotor_twin.config.faults import FaultSpec  # noqa: E402
 from rotor_twin.driveline import simulate_driveline  # noqa: E402
@@ -58,7 +61,8 @@ FAULTS = {
     "excitation_amplitude_x1.2": (("excitation_amplitude", "excitation", 1.2),),
 }
 EXPECTED = {"healthy": None, "bearing_3_stiffness_x0.8": "model", "excitation_amplitude_x1.2": "excitation"}
-CACHE_VERSION = 1
+CACHE_VERSION = 2
+"""2: the truth on the benchmark's 0.05 rpm table grid, ramped faults, model_error 2e-4 (1: 0.25 rpm, steps)."""
 
 
 @dataclass(frozen=True)
@@ -77,6 +81,10 @@ class CaseSetup:
     grid_hi_rpm: float = 11.0
     grid_step_rpm: float = 0.25
     turbulence_class: str = "A"
+    truth_grid_step_rpm: float = TRUTH_GRID_STEP_RPM
+    """The truth's table grid (the benchmark's: on 0.25 rpm its blending shows as model error in the NIS)."""
+    fault_ramp_s: float = 1.0
+    """Each fault develops linearly over this long from ``--fault-time`` [s] (0: a step)."""
     sets: tuple = ()
     """Model-file overrides (``--set`` pairs ``key=value``), e.g. a coarser mesh for a smoke test."""
 
@@ -150,7 +158,8 @@ class Runner:
         lo, hi = om.min() * RAD_S_TO_RPM, om.max() * RAD_S_TO_RPM
         if lo < s.grid_lo_rpm or hi > s.grid_hi_rpm:
             self.log(f"  warning: speed {lo:.2f}-{hi:.2f} rpm leaves the tables' {s.grid_lo_rpm}-{s.grid_hi_rpm} rpm")
-        faults = tuple(FaultSpec(kind, target, fault_time_s, factor=f) for kind, target, f in FAULTS[fault])
+        faults = tuple(FaultSpec(kind, target, fault_time_s, ramp_s=s.fault_ramp_s, factor=f)
+                       for kind, target, f in FAULTS[fault])
         K = len(om)
         Y = np.full((K, len(self.sensors)), np.nan)
         step_ns = int(round(s.dt_s * 1e9))
@@ -161,7 +170,8 @@ class Runner:
 
         t1 = time.perf_counter()
         measure(spec, s.truth_method, s.truth_dof, dl, self.sensors, consumer,
-                noise_seed=int(seed) * 1000 + int(round(wind_m_s * 10)), faults=faults, decimate=K)
+                noise_seed=int(seed) * 1000 + int(round(wind_m_s * 10)), faults=faults, decimate=K,
+                grid_step_rad_s=s.truth_grid_step_rpm * RPM_TO_RAD_S)
         t2 = time.perf_counter()
         est = KalmanEstimator(tb, "steady", om[0], dl.theta_rad[0], settle_steps=int(round(s.settle_s / s.dt_s)))
         nis = np.empty(K, dtype=np.float32)
@@ -185,14 +195,14 @@ class Runner:
 
 
 def detect(case, settings: DetectorSettings, n_sensors=4):
-    """Run the detector over a case's stored outputs; the detector after it (alarms, tails, baselines)."""
+    """Run the detector over a case's stored outputs: the detector after it (episodes, tails, baselines) and
+    every alarm it named, unmerged."""
     dt = float(case["dt_s"])
     K = len(case["nis"])
     t_ns = np.round(np.arange(K) * dt * 1e9).astype(np.int64)
-    det = FaultDetector(settings, n_sensors, 1.0 / dt)
-    det.run(t_ns, case["nis"], t_ns[::DECIMATE], case["alpha"], case["alpha_std"], nis_speeds(case))
-    det.flush()
-    return det
+    det = FaultDetector(settings, n_sensors, 1.0 / dt, keep_window_ratios=True)
+    named = det.run(t_ns, case["nis"], t_ns[::DECIMATE], case["alpha"], case["alpha_std"], nis_speeds(case))
+    return det, named + det.flush()
 
 
 def parse_seeds(text):
@@ -378,15 +388,16 @@ def evaluate(case, settings, wind, seed, fault, fault_time_s, duration_s):
     """One table row: the first alarm at or after the onset, its delay and named cause; false alarms; the
     tails (each statistic's maximum over its threshold) of the healthy stretch (before the onset)."""
     onset = fault_time_s if fault != "healthy" else None
-    res = detect(case, settings)
-    healthy = res if onset is None else detect(head(case, onset), settings)
+    res, named = detect(case, settings)
+    healthy = res if onset is None else detect(head(case, onset), settings)[0]
     alarms = [{"t_s": al.t_ns * 1e-9, "onset_s": al.onset_ns * 1e-9, "named_s": al.named_ns * 1e-9, "test": al.test,
-               "kind": al.kind, "cause": al.cause, "source": al.source} for al in res.alarms]
+               "kind": al.kind, "cause": al.cause, "source": al.source}
+              for al in sorted(named, key=lambda a: a.t_ns)]
     false = [al for al in alarms if onset is None or al["t_s"] < onset]
     after = [al for al in alarms if onset is not None and al["t_s"] >= onset]
     row = {"case": case["name"], "wind_m_s": wind, "seed": seed, "fault": fault, "duration_s": duration_s,
            "speed_rpm": [float(case["omega"].min() * RAD_S_TO_RPM), float(case["omega"].max() * RAD_S_TO_RPM)],
-           "false_alarms": len(false), "alarms": alarms, "tails": healthy.tails,
+           "false_alarms": len(false), "alarms": alarms, "episodes": res.alarms.count, "tails": healthy.tails,
            "baselines": res.baselines, "window_ratios": healthy.window_ratios}
     if after:
         first = after[0]
