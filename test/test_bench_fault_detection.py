@@ -30,7 +30,7 @@ def test_a_tiny_case_is_simulated_cached_judged_and_reported(fd, tmp_path, capsy
     settings = DetectorSettings(settle_s=8.0, amplitude_settle_s=10.0, start_s=3.0, attribution_s=5.0,
                                 decorrelation_s=1.0)
     argv = ["--winds", "11", "--fault-seeds", "1", "--healthy-seeds", "2", "--duration", "40", "--fault-time", "25",
-            "--cache", str(tmp_path / "cache"), "--out", str(tmp_path / "out")]
+            "--speed-shape", "--cache", str(tmp_path / "cache"), "--out", str(tmp_path / "out")]
     rows = fd.run(fd.parser().parse_args(argv), setup=setup, settings=settings)
     assert [(r["fault"], r["seed"]) for r in rows] == [(f, 1) for f in fd.FAULTS] + [("healthy", 2)]
     assert len(list((tmp_path / "cache").glob("*.npz"))) == 4

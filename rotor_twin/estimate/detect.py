@@ -196,6 +196,15 @@ class FaultDetector:
     keep_window_ratios : bool
         Keep every judged window sum over its threshold in :attr:`window_ratios` (an offline tail
         study; a node leaves it off: the list grows with time).
+
+    Attributes
+    ----------
+    tails : dict of str to float
+        The largest value each statistic reached since :meth:`reset`, on a scale where its alarm
+        threshold is 1 and 0 is where it starts or its healthy mean: ``cusum`` and ``amplitude``
+        the CUSUM over its height, ``window`` the excess of a window sum over its healthy mean m W
+        against the threshold's excess (a plain ratio sum / threshold would sit near 1 for any
+        window: the threshold of 10 s at 2 kHz is only 2 % above the mean).
     """
 
     def __init__(self, settings: DetectorSettings, n_sensors, rate_hz, sources=("excitation",),
@@ -219,7 +228,7 @@ class FaultDetector:
         self._restarts = []              # pending residual restarts [ns], sorted
         self._pending = []               # residual Alarms waiting for a name
         self.t_ns = self.t0_ns = None
-        self.tails = {"cusum": 0.0, "window": 0.0, "amplitude": 0.0}
+        self.tails = {"cusum": 0.0, "window": 0.0, "amplitude": 0.0}   # the class docstring's tails
         self.window_ratios = []          # judged window sums / their threshold (keep_window_ratios)
 
     def run(self, t_ns, nis, amp_t_ns, amplitude_factor, amplitude_std, omega_rad_s=None, nis_dof=None):
@@ -294,11 +303,13 @@ class FaultDetector:
         th = self.residual.thresholds
         r = self.residual.run(t, x, w, d)
         self.tails["cusum"] = max(self.tails["cusum"], float(np.max(r.cusum)) / th.cusum_error)
-        w = r.window_sum[np.isfinite(r.window_sum)] / th.window_error
-        if len(w):
-            self.tails["window"] = max(self.tails["window"], float(np.max(w)))
+        ws = r.window_sum[np.isfinite(r.window_sum)]
+        if len(ws):
+            mean = float(self.residual.settings.n_sensors * self.residual.settings.window_steps)
+            self.tails["window"] = max(self.tails["window"],
+                                       (float(np.max(ws)) - mean) / (th.window_error - mean))
             if self.keep_window_ratios:
-                self.window_ratios.extend(w.tolist())
+                self.window_ratios.extend((ws / th.window_error).tolist())
         for al in r.alarms:
             if al.kind == "cusum":
                 self.tails["cusum"] = max(self.tails["cusum"], al.value / th.cusum_error)

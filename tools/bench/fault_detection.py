@@ -29,6 +29,7 @@ Run (the full set takes hours on a loaded 2-core machine: nohup it)::
 import argparse
 import hashlib
 import json
+import pickle
 import sys
 import time
 from dataclasses import asdict, dataclass, replace
@@ -107,6 +108,23 @@ class Runner:
         self._tables = None
 
     def tables(self):
+        """The twin's filter tables, built once (and kept in the cache: minutes to build on a loaded machine)."""
+        if self._tables is None and self.cache is not None:
+            text = json.dumps([CACHE_VERSION, asdict(self.setup), self.spec.sha256, asdict(NoiseSettings())])
+            path = self.cache / f"tables_{hashlib.sha256(text.encode()).hexdigest()[:16]}.pkl"
+            if path.exists():
+                self._tables = pickle.loads(path.read_bytes())
+            else:
+                self._build_tables()
+                path.parent.mkdir(parents=True, exist_ok=True)
+                tmp = path.with_suffix(".tmp")
+                tmp.write_bytes(pickle.dumps(self._tables))
+                tmp.replace(path)
+        elif self._tables is None:
+            self._build_tables()
+        return self._tables
+
+    def _build_tables(self):
         if self._tables is None:
             s = self.setup
             t0 = time.perf_counter()
@@ -117,7 +135,6 @@ class Runner:
             self._tables = build_tables(plant, s.dt_s, grid, NoiseSettings())
             self.log(f"twin {s.twin_method} {s.twin_dof}: tables on {len(grid)} speeds in "
                      f"{time.perf_counter() - t0:.0f} s")
-        return self._tables
 
     def key(self, wind_m_s, seed, fault, duration_s, fault_time_s):
         setup = asdict(self.setup)
@@ -225,6 +242,9 @@ def parser():
     p.add_argument("--out", default="", help="directory for the JSON report and PNGs")
     p.add_argument("--simulate-only", action="store_true", help="fill the cache, run no detector")
     p.add_argument("--cached-only", action="store_true", help="judge the cached cases only, simulate none")
+    p.add_argument("--speed-shape", action="store_true",
+                   help="learn the NIS baseline's speed shape from the tuning seeds' healthy runs (default: a\n"
+                        "constant baseline: on the 0.05 rpm truth grid the healthy NIS is flat in speed)")
     return p
 
 
@@ -271,10 +291,10 @@ def run(a, setup=CaseSetup(), settings=None):
     cases = [c for c in cases if c is not None]
     if a.simulate_only:
         return []
-    if not settings.baseline_shape:
-        tuning = [runner.case(w, sd, "healthy", a.duration, a.fault_time) for w in winds
+    if a.speed_shape and not settings.baseline_shape:
+        tuning = [runner.case(w, sd, "healthy", a.duration, a.fault_time, simulate=not a.cached_only) for w in winds
                   for sd in parse_seeds(a.fault_seeds)]
-        speeds, shape = profile(tuning, settings)
+        speeds, shape = profile([c for c in tuning if c is not None], settings)
         settings = replace(settings, baseline_shape_speeds_rad_s=speeds, baseline_shape=shape)
         _log(f"NIS baseline shape from {len(tuning)} tuning runs: {len(speeds)} speeds, "
              f"{speeds[0] * RAD_S_TO_RPM:.2f}-{speeds[-1] * RAD_S_TO_RPM:.2f} rpm, {min(shape):.3f}-{max(shape):.3f}")
@@ -350,8 +370,7 @@ def plots(report, cases, jobs, out, settings):
             n = len(c["nis"]) // W
             t = (np.arange(n) + 0.5) * W * dt
             om = nis_speeds(c)[:n * W].reshape(n, W).mean(1)
-            base = r["baselines"]["nis_mean"] * np.interp(om, settings.baseline_shape_speeds_rad_s,
-                                                          settings.baseline_shape)
+            base = r["baselines"]["nis_mean"] * settings.residual(4, 1.0 / dt).shape_at(om)
             q = np.asarray(c["nis"][:n * W], dtype=float).reshape(n, W).mean(1) / base
             ax = axs[i, 0]
             ax.semilogy(t, q, lw=0.7)
@@ -392,7 +411,7 @@ def evaluate(case, settings, wind, seed, fault, fault_time_s, duration_s):
     healthy = res if onset is None else detect(head(case, onset), settings)[0]
     alarms = [{"t_s": al.t_ns * 1e-9, "onset_s": al.onset_ns * 1e-9, "named_s": al.named_ns * 1e-9, "test": al.test,
                "kind": al.kind, "cause": al.cause, "source": al.source}
-              for al in sorted(named, key=lambda a: a.t_ns)]
+              for al in sorted(named, key=lambda a: a.named_ns)]
     false = [al for al in alarms if onset is None or al["t_s"] < onset]
     after = [al for al in alarms if onset is not None and al["t_s"] >= onset]
     row = {"case": case["name"], "wind_m_s": wind, "seed": seed, "fault": fault, "duration_s": duration_s,
