@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from rotor_twin.estimate.residual import ResidualSettings, ResidualTest
+from rotor_twin.estimate.residual import ResidualSettings, ResidualTest, nis_speed_profile
 from rotor_twin.estimate.thresholds import SECONDS_PER_DAY, Detection, chi2_llr, cusum_arl, cusum_height, siegmund_arl
 from rotor_twin.monitor import levels
 
@@ -155,7 +155,7 @@ def test_partial_rows_judge_each_window_by_its_dof_and_keep_the_budget():
     dof = np.repeat(rng.integers(1, M + 1, n // 50), 50)
     nis = rng.chisquare(dof)
     test = ResidualTest(s)
-    run = test.run(stamps(n, rate), nis, dof)
+    run = test.run(stamps(n, rate), nis, dof=dof)
     windows = [a for a in run.alarms if a.kind == "window"]
     nw = n // s.window_steps
     assert abs(len(windows) / nw - 0.2) < 4 * np.sqrt(0.16 / nw), len(windows) / nw
@@ -170,14 +170,53 @@ def test_dof_of_full_rows_is_the_test_without_dof_and_zero_dof_is_skipped():
     rng = np.random.default_rng(3)
     nis = 1.3 * rng.chisquare(M, n)
     a, b = (ResidualTest(ResidualSettings(M, RATE, settle_s=5.0)) for _ in range(2))
-    ra, rb = a.run(stamps(n), nis), b.run(stamps(n), nis, np.full(n, M))
+    ra, rb = a.run(stamps(n), nis), b.run(stamps(n), nis, dof=np.full(n, M))
     for x, y in zip(ra[:3], rb[:3]):
         np.testing.assert_array_equal(x, y)
     assert a.baseline == b.baseline and a.status() == b.status()
     c = ResidualTest(ResidualSettings(M, RATE, settle_s=5.0))
     dof = np.full(n, M)
     dof[::7] = 0
-    rc = c.run(stamps(n), nis, dof)
+    rc = c.run(stamps(n), nis, dof=dof)
     assert np.all(np.isnan(rc.q[::7]))
     with pytest.raises(ValueError, match="dof"):
-        c.run(stamps(3), np.ones(3), [1, 2, M + 1])
+        c.run(stamps(3), np.ones(3), dof=[1, 2, M + 1])
+
+
+def test_a_speed_dependent_baseline_is_judged_against_its_shape():
+    """Healthy NIS of mean mu(Omega) = 3.9 shape(Omega), the speed wandering over the table (turbulence-like):
+    with the shape the level is learned and an hour is quiet; without it the speed itself raises alarms."""
+    rng = np.random.default_rng(7)
+    n = int(3600 * RATE)
+    t = np.arange(n) / RATE
+    speeds, shape = (0.6, 0.8, 1.0), (1.0, 0.98, 0.90)
+    omega = 0.8 + 0.2 * np.sin(2 * np.pi * t / 300.0)
+    nis = 3.9 / 4.0 * np.interp(omega, speeds, shape) * rng.chisquare(M, n)
+    s = ResidualSettings(M, RATE, settle_s=60.0, baseline_shape_speeds_rad_s=speeds, baseline_shape=shape)
+    test = ResidualTest(s)
+    run = test.run(stamps(n), nis, omega)
+    c = 3.9 * np.mean(np.interp(omega[:int(60 * RATE)], speeds, shape)) / np.mean(np.interp(omega[:int(60 * RATE)],
+                                                                                            speeds, shape))
+    assert test.baseline == pytest.approx(c, rel=0.01) and run.alarms == []
+    flat = ResidualTest(ResidualSettings(M, RATE, settle_s=60.0)).run(stamps(n), nis)
+    assert len(flat.alarms) > 5
+    with pytest.raises(ValueError, match="^omega_rad_s: "):
+        ResidualTest(s).run(stamps(10), nis[:10])
+
+
+def test_the_speed_profile_of_a_record_is_its_binned_mean():
+    w = np.array([1.0, 1.04, 0.96, 2.0, 2.02, 3.0])
+    x = np.array([1.0, 2.0, 3.0, 4.0, 6.0, 9.0])
+    speeds, mean, counts = nis_speed_profile(w, x, 0.5, min_samples=2)
+    assert np.allclose(speeds, [1.0, 2.0]) and np.allclose(mean, [2.0, 5.0]) and list(counts) == [3, 2]
+
+
+@pytest.mark.parametrize("kw, key", [({"baseline_shape": (1.0, 2.0), "baseline_shape_speeds_rad_s": (1.0,)},
+                                      "baseline_shape"),
+                                     ({"baseline_shape": (1.0, 0.0), "baseline_shape_speeds_rad_s": (1.0, 2.0)},
+                                      "baseline_shape"),
+                                     ({"baseline_shape": (1.0, 1.0), "baseline_shape_speeds_rad_s": (2.0, 1.0)},
+                                      "baseline_shape_speeds_rad_s")])
+def test_bad_shapes_name_their_key(kw, key):
+    with pytest.raises(ValueError, match=f"^{key}: "):
+        ResidualSettings(M, RATE, **kw)

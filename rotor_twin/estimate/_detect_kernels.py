@@ -1,35 +1,16 @@
 """The detectors' per-sample loops, compiled (numba when available, see :mod:`rotor_twin._jit`).
 
-Each is the loop its class documents, statement for statement (the same floating-point operations
-in the same order, so the results are bit for bit those of the plain Python loops they replace):
-
-- :func:`next_judged`: the search for the next sample :meth:`~.tracked.TrackedTest.run` judges;
 - :func:`sos_cascade`: scipy's ``sosfilt`` along axis 0 with its state ``zi`` (sections in direct
-  form II transposed, as scipy's own loop), for :class:`~.iso20816.BandRms`.
+  form II transposed, as scipy's own loop, the same operations in the same order), for
+  :class:`~.iso20816.BandRms`.
 
-(:meth:`~.residual.ResidualTest.run` stays a Python loop: its partial-row and speed-shape rules are
-not compiled yet.)
+:meth:`~.residual.ResidualTest.run` and :meth:`~.tracked.TrackedTest.run` stay Python loops: their
+partial-row, speed-shape and learned-scale rules are not compiled yet.
 """
-import numpy as np
 
 from .._jit import njit
 
-__all__ = ["next_judged", "sos_cascade", "NONE"]
-
-NONE = np.iinfo(np.int64).min
-"""An absent stamp (Python's None) in the int state arrays."""
-
-
-@njit(cache=True)
-def next_judged(t, valid, start, next_ns):
-    """The first index k >= ``start`` with ``valid[k]`` and ``t[k] >= next_ns`` [ns], or -1: the next sample
-    :meth:`~.tracked.TrackedTest.run` judges (its judgements are ``decorrelation_s`` apart, so the samples
-    between are passed over here, and the judgement itself stays in Python: its ``** 0.5`` is Python's pow,
-    which compiled code would replace by a square root that differs in the last bit now and then)."""
-    for k in range(start, len(t)):
-        if valid[k] and t[k] >= next_ns:
-            return k
-    return -1
+__all__ = ["sos_cascade"]
 
 
 @njit(cache=True)
