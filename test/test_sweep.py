@@ -3,6 +3,9 @@ a worker SIGKILLed mid-sweep) and the CLI outputs.  Tiny sweeps (seconds of simu
 import json
 import os
 import signal
+import subprocess
+import sys
+import time
 
 import numpy as np
 import pytest
@@ -92,12 +95,29 @@ def test_serial_one_and_two_workers_give_bit_identical_results(spec):
     assert info0["engine"] == "serial" and info1["workers"] == 1 and info2["workers"] == 2
     assert case_rows(serial) == case_rows(one) == case_rows(two)
     assert [(r["wind_m_s"], r["seed"]) for r in two] == cases
-    # the model is built once per worker process, not per case
-    for res in (one, two):
-        pids = {r["worker_pid"] for r in res}
-        assert sum(r["model_built"] for r in res) == len(pids)
-    assert len({r["worker_pid"] for r in two}) == 2
+    # the model is built once, in this process (the serial run); no worker builds one: they get the client's
+    assert sum(r["model_built"] for r in serial) == 1 and info1["prepare_s"] == info2["prepare_s"] == 0.0
+    assert not any(r["model_built"] for r in one + two)
+    assert len({r["worker_pid"] for r in two}) == 2 and os.getpid() not in {r["worker_pid"] for r in one + two}
     assert serial[0]["bearings"][1]["del_fx_n"] > 0 and serial[0]["bearings"][1]["fx_peak_n"] > 0
+
+
+def test_a_worker_refuses_a_model_prepared_by_other_sources_or_for_other_settings(spec):
+    from dataclasses import replace
+
+    from rotor_twin.config import ConfigError
+    from rotor_twin.sweep import cases as sweep_cases
+    settings = tiny(spec)
+    prep, _ = sweep_cases.prepared(settings)
+    sweep_cases._CACHE.clear()
+    try:
+        with pytest.raises(ConfigError, match="install the same rotor_twin on every worker"):
+            sweep_cases.prepared(settings, replace(prep, sources="0" * 16))
+        with pytest.raises(ValueError, match="other settings"):
+            sweep_cases.prepared(tiny(spec, dt_s=5e-4), prep)
+        assert sweep_cases.prepared(settings, prep) == (prep, False)
+    finally:
+        sweep_cases._CACHE.clear()
 
 
 def test_a_worker_killed_mid_sweep_and_the_sweep_still_completes_identically(spec):
@@ -137,18 +157,90 @@ def test_cli_writes_table_json_and_plots(tmp_path, capsys):
     assert (out / "del_vs_wind.png").stat().st_size > 10_000 and (out / "peak_vs_wind.png").stat().st_size > 10_000
 
 
-def test_cli_on_an_existing_dask_cluster_gives_the_same_cases(spec, tmp_path, capsys):
-    """--scheduler ADDRESS: a cluster started elsewhere (here: in this test) runs the tasks."""
-    from distributed import LocalCluster
-    argv = ["sweep", str(config_path("turbine_10mw.yaml")), "--wind-speeds", "10", "--seeds", "2", "--duration", "3",
+@pytest.fixture(scope="module")
+def dask_processes(tmp_path_factory):
+    """``dask scheduler`` and two ``dask worker`` processes, started as they would be on other machines.
+
+    Yields the scheduler address and the worker processes; torn down with SIGTERM, and each
+    process must exit cleanly (status 0) within the time allowed.
+    """
+    d = tmp_path_factory.mktemp("dask")
+    sched_file = d / "scheduler.json"
+    dask_cli = [sys.executable, "-m", "dask"]
+    logs = []
+
+    def start(name, *args):
+        log = open(d / f"{name}.log", "w")
+        logs.append(log)
+        return subprocess.Popen([*dask_cli, *args], stdout=log, stderr=subprocess.STDOUT)
+
+    scheduler = start("scheduler", "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                      "--scheduler-file", str(sched_file))
+    procs = [scheduler]
+    try:
+        deadline = time.monotonic() + 120
+        while not (sched_file.exists() and sched_file.stat().st_size) and scheduler.poll() is None:
+            assert time.monotonic() < deadline, "dask scheduler did not write its scheduler file"
+            time.sleep(0.05)            # polling for the file the scheduler writes when it listens
+        assert scheduler.poll() is None, (d / "scheduler.log").read_text()
+        address = json.loads(sched_file.read_text())["address"]
+        workers = [start(f"worker{i}", "worker", address, "--nthreads", "1", "--nworkers", "1", "--name", f"w{i}",
+                         "--host", "127.0.0.1", "--no-dashboard") for i in (1, 2)]
+        procs += workers
+        from distributed import Client
+        with Client(address) as client:
+            client.wait_for_workers(2, timeout=120)
+        yield address, workers
+    finally:
+        for p in procs[::-1]:          # workers first, then the scheduler
+            if p.poll() is None:
+                p.send_signal(signal.SIGTERM)
+        codes = []
+        for p in procs[::-1]:
+            try:
+                codes.append(p.wait(timeout=60))
+            except subprocess.TimeoutExpired:
+                p.kill()
+                codes.append(p.wait())
+        for log in logs:
+            log.close()
+    tails = [(d / f"{n}.log").read_text()[-2000:] for n in ("worker2", "worker1", "scheduler")]
+    assert codes == [0, 0, 0], (codes, tails)
+
+
+def test_cli_on_a_separately_started_scheduler_and_workers_gives_the_same_cases(dask_processes, tmp_path, capsys):
+    """--scheduler ADDRESS: ``dask scheduler`` and ``dask worker`` processes started elsewhere run the tasks."""
+    address, _ = dask_processes
+    argv = ["sweep", str(config_path("turbine_10mw.yaml")), "--wind-speeds", "8,14", "--seeds", "2", "--duration", "3",
             "--lead-in", "1", "--json"]
-    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
-        assert main([*argv, "--scheduler", cluster.scheduler_address, "--out", str(tmp_path / "a")]) == 0
-        remote = json.loads(capsys.readouterr().out)
+    assert main([*argv, "--scheduler", address, "--out", str(tmp_path / "a")]) == 0
+    remote = json.loads(capsys.readouterr().out)
     assert main([*argv, "--workers", "0", "--out", str(tmp_path / "b")]) == 0
     local = json.loads(capsys.readouterr().out)
-    assert remote["engine"].startswith("scheduler tcp://") and remote["cases"] == local["cases"]
+    assert remote["engine"] == f"scheduler {address}" and remote["cases"] == local["cases"]
     assert remote["lifetime"] == local["lifetime"]
+    assert remote["worker_processes"] == 2 and str(os.getpid()) not in remote["workers"]
+    assert not any(t["model_built"] for t in remote["tasks"])
+
+
+def test_a_separately_started_worker_killed_mid_sweep_is_replaced_and_the_results_are_unchanged(dask_processes, spec):
+    address, workers = dask_processes
+    settings = tiny(spec, duration_s=3.0)
+    cases = case_list([6.0, 10.0, 14.0], 2)
+    killed = []
+
+    def kill_one(done, result):
+        if done == 1 and not killed:
+            killed.append(result["worker_pid"])
+            os.kill(result["worker_pid"], signal.SIGKILL)     # the worker process; its nanny starts a new one
+
+    res, info = run_sweep(settings, cases, scheduler=address, progress=kill_one)
+    ref, _ = run_sweep(settings, cases, workers=0)
+    assert killed and case_rows(res) == case_rows(ref)
+    assert any(r["worker_pid"] not in killed for r in res) and all(w.poll() is None for w in workers)
+    from distributed import Client
+    with Client(address) as client:
+        client.wait_for_workers(2, timeout=120)       # the killed worker's nanny replaced it
 
 
 @pytest.mark.parametrize("args, key", [(["--wind-speeds", "4:2:1"], "--wind-speeds"), (["--seeds", "0"], "--seeds"),

@@ -3,7 +3,9 @@
 :func:`run_case` is what a Dask task runs.  The shaft model, its discretisation and the compiled
 kernels are built once per process (:func:`prepared`) and reused by every later case in that
 process; they are tabulated over a fixed speed range (not the case's own), so a case gives the
-same bits whichever process runs it and whatever ran there before.  The run is integrated in
+same bits whichever process runs it and whatever ran there before.  A sweep on Dask prepares them
+once in the client and hands the same object to every worker (``prep``), so no worker builds a
+model and every worker, on any machine, steps with the same tables.  The run is integrated in
 chunks and its forces feed a streaming rainflow counter, so a 600 s case keeps no full series.
 """
 import os
@@ -86,16 +88,34 @@ class _Prepared:
     params: DrivelineParams
     exponents: np.ndarray
     build_s: float
+    key: tuple = ()
+    sources: str = ""         # rotor_twin's source hash where it was built (a worker must match it)
 
 
 _CACHE = {}
 
 
-def prepared(settings: SweepSettings):
-    """(model, discretisation, driveline parameters), built on the first call in this process: (prep, built_now)."""
+def prepared(settings: SweepSettings, given=None):
+    """(model, discretisation, driveline parameters) for ``settings``: (prep, built_now).
+
+    Built on the first call in this process and kept; ``given`` (a prep built elsewhere, e.g. by
+    the client of a Dask sweep) is kept instead of building one, after checking that it was built
+    for these settings by the same rotor_twin sources as this process runs.
+    """
+    from .._jit import _source_hash
     key = settings.key()
     if key in _CACHE:
         return _CACHE[key], False
+    if given is not None:
+        if given.key != key:
+            raise ValueError("run_case: the prepared model was built for other settings")
+        if given.sources != _source_hash():
+            from ..config import ConfigError
+            raise ConfigError(f"sweep worker (pid {os.getpid()}): runs rotor_twin sources {_source_hash()}, the "
+                              f"client {given.sources}; install the same rotor_twin on every worker")
+        _CACHE.clear()
+        _CACHE[key] = given
+        return given, False
     t0 = time.perf_counter()
     spec = settings.spec
     cache = ModelCache(settings.cache_dir or None)
@@ -110,7 +130,7 @@ def prepared(settings: SweepSettings):
     fat = spec.fatigue or default_fatigue(len(spec.bearings))
     exps = np.repeat([fat.curve(b).wohler_m for b in range(len(spec.bearings))], 2)
     _CACHE.clear()
-    _CACHE[key] = _Prepared(model, disc, params, exps, time.perf_counter() - t0)
+    _CACHE[key] = _Prepared(model, disc, params, exps, time.perf_counter() - t0, key, _source_hash())
     return _CACHE[key], True
 
 
@@ -120,8 +140,10 @@ def _initial_speed(spec, v):
     return min(r.optimal_tsr * v / spec.driveline.aero.radius_m, rated)
 
 
-def run_case(settings: SweepSettings, wind_m_s, seed):
+def run_case(settings: SweepSettings, wind_m_s, seed, prep=None):
     """Run one case; returns a dict of plain numbers.
+
+    ``prep``: the prepared model from :func:`prepared` in another process (None: prepare here).
 
     Keys: ``wind_m_s``, ``seed``, statistics of the analysed window (``mean_wind_m_s``,
     ``sigma_wind_m_s``, ``max_speed_rpm``, ``mean_power_w``, ``cut_out``: the controller shut the
@@ -132,7 +154,7 @@ def run_case(settings: SweepSettings, wind_m_s, seed):
     ``peak_rss_mb`` (of the process so far).
     """
     t_wall = time.perf_counter()
-    prep, built = prepared(settings)
+    prep, built = prepared(settings, prep)
     spec, s = settings.spec, settings
     fat = spec.fatigue or default_fatigue(len(spec.bearings))
     total_s = s.lead_in_s + s.duration_s

@@ -2,14 +2,24 @@
 
 By default a :class:`distributed.LocalCluster` of worker processes (one thread each) is started
 and closed again; ``scheduler`` connects to an existing cluster instead (``tcp://host:8786``),
-whose workers need rotor_twin installed.  Each case is one task; results come back in case order
-whatever order they finish in, so a sweep gives the same table serially, on one worker or on many.
-A task whose worker dies (killed, out of memory) is re-run elsewhere by the scheduler.
+whose workers need the same rotor_twin installed.  Each case is one task; results come back in
+case order whatever order they finish in, so a sweep gives the same table serially, on one worker
+or on many.  A task whose worker dies (killed, out of memory) is re-run elsewhere by the scheduler.
+
+Start-up is what decides a sweep's parallel efficiency (a case is well under a second), so the
+client prepares the model once (:func:`.cases.prepared`: model, tables, compiled kernels) and
+sends that one object to every worker (scattered, broadcast), instead of each worker building it.
+On Linux the local workers are forked from the prepared client, so they start with the modules
+imported and the kernels loaded; elsewhere (and for an existing cluster's workers) they import
+rotor_twin and load the kernels from numba's cache with their first case.
 """
 import logging
+import multiprocessing
+import os
+import sys
 import time
 
-from .cases import SweepSettings, run_case
+from .cases import SweepSettings, prepared, run_case
 
 __all__ = ["case_list", "run_sweep"]
 
@@ -46,39 +56,54 @@ def run_sweep(settings: SweepSettings, cases, workers=None, scheduler=None, prog
         res = _serial(settings, cases, progress)
         return res, {"engine": "serial", "workers": 0, "wall_s": time.perf_counter() - t0}
     try:
+        import dask
         from distributed import Client, LocalCluster, as_completed
     except ImportError:
         from ..config import ConfigError
         raise ConfigError("rotor-twin sweep needs dask.distributed: pip install 'rotor_twin[sweep]' "
                           "(or --workers 0 to run the cases serially)") from None
+    prep, built = prepared(settings)
+    prepare_s = time.perf_counter() - t0
     cluster = None
-    if scheduler is None:
-        import os
-        n = workers or os.cpu_count() or 1
-        # CRITICAL: a worker's heartbeat racing the shutdown logs a harmless traceback at ERROR; task
-        # errors still reach us through fut.result(), and the processes that ran cases are counted
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                               silence_logs=logging.CRITICAL)
-        client = Client(cluster)
-        engine = f"LocalCluster({n} processes)"
-    else:
-        client = Client(scheduler)
-        engine = f"scheduler {scheduler}"
-    try:
-        spec_future = client.scatter(settings, broadcast=True)
-        futures = [client.submit(run_case, spec_future, v, seed, key=f"case-{i}-{v:g}-{seed}", pure=False)
-                   for i, (v, seed) in enumerate(cases)]
-        index = {f.key: i for i, f in enumerate(futures)}
-        results = [None] * len(futures)
-        done = 0
-        for fut in as_completed(futures):
-            results[index[fut.key]] = fut.result()
-            done += 1
-            progress(done, results[index[fut.key]])
-        n_workers = len(client.scheduler_info()["workers"])
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+    with dask.config.set({"distributed.worker.multiprocessing-method": _start_method()}):
+        if scheduler is None:
+            n = workers or os.cpu_count() or 1
+            # CRITICAL: a worker's heartbeat racing the shutdown logs a harmless traceback at ERROR; task
+            # errors still reach us through fut.result(), and the processes that ran cases are counted
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                                   silence_logs=logging.CRITICAL)
+            client = Client(cluster)
+            engine = f"LocalCluster({n} processes)"
+        else:
+            try:
+                client = Client(scheduler)
+            except (OSError, ValueError, TypeError) as exc:
+                from ..config import ConfigError
+                raise ConfigError(f"--scheduler: cannot connect to {scheduler!r} ({exc})") from None
+            engine = f"scheduler {scheduler}"
+        try:
+            settings_future, prep_future = client.scatter([settings, prep], broadcast=True)
+            futures = [client.submit(run_case, settings_future, v, seed, prep_future, key=f"case-{i}-{v:g}-{seed}",
+                                     pure=False)
+                       for i, (v, seed) in enumerate(cases)]
+            index = {f.key: i for i, f in enumerate(futures)}
+            results = [None] * len(futures)
+            done = 0
+            for fut in as_completed(futures):
+                results[index[fut.key]] = fut.result()
+                done += 1
+                progress(done, results[index[fut.key]])
+            n_workers = len(client.scheduler_info()["workers"])
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
     return results, {"engine": engine, "workers": n_workers, "wall_s": time.perf_counter() - t0,
+                     "prepare_s": prepare_s if built else 0.0,
                      "worker_processes": len({r["worker_pid"] for r in results})}
+
+
+def _start_method():
+    """How a LocalCluster starts its workers: forked from the prepared client on Linux, else spawned."""
+    return "fork" if sys.platform.startswith("linux") and "fork" in multiprocessing.get_all_start_methods() \
+        else "spawn"
