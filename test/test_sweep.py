@@ -223,6 +223,20 @@ def test_cli_on_a_separately_started_scheduler_and_workers_gives_the_same_cases(
     assert not any(t["model_built"] for t in remote["tasks"])
 
 
+def test_separately_started_workers_refuse_a_model_from_other_rotor_twin_sources(dask_processes, spec):
+    from dataclasses import replace
+
+    from distributed import Client
+
+    from rotor_twin.config import ConfigError
+    from rotor_twin.sweep.cases import prepared
+    from rotor_twin.sweep.plugin import SweepModel
+    settings = tiny(spec)
+    prep, _ = prepared(settings)
+    with Client(dask_processes[0]) as client, pytest.raises(ConfigError, match="same rotor_twin on every worker"):
+        client.register_plugin(SweepModel("t-other", settings, replace(prep, sources="0" * 16)), name="t-other")
+
+
 def test_a_separately_started_worker_killed_mid_sweep_is_replaced_and_the_results_are_unchanged(dask_processes, spec):
     address, workers = dask_processes
     settings = tiny(spec, duration_s=3.0)

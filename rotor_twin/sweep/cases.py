@@ -99,13 +99,11 @@ def prepared(settings: SweepSettings, given=None):
     """(model, discretisation, driveline parameters) for ``settings``: (prep, built_now).
 
     Built on the first call in this process and kept; ``given`` (a prep built elsewhere, e.g. by
-    the client of a Dask sweep) is kept instead of building one, after checking that it was built
-    for these settings by the same rotor_twin sources as this process runs.
+    the client of a Dask sweep) replaces what is kept, after checking that it was built for these
+    settings by the same rotor_twin sources as this process runs.
     """
     from .._jit import _source_hash
     key = settings.key()
-    if key in _CACHE:
-        return _CACHE[key], False
     if given is not None:
         if given.key != key:
             raise ValueError("run_case: the prepared model was built for other settings")
@@ -116,6 +114,8 @@ def prepared(settings: SweepSettings, given=None):
         _CACHE.clear()
         _CACHE[key] = given
         return given, False
+    if key in _CACHE:
+        return _CACHE[key], False
     t0 = time.perf_counter()
     spec = settings.spec
     cache = ModelCache(settings.cache_dir or None)

@@ -7,17 +7,20 @@ case order whatever order they finish in, so a sweep gives the same table serial
 or on many.  A task whose worker dies (killed, out of memory) is re-run elsewhere by the scheduler.
 
 Start-up is what decides a sweep's parallel efficiency (a case is well under a second), so the
-client prepares the model once (:func:`.cases.prepared`: model, tables, compiled kernels) and
-sends that one object to every worker (scattered, broadcast), instead of each worker building it.
+client prepares the model once (:func:`.cases.prepared`: model, tables, compiled kernels) and a
+worker plugin (:class:`.plugin.SweepModel`) hands that one object to every worker, instead of
+each worker building its own; every worker then steps with the client's tables, bit for bit.
 On Linux the local workers are forked from the prepared client, so they start with the modules
 imported and the kernels loaded; elsewhere (and for an existing cluster's workers) they import
-rotor_twin and load the kernels from numba's cache with their first case.
+rotor_twin when the plugin arrives and load the kernels from numba's cache with their first case.
 """
+import contextlib
 import logging
 import multiprocessing
 import os
 import sys
 import time
+import uuid
 
 from .cases import SweepSettings, prepared, run_case
 
@@ -81,10 +84,12 @@ def run_sweep(settings: SweepSettings, cases, workers=None, scheduler=None, prog
                 from ..config import ConfigError
                 raise ConfigError(f"--scheduler: cannot connect to {scheduler!r} ({exc})") from None
             engine = f"scheduler {scheduler}"
+        token = None
         try:
-            settings_future, prep_future = client.scatter([settings, prep], broadcast=True)
-            futures = [client.submit(run_case, settings_future, v, seed, prep_future, key=f"case-{i}-{v:g}-{seed}",
-                                     pure=False)
+            from .plugin import SweepModel, run_installed_case
+            token = f"rotor-twin-sweep-{uuid.uuid4().hex[:12]}"
+            client.register_plugin(SweepModel(token, settings, prep), name=token)
+            futures = [client.submit(run_installed_case, token, v, seed, key=f"case-{i}-{v:g}-{seed}", pure=False)
                        for i, (v, seed) in enumerate(cases)]
             index = {f.key: i for i, f in enumerate(futures)}
             results = [None] * len(futures)
@@ -95,6 +100,9 @@ def run_sweep(settings: SweepSettings, cases, workers=None, scheduler=None, prog
                 progress(done, results[index[fut.key]])
             n_workers = len(client.scheduler_info()["workers"])
         finally:
+            if cluster is None and token is not None:
+                with contextlib.suppress(Exception):      # a closing scheduler: nothing left to unregister
+                    client.unregister_worker_plugin(token)
             client.close()
             if cluster is not None:
                 cluster.close()
