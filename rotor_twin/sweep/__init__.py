@@ -2,8 +2,9 @@
 
 - :mod:`.wind`: NTM hub-height wind (Kaimal), the Rayleigh distribution;
 - :mod:`.cases`: one case (wind -> driveline -> shaft -> peaks, DELs, damage), model built once
-  per process;
-- :mod:`.run`: serial, LocalCluster or an existing Dask scheduler;
+  per process (on Dask: once, by the client);
+- :mod:`.run`: serial, LocalCluster or an existing Dask scheduler; :mod:`.plugin`: the worker
+  plugin that hands every worker the client's prepared model (imported only on Dask);
 - :mod:`.lifetime`: Rayleigh-weighted lifetime DEL and Miner damage;
 - :mod:`.report`: Parquet / CSV table, ``sweep.json`` and plots; :mod:`.cli`: ``rotor-twin sweep``.
 """

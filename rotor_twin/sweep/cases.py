@@ -119,9 +119,14 @@ def prepared(settings: SweepSettings, given=None):
     t0 = time.perf_counter()
     spec = settings.spec
     cache = ModelCache(settings.cache_dir or None)
-    model = cache.get_or_build(("model", spec.sha256, settings.method, settings.dof),
-                               lambda: build_reduced(spec, settings.method, settings.dof))
-    disc = discretize(model, settings.dt_s, settings.max_speed_rpm / RAD_S_TO_RPM, 0.0)
+    model_key = ("model", spec.sha256, settings.method, settings.dof)
+
+    def tables():
+        model = cache.get_or_build(model_key, lambda: build_reduced(spec, settings.method, settings.dof))
+        return discretize(model, settings.dt_s, settings.max_speed_rpm / RAD_S_TO_RPM, 0.0)
+    # the tables (with the model they were made from) are cached too: their exponentials cost more than the rest
+    disc = cache.get_or_build(("sweep-tables", *model_key[1:], settings.dt_s, settings.max_speed_rpm), tables)
+    model = disc.model
     warm_up(disc)
     params = DrivelineParams.from_spec(spec.driveline, settings.wind_filter_s)
     none = np.empty(0)
