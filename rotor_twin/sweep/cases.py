@@ -95,8 +95,11 @@ class _Prepared:
 _CACHE = {}
 
 
-def prepared(settings: SweepSettings, given=None):
+def prepared(settings: SweepSettings, given=None, warm=True):
     """(model, discretisation, driveline parameters) for ``settings``: (prep, built_now).
+
+    ``warm``: load (or compile) the kernels now; False leaves that to their first call (a client
+    that only hands the model to workers elsewhere).
 
     Built on the first call in this process and kept; ``given`` (a prep built elsewhere, e.g. by
     the client of a Dask sweep) replaces what is kept, after checking that it was built for these
@@ -127,11 +130,12 @@ def prepared(settings: SweepSettings, given=None):
     # the tables (with the model they were made from) are cached too: their exponentials cost more than the rest
     disc = cache.get_or_build(("sweep-tables", *model_key[1:], settings.dt_s, settings.max_speed_rpm), tables)
     model = disc.model
-    warm_up(disc)
     params = DrivelineParams.from_spec(spec.driveline, settings.wind_filter_s)
-    none = np.empty(0)
-    run_driveline(params.initial_state(0.0, 0.0, 0.0, 0.0), np.zeros(2), settings.dt_s, params.p, params.tables,
-                  none, none)
+    if warm:
+        warm_up(disc)
+        none = np.empty(0)
+        run_driveline(params.initial_state(0.0, 0.0, 0.0, 0.0), np.zeros(2), settings.dt_s, params.p,
+                      params.tables, none, none)
     fat = spec.fatigue or default_fatigue(len(spec.bearings))
     exps = np.repeat([fat.curve(b).wohler_m for b in range(len(spec.bearings))], 2)
     _CACHE.clear()

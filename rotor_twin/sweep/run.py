@@ -65,7 +65,7 @@ def run_sweep(settings: SweepSettings, cases, workers=None, scheduler=None, prog
         from ..config import ConfigError
         raise ConfigError("rotor-twin sweep needs dask.distributed: pip install 'rotor_twin[sweep]' "
                           "(or --workers 0 to run the cases serially)") from None
-    prep, built = prepared(settings)
+    prep, built = prepared(settings, warm=scheduler is None)    # local workers fork with the kernels loaded
     prepare_s = time.perf_counter() - t0
     cluster = None
     with dask.config.set({"distributed.worker.multiprocessing-method": _start_method()}):
