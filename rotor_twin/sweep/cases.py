@@ -3,7 +3,9 @@
 :func:`run_case` is what a Dask task runs.  The shaft model, its discretisation and the compiled
 kernels are built once per process (:func:`prepared`) and reused by every later case in that
 process; they are tabulated over a fixed speed range (not the case's own), so a case gives the
-same bits whichever process runs it and whatever ran there before.  The run is integrated in
+same bits whichever process runs it and whatever ran there before.  A sweep on Dask prepares them
+once in the client and hands the same object to every worker (``prep``), so no worker builds a
+model and every worker, on any machine, steps with the same tables.  The run is integrated in
 chunks and its forces feed a streaming rainflow counter, so a 600 s case keeps no full series.
 """
 import os
@@ -86,31 +88,58 @@ class _Prepared:
     params: DrivelineParams
     exponents: np.ndarray
     build_s: float
+    key: tuple = ()
+    sources: str = ""         # rotor_twin's source hash where it was built (a worker must match it)
 
 
 _CACHE = {}
 
 
-def prepared(settings: SweepSettings):
-    """(model, discretisation, driveline parameters), built on the first call in this process: (prep, built_now)."""
+def prepared(settings: SweepSettings, given=None, warm=True):
+    """(model, discretisation, driveline parameters) for ``settings``: (prep, built_now).
+
+    ``warm``: load (or compile) the kernels now; False leaves that to their first call (a client
+    that only hands the model to workers elsewhere).
+
+    Built on the first call in this process and kept; ``given`` (a prep built elsewhere, e.g. by
+    the client of a Dask sweep) replaces what is kept, after checking that it was built for these
+    settings by the same rotor_twin sources as this process runs.
+    """
+    from .._jit import _source_hash
     key = settings.key()
+    if given is not None:
+        if given.key != key:
+            raise ValueError("run_case: the prepared model was built for other settings")
+        if given.sources != _source_hash():
+            from ..config import ConfigError
+            raise ConfigError(f"sweep worker (pid {os.getpid()}): runs rotor_twin sources {_source_hash()}, the "
+                              f"client {given.sources}; install the same rotor_twin on every worker")
+        _CACHE.clear()
+        _CACHE[key] = given
+        return given, False
     if key in _CACHE:
         return _CACHE[key], False
     t0 = time.perf_counter()
     spec = settings.spec
     cache = ModelCache(settings.cache_dir or None)
-    model = cache.get_or_build(("model", spec.sha256, settings.method, settings.dof),
-                               lambda: build_reduced(spec, settings.method, settings.dof))
-    disc = discretize(model, settings.dt_s, settings.max_speed_rpm / RAD_S_TO_RPM, 0.0)
-    warm_up(disc)
+    model_key = ("model", spec.sha256, settings.method, settings.dof)
+
+    def tables():
+        model = cache.get_or_build(model_key, lambda: build_reduced(spec, settings.method, settings.dof))
+        return discretize(model, settings.dt_s, settings.max_speed_rpm / RAD_S_TO_RPM, 0.0)
+    # the tables (with the model they were made from) are cached too: their exponentials cost more than the rest
+    disc = cache.get_or_build(("sweep-tables", *model_key[1:], settings.dt_s, settings.max_speed_rpm), tables)
+    model = disc.model
     params = DrivelineParams.from_spec(spec.driveline, settings.wind_filter_s)
-    none = np.empty(0)
-    run_driveline(params.initial_state(0.0, 0.0, 0.0, 0.0), np.zeros(2), settings.dt_s, params.p, params.tables,
-                  none, none)
+    if warm:
+        warm_up(disc)
+        none = np.empty(0)
+        run_driveline(params.initial_state(0.0, 0.0, 0.0, 0.0), np.zeros(2), settings.dt_s, params.p,
+                      params.tables, none, none)
     fat = spec.fatigue or default_fatigue(len(spec.bearings))
     exps = np.repeat([fat.curve(b).wohler_m for b in range(len(spec.bearings))], 2)
     _CACHE.clear()
-    _CACHE[key] = _Prepared(model, disc, params, exps, time.perf_counter() - t0)
+    _CACHE[key] = _Prepared(model, disc, params, exps, time.perf_counter() - t0, key, _source_hash())
     return _CACHE[key], True
 
 
@@ -120,12 +149,13 @@ def _initial_speed(spec, v):
     return min(r.optimal_tsr * v / spec.driveline.aero.radius_m, rated)
 
 
-def run_case(settings: SweepSettings, wind_m_s, seed, wind_series=None):
+def run_case(settings: SweepSettings, wind_m_s, seed, wind_series=None, prep=None):
     """Run one case; returns a dict of plain numbers.
 
     The wind is IEC normal turbulence about ``wind_m_s`` from ``seed``, or ``wind_series``
     ``(t_s, wind_m_s)`` (arrays, shape (n,); a TurbSim or OpenFAST file's wind, linear in between and
-    covering ``lead_in_s + duration_s``), whose mean is then ``wind_m_s``.
+    covering ``lead_in_s + duration_s``), whose mean is then ``wind_m_s``.  ``prep``: the prepared
+    model from :func:`prepared` in another process (None: prepare here).
 
     Keys: ``wind_m_s``, ``seed``, statistics of the analysed window (``mean_wind_m_s``,
     ``sigma_wind_m_s``, ``max_speed_rpm``, ``mean_power_w``, ``cut_out``: the controller shut the
@@ -136,7 +166,7 @@ def run_case(settings: SweepSettings, wind_m_s, seed, wind_series=None):
     ``peak_rss_mb`` (of the process so far).
     """
     t_wall = time.perf_counter()
-    prep, built = prepared(settings)
+    prep, built = prepared(settings, prep)
     spec, s = settings.spec, settings
     fat = spec.fatigue or default_fatigue(len(spec.bearings))
     total_s = s.lead_in_s + s.duration_s
