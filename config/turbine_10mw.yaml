@@ -94,6 +94,11 @@ driveline:
     rated_wind_m_s: 10.7           # rated speed = 8.3 * 10.7 / 99 rad/s = 8.566 rpm
     cut_in_speed_rpm: 4.91         # (cut-in wind 3 m/s)
     cut_out_wind_m_s: 25.0         # above: zero generator torque, feather, disc brake
+    # Cut back in once the (5 s-filtered) wind has stayed at or below restart_wind_m_s for
+    # restart_delay_s: the hysteresis of a real controller (IEC 61400-1 leaves it to the design).
+    # Without these two keys the turbine restarts as soon as the wind is back at cut-out.
+    restart_wind_m_s: 22.0
+    restart_delay_s: 30.0
   generator:
     speed_filter_time_constant_s: 0.005   # speed sensor 1/(0.005 s + 1)
     region2_start_rpm: 6.38        # K Omega^2, K = pi rho R^5 Cp_opt / (2 lambda_opt^3)

@@ -39,7 +39,13 @@ class AeroSpec:
 
 @dataclass(frozen=True)
 class RatingSpec:
-    """Turbine rating and operating envelope (published model / paper Table 1)."""
+    """Turbine rating and operating envelope (published model / paper Table 1).
+
+    The supervisor (:mod:`rotor_twin.driveline.supervisor`) cuts out when the filtered wind exceeds
+    ``cut_out_wind_m_s`` and cuts back in once it has stayed at or below ``restart_wind_m_s`` for
+    ``restart_delay_s``.  Without the two keys (None, 0) it restarts as soon as the filtered wind is
+    back at or below cut-out: the published model's stateless cut-out.
+    """
 
     rated_power_w: float
     efficiency: float
@@ -48,6 +54,13 @@ class RatingSpec:
     rated_wind_m_s: float
     cut_in_speed_rpm: float
     cut_out_wind_m_s: float
+    restart_wind_m_s: float | None = None
+    restart_delay_s: float = 0.0
+
+    @property
+    def restart_wind(self):
+        """The cut-back-in wind [m/s]: ``restart_wind_m_s``, or the cut-out wind when it is not given."""
+        return self.cut_out_wind_m_s if self.restart_wind_m_s is None else self.restart_wind_m_s
 
     @property
     def mechanical_power_w(self):
@@ -193,8 +206,14 @@ def _parse_rating(r: Node) -> RatingSpec:
         optimal_cp=r.number("optimal_cp", lo=0.0, lo_open=True, hi=BETZ_LIMIT),
         rated_wind_m_s=r.number("rated_wind_m_s", lo=0.0, lo_open=True, hi=100.0),
         cut_in_speed_rpm=r.number("cut_in_speed_rpm", lo=0.0, hi=1e4),
-        cut_out_wind_m_s=r.number("cut_out_wind_m_s", lo=0.0, lo_open=True, hi=200.0))
+        cut_out_wind_m_s=r.number("cut_out_wind_m_s", lo=0.0, lo_open=True, hi=200.0),
+        restart_wind_m_s=(r.number("restart_wind_m_s", lo=0.0, lo_open=True, hi=200.0)
+                          if r.has("restart_wind_m_s") else None),
+        restart_delay_s=r.number("restart_delay_s", 0.0, lo=0.0, hi=86400.0))
     r.reject_unknown()
+    if spec.restart_wind_m_s is not None and spec.restart_wind_m_s > spec.cut_out_wind_m_s:
+        raise r.err("restart_wind_m_s", f"{spec.restart_wind_m_s:g} m/s is above cut_out_wind_m_s; allowed range "
+                                        f"(0, {spec.cut_out_wind_m_s:g}] m/s")
     return spec
 
 

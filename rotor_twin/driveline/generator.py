@@ -18,8 +18,9 @@ rate limit             15 kN m/s (0.35 T_rated/s)          ``torque_rate_limit_n
 
 The lookup is the published model's: breakpoints (0, cut-in) with 0 N m, ``region2_points``
 points of K Omega^2, ``region3_points`` points of P_mech / Omega from rated to 1.1 rated, linear
-in between and held beyond the last point.  Above cut-out wind the generator is disconnected:
-the torque drops to zero at once (the rate limiter is bypassed and restarts from zero).
+in between and held beyond the last point.  Above cut-out wind, and while the supervisor keeps
+the turbine stopped (:mod:`.supervisor`), the generator is disconnected: the torque drops to zero
+at once (the rate limiter is bypassed and restarts from zero).
 """
 import numpy as np
 
@@ -86,7 +87,7 @@ def generator_region(omega_f_rad_s, p):
 
 
 @njit(inline="always")
-def generator_torque_target(omega_f_rad_s, pitch_rad, wind_m_s, p, gen_speed, gen_torque):
+def generator_torque_target(omega_f_rad_s, pitch_rad, wind_m_s, p, gen_speed, gen_torque, stopped=False):
     """Torque the controller asks for before the rate limit.
 
     Parameters
@@ -101,6 +102,8 @@ def generator_torque_target(omega_f_rad_s, pitch_rad, wind_m_s, p, gen_speed, ge
         Packed parameters (see :mod:`rotor_twin.driveline.layout`).
     gen_speed, gen_torque : ndarray
         The lookup (see :func:`generator_lookup_table`).
+    stopped : bool
+        The supervisor has stopped the turbine (:mod:`.supervisor`): generator off as above cut-out.
 
     Returns
     -------
@@ -111,7 +114,7 @@ def generator_torque_target(omega_f_rad_s, pitch_rad, wind_m_s, p, gen_speed, ge
     constant_power : bool
         True in constant-power mode (pitch > P_CONST_POWER_PITCH and speed > cut-in).
     """
-    if wind_m_s > p[P_CUT_OUT_WIND]:
+    if stopped or wind_m_s > p[P_CUT_OUT_WIND]:
         return 0.0, REGION_CUT_OUT, False
     if pitch_rad > p[P_CONST_POWER_PITCH] and omega_f_rad_s > p[P_CUT_IN_SPEED]:
         return p[P_MECH_POWER] / omega_f_rad_s, REGION_3, True
@@ -119,14 +122,15 @@ def generator_torque_target(omega_f_rad_s, pitch_rad, wind_m_s, p, gen_speed, ge
 
 
 @njit(inline="always")
-def generator_step(torque_prev_n_m, omega_f_rad_s, pitch_rad, wind_m_s, dt_s, p, gen_speed, gen_torque):
+def generator_step(torque_prev_n_m, omega_f_rad_s, pitch_rad, wind_m_s, dt_s, p, gen_speed, gen_torque,
+                   stopped=False):
     """One step of the generator torque controller (pure: state in, new state out).
 
     Parameters
     ----------
     torque_prev_n_m : float
         Controller state: the torque applied in the previous step [N m].
-    omega_f_rad_s, pitch_rad, wind_m_s, p, gen_speed, gen_torque
+    omega_f_rad_s, pitch_rad, wind_m_s, p, gen_speed, gen_torque, stopped
         As for :func:`generator_torque_target`.
     dt_s : float
         Step [s].
@@ -142,7 +146,7 @@ def generator_step(torque_prev_n_m, omega_f_rad_s, pitch_rad, wind_m_s, dt_s, p,
         Constant-power mode flag.
     """
     target, region, const_power = generator_torque_target(omega_f_rad_s, pitch_rad, wind_m_s, p, gen_speed,
-                                                          gen_torque)
+                                                          gen_torque, stopped)
     if region == REGION_CUT_OUT:
         return 0.0, region, const_power
     max_change = p[P_TORQUE_RATE] * dt_s

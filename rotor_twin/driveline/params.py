@@ -7,6 +7,7 @@ from ..units import DEG_TO_RAD, RPM_TO_RAD_S
 from .aero import cp_table_arrays
 from .generator import generator_lookup_table, generator_torque_target
 from .layout import (
+    MODE_STOPPED,
     N_PARAMS,
     N_STATE,
     P_BRAKE_KINETIC,
@@ -29,15 +30,20 @@ from .layout import (
     P_RADIUS,
     P_REGION2_END,
     P_REGION2_START,
+    P_RESTART_DELAY,
+    P_RESTART_WIND,
     P_RHO,
     P_SPEED_TAU,
+    P_STOP_TIME,
     P_TORQUE_RATE,
     P_TSR_FLOOR,
     P_WIND_TAU,
     T_GEN_SPEED,
     T_GEN_TORQUE,
     X_ABOVE_RATED,
+    X_BELOW_S,
     X_GEN_TORQUE,
+    X_MODE,
     X_OMEGA,
     X_OMEGA_F,
     X_PITCH,
@@ -92,6 +98,9 @@ class DrivelineParams:
         p[P_LOSS_DAMPING] = spec.loss_damping_n_m_s
         p[P_CUT_IN_SPEED] = r.cut_in_speed_rpm * RPM_TO_RAD_S
         p[P_CUT_OUT_WIND] = r.cut_out_wind_m_s
+        p[P_RESTART_WIND] = r.restart_wind
+        p[P_RESTART_DELAY] = r.restart_delay_s
+        p[P_STOP_TIME] = np.inf
         p[P_SPEED_TAU] = g.speed_filter_time_constant_s
         p[P_CONST_POWER_PITCH] = g.constant_power_min_pitch_deg * DEG_TO_RAD
         p[P_TORQUE_RATE] = g.torque_rate_limit_n_m_s
@@ -116,6 +125,25 @@ class DrivelineParams:
         p[P_WIND_TAU] = float(wind_filter_time_constant_s)
         return replace(self, p=p)
 
+    def with_stop_time(self, stop_time_s):
+        """A copy whose supervisor stops the turbine at ``stop_time_s`` [s] and keeps it stopped (inf: never)."""
+        p = self.p.copy()
+        p[P_STOP_TIME] = float(stop_time_s)
+        return replace(self, p=p)
+
+    def parked_state(self, wind_m_s=0.0, t_s=0.0):
+        """Stopped at standstill, feathered, brake on, ready to start (the wait already served).
+
+        The first step starts the turbine if the filtered wind is at or below the restart wind
+        (a start-up, IEC 61400-1 DLC 3.1); above it the turbine stays parked until the wind has
+        stayed at or below it for the restart delay.
+        """
+        x = self.initial_state(0.0, wind_m_s, self.p[P_FEATHER], 0.0 if t_s is None else t_s)
+        x[X_GEN_TORQUE] = 0.0
+        x[X_MODE] = MODE_STOPPED
+        x[X_BELOW_S] = self.p[P_RESTART_DELAY]
+        return x
+
     def initial_state(self, omega_rad_s=0.0, wind_m_s=0.0, pitch_rad=0.0, t_s=0.0):
         """A steady initial state: filters settled on the given speed, wind and pitch.
 
@@ -133,7 +161,8 @@ class DrivelineParams:
         Returns
         -------
         ndarray, shape (N_STATE,)
-            The generator torque starts at its lookup target for that state (0 at rest).
+            The generator torque starts at its lookup target for that state (0 at rest); the
+            supervisor starts operating (a first step above cut-out wind stops it).
         """
         x = np.zeros(N_STATE)
         x[X_TIME] = t_s

@@ -9,8 +9,9 @@ Ki0 = 5 I Omega_r wn^2 / |dP/dtheta| [deg/(rpm s)] (about 13.9 and 0.99; convert
 integral I (in radians of pitch) is reset to the current pitch whenever the filtered speed
 crosses rated, and clamped to the pitch limits (anti-windup).  Below rated the error is negative
 and the command saturates at the minimum pitch, so the loop acts only in region 3, as in the
-NREL controller.  Above cut-out wind the command is the feather angle (90 deg) and I tracks the
-pitch, so a restart is bumpless.
+NREL controller.  Above cut-out wind, and while the supervisor keeps the turbine stopped
+(:mod:`.supervisor`), the command is the feather angle (90 deg) and I tracks the pitch, so a
+restart is bumpless.
 
 Correspondence with NREL/TP-500-38060 (Jonkman et al. 2009, sec. 7.3): there
 Kp = 2 I Omega_0 zeta wn GK / (N |dP/dtheta|), Ki = I Omega_0 wn^2 GK / (N |dP/dtheta|) with
@@ -82,7 +83,7 @@ def gain_correction(pitch_f_rad, gk_pitch_rad, gk_factor):
 
 @njit(inline="always")
 def pitch_step(pitch_rad, pitch_f_rad, integral_rad, above_rated, omega_f_rad_s, wind_m_s, dt_s, p,
-               gk_pitch_rad, gk_factor, pitch_gain=-1.0):
+               gk_pitch_rad, gk_factor, pitch_gain=-1.0, stopped=False):
     """One step of the pitch controller (pure: state in, new state out).
 
     Parameters
@@ -108,6 +109,8 @@ def pitch_step(pitch_rad, pitch_f_rad, integral_rad, above_rated, omega_f_rad_s,
     pitch_gain : float
         Gain 1 - exp(-dt / tau) of the scheduler's pitch filter, precomputed for a fixed step
         (negative: computed here from ``dt_s``).
+    stopped : bool
+        The supervisor has stopped the turbine (:mod:`.supervisor`): feather as above cut-out.
 
     Returns
     -------
@@ -128,7 +131,7 @@ def pitch_step(pitch_rad, pitch_f_rad, integral_rad, above_rated, omega_f_rad_s,
     above = 1.0 if err > 0.0 else 0.0
     lo = p[P_PITCH_MIN]
     hi = p[P_PITCH_MAX]
-    shutdown = wind_m_s > p[P_CUT_OUT_WIND]
+    shutdown = stopped or wind_m_s > p[P_CUT_OUT_WIND]
     if shutdown:
         cmd = p[P_FEATHER]
         integral = integral_rad

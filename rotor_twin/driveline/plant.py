@@ -3,11 +3,12 @@
 J dOmega/dt = T_aero(Omega, V_f, beta) - T_gen - c Omega - T_brake, one rigid inertia (the
 shaft's bending does not feed back).  Step k maps the state x_k at t_k to x_{k+1}:
 
-1. the controllers read the filtered speed Omega_f,k, the filtered wind V_f,k and the pitch of
-   the previous step; the generator torque and the pitch for [t_k, t_k+1) follow (or the external
-   commands replace them);
+1. the supervisor (:mod:`.supervisor`) decides from V_f,k and t_k whether the turbine operates or
+   is stopped (cut out, waiting to cut back in, or stopped on command); the controllers read the
+   filtered speed Omega_f,k, the filtered wind V_f,k and the pitch of the previous step; the
+   generator torque and the pitch for [t_k, t_k+1) follow (or the external commands replace them);
 2. T_aero uses Omega_k, V_f,k and the new pitch (quasi-static pitch); T_loss = c Omega_k; the
-   brake (above cut-out wind) is implicit (see :mod:`.brake`);
+   brake (engaged while stopped) is implicit (see :mod:`.brake`);
 3. Omega_{k+1} = Omega_k + dt Omega_dot_k (explicit Euler; the rotor time constants J/c and
    J/|dT_aero/dOmega| are seconds to minutes and the filters and brake are exact or implicit, so
    it stays stable at large steps; on the paper scenario the peak speed moves by 1e-3 rpm from
@@ -49,11 +50,11 @@ from .layout import (
     FLAG_EXTERNAL_PITCH,
     FLAG_EXTERNAL_TORQUE,
     FLAG_HELD,
+    FLAG_RESTART,
     FLAG_SHUTDOWN,
     N_OUT,
     P_BRAKE_KINETIC,
     P_BRAKE_STATIC,
-    P_CUT_OUT_WIND,
     P_EFFICIENCY,
     P_INERTIA,
     P_LOSS_DAMPING,
@@ -72,7 +73,9 @@ from .layout import (
     T_GK_FACTOR,
     T_GK_PITCH,
     X_ABOVE_RATED,
+    X_BELOW_S,
     X_GEN_TORQUE,
+    X_MODE,
     X_OMEGA,
     X_OMEGA_F,
     X_PITCH,
@@ -101,6 +104,7 @@ from .layout import (
     Y_WIND_F,
 )
 from .pitch import pitch_step
+from .supervisor import supervisor_step
 
 __all__ = ["plant_step", "run_driveline", "run_driveline_rows", "filter_gains", "command_flags"]
 
@@ -138,9 +142,12 @@ def plant_step(x, wind_m_s, dt_s, p, tables, gains, has_torque_cmd, gen_torque_c
     omega_f = lowpass_output(x[X_OMEGA_F], omega, p[P_SPEED_TAU])
     pitch_prev = x[X_PITCH]
     flags = 0
+    shutdown, mode, below, restarted = supervisor_step(x[X_MODE], x[X_BELOW_S], wind_f, x[X_TIME], dt_s, p)
+    if restarted:
+        flags |= FLAG_RESTART
 
     torque, region, const_power = generator_step(x[X_GEN_TORQUE], omega_f, pitch_prev, wind_f, dt_s, p,
-                                                 tables[T_GEN_SPEED], tables[T_GEN_TORQUE])
+                                                 tables[T_GEN_SPEED], tables[T_GEN_TORQUE], shutdown)
     if const_power:
         flags |= FLAG_CONSTANT_POWER
     if has_torque_cmd:
@@ -150,7 +157,7 @@ def plant_step(x, wind_m_s, dt_s, p, tables, gains, has_torque_cmd, gen_torque_c
     if not has_pitch_cmd:
         pitch, pitch_f, integral, above, _ = pitch_step(pitch_prev, x[X_PITCH_F], x[X_PITCH_INT], x[X_ABOVE_RATED],
                                                         omega_f, wind_f, dt_s, p, tables[T_GK_PITCH],
-                                                        tables[T_GK_FACTOR], gains[2])
+                                                        tables[T_GK_FACTOR], gains[2], shutdown)
     else:
         pitch = pitch_cmd_rad
         pitch_f = x[X_PITCH_F] + gains[2] * (pitch_prev - x[X_PITCH_F])
@@ -163,7 +170,6 @@ def plant_step(x, wind_m_s, dt_s, p, tables, gains, has_torque_cmd, gen_torque_c
     t_loss = p[P_LOSS_DAMPING] * omega
     drive = t_aero - torque - t_loss
     inertia = p[P_INERTIA]
-    shutdown = wind_f > p[P_CUT_OUT_WIND]
     if shutdown:
         flags |= FLAG_SHUTDOWN | FLAG_BRAKE
     t_brake, held = brake_torque(omega, drive, inertia, dt_s, shutdown, p[P_BRAKE_STATIC], p[P_BRAKE_KINETIC])
@@ -204,6 +210,8 @@ def plant_step(x, wind_m_s, dt_s, p, tables, gains, has_torque_cmd, gen_torque_c
     x[X_PITCH_F] = pitch_f
     x[X_PITCH_INT] = integral
     x[X_ABOVE_RATED] = above
+    x[X_MODE] = mode
+    x[X_BELOW_S] = below
 
 
 @njit
