@@ -64,6 +64,9 @@ def cmd_sweep(args):
         raise ConfigError(f"--dt: must lie in (0, 0.01] s, got {args.dt:g}")
     if args.workers is not None and args.workers < 0:
         raise ConfigError(f"--workers: must be >= 0 (0: serial, no Dask), got {args.workers}")
+    if getattr(args, "dlc", None):
+        from .dlc_cli import cmd_dlc
+        return cmd_dlc(args, spec)
     if args.wind_file:
         cases, speeds = file_cases(args.wind_file, args.lead_in + args.duration, args.bts_wind,
                                    spec.driveline.aero.radius_m)
@@ -111,6 +114,11 @@ def register_sweep(sub):
                         "(.out, .outb; Wind1VelX); repeat for more cases, binned by their mean wind")
     p.add_argument("--bts-wind", choices=("hub", "rotor"), default="hub",
                    help="TurbSim: the wind at the hub point, or the mean over the rotor disk (default hub)")
+    p.add_argument("--dlc", metavar="FILE", default=None,
+                   help="run a design-load-case table (e.g. config/dlc_fatigue.yaml: production, idling, start-up, "
+                        "shutdown, with their occurrence); it sets the winds, seeds, durations, wind distribution "
+                        "and years, so --wind-speeds, --seeds, --duration, --lead-in, --wind-class, "
+                        "--turbulence-class and --years do not apply")
     p.add_argument("--duration", type=float, default=600.0, help="analysed time per case [s] (default 600)")
     p.add_argument("--lead-in", type=float, default=60.0, help="simulated first and discarded [s] (default 60)")
     p.add_argument("--dt", type=float, default=1e-3, help="time step [s] (default 0.001)")

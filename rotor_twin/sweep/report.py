@@ -5,7 +5,8 @@ from pathlib import Path
 
 __all__ = ["case_rows", "write_tables", "sweep_json", "write_outputs", "CASE_KEYS"]
 
-CASE_KEYS = ("wind_m_s", "seed", "mean_wind_m_s", "sigma_wind_m_s", "max_speed_rpm", "mean_power_w", "cut_out")
+CASE_KEYS = ("wind_m_s", "seed", "mean_wind_m_s", "sigma_wind_m_s", "max_speed_rpm", "mean_power_w", "cut_out",
+             "restarts", "stopped_fraction")
 BEARING_KEYS = ("z_m", "fx_peak_n", "fy_peak_n", "del_fx_n", "del_fy_n", "damage_fx", "damage_fy",
                 "sum_fx_n_m", "sum_fy_n_m")
 TASK_KEYS = ("worker_pid", "model_built", "build_s", "wall_s", "peak_rss_mb")
