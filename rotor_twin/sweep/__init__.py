@@ -5,7 +5,10 @@
   per process;
 - :mod:`.run`: serial, LocalCluster or an existing Dask scheduler;
 - :mod:`.lifetime`: Rayleigh-weighted lifetime DEL and Miner damage;
-- :mod:`.report`: Parquet / CSV table, ``sweep.json`` and plots; :mod:`.cli`: ``rotor-twin sweep``.
+- :mod:`.report`: Parquet / CSV table, ``sweep.json`` and plots; :mod:`.cli`: ``rotor-twin sweep``;
+- the fatigue DLC set (``sweep --dlc``): :mod:`.dlc` (cases from the table, occurrence weights,
+  lifetime per DLC group), :mod:`.spectra` (load-duration, load-revolution and range-mean counts),
+  :mod:`.dlc_report` (Parquet, ``dlc.json``, plots) and :mod:`.dlc_cli` (the command).
 """
 from .cases import SweepSettings, run_case
 from .lifetime import lifetime

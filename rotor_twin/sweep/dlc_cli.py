@@ -1,4 +1,5 @@
 """``rotor-twin sweep --dlc FILE``: run a fatigue DLC table on Dask and write its lifetime outputs."""
+import dataclasses
 import json
 import sys
 
@@ -26,7 +27,7 @@ def cmd_dlc(args, spec):
     spectra = dlc_spectra(results, dlc)
     meta = {"model": str(args.model), "dlc": str(args.dlc), "method": args.method, "dof": args.dof, "dt_s": args.dt,
             "turbulence_class": dlc.turbulence_class, "hub_height_m": args.hub_height, "years": dlc.years,
-            "wind_distribution": vars(dlc.wind) if hasattr(dlc.wind, "__dict__") else str(dlc.wind),
+            "wind_distribution": dataclasses.asdict(dlc.wind),
             "base_seed": args.base_seed, "title": spec.name}
     doc = write_dlc_outputs(results, weights, life, spectra, meta, info, args.out)
     if args.json:

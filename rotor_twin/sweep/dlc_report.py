@@ -89,7 +89,7 @@ def write_dlc_outputs(results, weights, life, spectra, settings, info, out_dir):
     _parquet(lifetime_rows(life), out / "lifetime.parquet")
     _parquet(duration_rows(spectra), out / "load_duration.parquet")
     _parquet(range_mean_rows(spectra), out / "range_mean.parquet")
-    doc = sweep_json(results, {k: v for k, v in life.items()}, settings, info)
+    doc = sweep_json(results, life, settings, info)
     doc["cases"] = [{"name": r["name"], "group": r["group"], "kind": r["kind"], "weight": w, **c}
                     for r, w, c in zip(results, weights, doc["cases"])]
     (out / "dlc.json").write_text(json.dumps(doc, indent=1) + "\n")
