@@ -70,7 +70,7 @@ def plot_range_mean(spectra, path, channel=None, title=""):
         fig.colorbar(im, ax=ax, label="log10 lifetime cycles")
     ax.set_xlabel(f"range [kN] (bins of {wr / 1e3:g} kN)")
     ax.set_ylabel(f"mean [kN] (bins of {wm / 1e3:g} kN)")
-    ax.set_title(f"{title} rainflow range-mean matrix, {chans[c]}, {n.sum():.4g} cycles over the life")
+    ax.set_title(f"{title} rainflow range-mean matrix, {chans[c]}\n{n.sum():.4g} cycles over the life", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
