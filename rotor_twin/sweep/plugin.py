@@ -35,10 +35,10 @@ class SweepModel(WorkerPlugin):
         _INSTALLED.pop(self.token, None)
 
 
-def run_installed_case(token, wind_m_s, seed, wind_series=None):
+def run_installed_case(token, wind_m_s, seed, wind_series=None, run=None):
     """The task: :func:`.cases.run_case` with the settings and model :class:`SweepModel` installed."""
     settings = _INSTALLED.get(token)
     if settings is None:
         raise RuntimeError(f"sweep worker (pid {os.getpid()}): sweep {token} was not set up in this worker "
                            "(its SweepModel plugin failed or was removed)")
-    return run_case(settings, wind_m_s, seed, wind_series)
+    return run_case(settings, wind_m_s, seed, wind_series, run)
