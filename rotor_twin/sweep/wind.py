@@ -1,6 +1,8 @@
 """IEC 61400-1 normal turbulence (NTM) at hub height, and the Rayleigh wind-speed distribution.
 
-Formulas (IEC 61400-1 ed. 3, 2005 = ed. 4, 2019, where they agree):
+The turbulence formulas live in :mod:`rotor_twin.driveline.turbulence` (the twin's look-ahead draws
+its wind futures from them too) and are re-exported here.  Formulas (IEC 61400-1 ed. 3, 2005 = ed. 4,
+2019, where they agree):
 
 - NTM standard deviation (sec. 6.3.1.3, eq. 11): sigma_1 = I_ref (0.75 V_hub + b), b = 5.6 m/s,
   with I_ref = 0.16 (class A), 0.14 (B), 0.12 (C); ed. 4 adds A+ = 0.18;
@@ -24,38 +26,12 @@ import math
 import numpy as np
 
 from ..config import ConfigError
+from ..driveline.turbulence import TURBULENCE_I_REF, kaimal_length_scale_m, kaimal_psd, ntm_sigma_m_s
 
 __all__ = ["TURBULENCE_I_REF", "WIND_CLASS_V_AVE_M_S", "ntm_sigma_m_s", "kaimal_length_scale_m", "kaimal_psd",
            "ntm_wind", "rayleigh_cdf", "rayleigh_bin_probabilities"]
 
-TURBULENCE_I_REF = {"A+": 0.18, "A": 0.16, "B": 0.14, "C": 0.12}
 WIND_CLASS_V_AVE_M_S = {"I": 10.0, "II": 8.5, "III": 7.5}
-NTM_B_M_S = 5.6
-
-
-def _i_ref(turbulence_class):
-    try:
-        return TURBULENCE_I_REF[turbulence_class]
-    except KeyError:
-        raise ConfigError(f"--turbulence-class: {turbulence_class!r} is not one of "
-                          f"{', '.join(TURBULENCE_I_REF)}") from None
-
-
-def ntm_sigma_m_s(v_hub_m_s, turbulence_class="A"):
-    """sigma_1 = I_ref (0.75 V_hub + 5.6 m/s) [m/s] (IEC 61400-1 eq. 11)."""
-    return _i_ref(turbulence_class) * (0.75 * float(v_hub_m_s) + NTM_B_M_S)
-
-
-def kaimal_length_scale_m(hub_height_m):
-    """L_1 = 8.1 Lambda_1, Lambda_1 = 0.7 min(z, 60 m) [m] (IEC 61400-1 eq. 5, Table C.1)."""
-    return 8.1 * 0.7 * min(float(hub_height_m), 60.0)
-
-
-def kaimal_psd(f_hz, v_hub_m_s, sigma_m_s, length_m):
-    """One-sided Kaimal spectrum S_1(f) [m^2/s^2/Hz] (IEC 61400-1 eq. C.2)."""
-    f = np.asarray(f_hz, dtype=float)
-    lv = length_m / v_hub_m_s
-    return 4.0 * sigma_m_s ** 2 * lv / (1.0 + 6.0 * f * lv) ** (5.0 / 3.0)
 
 
 def ntm_wind(v_hub_m_s, duration_s, dt_s, seed, turbulence_class="A", hub_height_m=119.0):

@@ -23,7 +23,7 @@ from ..sim.shaft import warm_up
 from ..sim.stepper import TWO_PI, ShaftStepper
 from .modes import Mode
 
-__all__ = ["TickOutput", "TwinCore", "StepHistory"]
+__all__ = ["TickOutput", "TwinCore", "StepHistory", "CoreSnapshot"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -71,6 +71,37 @@ class TickOutput:
     plant: dict | None = None
     step_forces_n: np.ndarray | None = None
     at_rest: bool = False
+
+
+@dataclass(frozen=True, eq=False)
+class CoreSnapshot:
+    """A copy of a :class:`TwinCore`'s state at one instant (:meth:`TwinCore.snapshot`): what a
+    look-ahead starts from, or :meth:`TwinCore.restore` puts back.
+
+    Attributes
+    ----------
+    t_ns : int
+        Time of the state [ns, ROS time].
+    t_s : float
+        The same, in seconds since the core's epoch.
+    x : ndarray, shape (2 n,)
+        Shaft state [q, q'].
+    phase_rad : ndarray, shape (S,)
+        Excitation phase of each source at ``x`` [rad].
+    omega_rad_s, theta_rad : float
+        Shaft speed [rad/s] and angle (modulo 2 pi) [rad].
+    driveline_state : ndarray or None
+        Plant mode: the driveline's packed state (:mod:`rotor_twin.driveline.layout`), controller
+        states included; None in follow mode.
+    """
+
+    t_ns: int
+    t_s: float
+    x: np.ndarray
+    phase_rad: np.ndarray
+    omega_rad_s: float
+    theta_rad: float
+    driveline_state: np.ndarray | None
 
 
 class StepHistory:
@@ -236,6 +267,24 @@ class TwinCore:
             self.t0_ns += n * self.dt_ns
             if self.mode == Mode.PLANT:
                 self.driveline_batch.time_s = self.t_s
+
+    def snapshot(self) -> CoreSnapshot:
+        """A copy of the current state (shaft, excitation phase, speed, angle, driveline): ~1 us."""
+        dl = None if self.driveline_batch is None else self.driveline_batch.state.copy()
+        return CoreSnapshot(self.t_ns, self.t_s, self.shaft.x.copy(), self.shaft.phase_rad.copy(), self.omega_rad_s,
+                            self.theta_rad, dl)
+
+    def restore(self, snap: CoreSnapshot):
+        """Put a :meth:`snapshot` back: the state and time it holds (on this core's step grid)."""
+        self.t0_ns, self.k = int(snap.t_ns), 0
+        self.shaft.reset(snap.x)
+        self.shaft.phase_rad = snap.phase_rad.copy()
+        self._rest_out = None
+        self.omega_rad_s, self.theta_rad = float(snap.omega_rad_s), float(snap.theta_rad)
+        if self.history is not None:
+            self.history.clear()
+        if snap.driveline_state is not None and self.driveline_batch is not None:
+            self.driveline_batch.state = snap.driveline_state.copy()
 
     def outputs(self):
         """Bearing forces [N] of the current state, shape (m,)."""
