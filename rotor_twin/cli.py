@@ -310,6 +310,8 @@ def build_parser():
     register_bench(sub)
     from .cli_fatigue import register as register_fatigue
     register_fatigue(sub)
+    from .cli_forecast import register as register_forecast
+    register_forecast(sub)
 
     p = sub.add_parser("demo", help="the Quick-start demo: the paper's wind scenario through the live twin (ROS)")
     p.add_argument("model", nargs="?", default=_default_model(), help="model file for --core-plots")

@@ -54,7 +54,8 @@ def kaimal_psd(f_hz, v_hub_m_s, sigma_m_s, length_m):
     return 4.0 * sigma_m_s ** 2 * lv / (1.0 + 6.0 * f * lv) ** (5.0 / 3.0)
 
 
-def kaimal_futures(u0_m_s, mean_m_s, sigma_m_s, n_steps, dt_s, n_members, rng, length_m=None, period_s=None):
+def kaimal_futures(u0_m_s, mean_m_s, sigma_m_s, n_steps, dt_s, n_members, rng, length_m=None, period_s=None,
+                   history_s=None, history_m_s=None):
     """Wind futures [m/s] that start at ``u0_m_s``: Kaimal turbulence about ``mean_m_s``, conditioned on now.
 
     Parameters
@@ -74,8 +75,12 @@ def kaimal_futures(u0_m_s, mean_m_s, sigma_m_s, n_steps, dt_s, n_members, rng, l
     length_m : float, optional
         Kaimal length scale L_1 [m] (default: a hub above 60 m, 340 m).
     period_s : float, optional
-        Period of the spectral synthesis [s] (default: 20 times the futures' length, at least 600 s,
-        so that the slow part of the spectrum is in the draws).
+        Period of the spectral synthesis [s] (default: 20 times the futures' and the history's
+        length, at least 600 s).  The draws have no content below 1 / period, as IEC's sigma_1 is a
+        10-minute statistic (the sweep's series are scaled to it the same way).
+    history_s, history_m_s : array_like, shape (h,), optional
+        Earlier measurements to condition on as well: times before now (< 0) [s], rounded to the
+        grid of ``dt_s``, and the wind then [m/s].
 
     Returns
     -------
@@ -85,18 +90,34 @@ def kaimal_futures(u0_m_s, mean_m_s, sigma_m_s, n_steps, dt_s, n_members, rng, l
     if not (n_steps >= 1 and dt_s > 0.0 and n_members >= 1):
         raise ValueError("kaimal_futures: n_steps, dt_s and n_members must be positive")
     v = max(float(mean_m_s), 0.1)
-    length_m = kaimal_length_scale_m(119.0) if length_m is None else float(length_m)
     sigma = max(float(sigma_m_s), 0.0)
-    T = max(20.0 * n_steps * dt_s, 600.0) if period_s is None else float(period_s)
-    n_fft = 2 * int(math.ceil(max(T / dt_s, 2.0 * n_steps) / 2.0))
+    length_m = kaimal_length_scale_m(119.0) if length_m is None else float(length_m)
+    lag = np.zeros(1, dtype=np.int64)                      # conditioning points, in steps before now
+    u_c = np.array([float(u0_m_s)])
+    if history_s is not None and len(history_s):
+        k = np.rint(-np.asarray(history_s, dtype=float) / dt_s).astype(np.int64)
+        keep = k > 0
+        k, uh = np.unique(k[keep], return_index=True)
+        lag = np.concatenate((lag, k))
+        u_c = np.concatenate((u_c, np.asarray(history_m_s, dtype=float)[keep][uh]))
+    n_back = int(lag.max())
+    span = n_back + n_steps
+    T = max(20.0 * span * dt_s, 600.0) if period_s is None else float(period_s)
+    n_fft = 2 * int(math.ceil(max(T / dt_s, 2.0 * span) / 2.0))
     df = 1.0 / (n_fft * dt_s)
     f = np.arange(n_fft // 2 + 1) * df
     psd = kaimal_psd(f, v, 1.0, length_m)
     psd[0] = psd[-1] = 0.0
     var = psd.sum() * df                               # the discrete spectrum's variance (per unit sigma^2)
-    rho = np.fft.irfft(psd * df, n_fft)[:n_steps] * (n_fft / 2.0) / var   # its autocorrelation
+    rho = np.fft.irfft(psd * df, n_fft)[:span + 1] * (n_fft / 2.0) / var   # its autocorrelation by lag
     amp = np.sqrt(2.0 * psd * df / var)
     phase = rng.uniform(0.0, 2.0 * np.pi, (n_members, f.size))
-    xi = np.fft.irfft(amp * np.exp(1j * phase) * (n_fft / 2.0), n_fft, axis=1)[:, :n_steps]
-    u = v + rho * (float(u0_m_s) - v) + sigma * (xi - rho * xi[:, :1])
-    return np.maximum(u, 0.0)
+    xi = np.fft.irfft(amp * np.exp(1j * phase) * (n_fft / 2.0), n_fft, axis=1)[:, :span]
+    # grid index n_back is now; the future is n_back .. n_back + n_steps - 1, the history before it
+    pos = n_back - lag
+    K_cc = rho[np.abs(lag[:, None] - lag[None, :])] + 1e-9 * np.eye(lag.size)
+    K_fc = rho[np.abs(np.arange(n_steps)[:, None] + lag[None, :])]
+    W = np.linalg.solve(K_cc, K_fc.T).T                 # (n_steps, c): the kriging weights
+    mean_f = v + W @ (u_c - v)
+    fluct = xi[:, n_back:n_back + n_steps] - xi[:, pos] @ W.T
+    return np.maximum(mean_f + sigma * fluct, 0.0)

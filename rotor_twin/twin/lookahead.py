@@ -125,6 +125,9 @@ class ForecastInputs:
         Follow mode: the speed trend [rad/s^2] (NaN: none, the speed is held).
     speed_plan : tuple of (ndarray, ndarray) or None
         Follow mode: (times from now [s], speeds [rad/s]) a controller published; replaces the trend.
+    wind_plan : tuple of (ndarray, ndarray) or None
+        Plant mode: a wind forecast (times from now [s], wind [m/s]; e.g. a lidar's preview), linear
+        in between, held after its end: every member follows it instead of a drawn future.
     """
 
     wind_m_s: float = 0.0
@@ -132,6 +135,7 @@ class ForecastInputs:
     pitch_cmd_rad: float | None = None
     speed_rate_rad_s2: float = math.nan
     speed_plan: tuple | None = None
+    wind_plan: tuple | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -311,9 +315,11 @@ class LookAhead:
         if self.plant:
             self.wind.add(t_s, inputs.wind_m_s)
 
-    def run(self, snap: CoreSnapshot, inputs: ForecastInputs, env_out=None) -> LookAheadResult:
+    def run(self, snap: CoreSnapshot, inputs: ForecastInputs, env_out=None, wind=None) -> LookAheadResult:
         """One look-ahead from ``snap`` with ``inputs`` held; ``env_out`` (members, K, m), optional,
-        receives every envelope [N]."""
+        receives every envelope [N]; ``wind`` (mean, sigma) [m/s]: the wind statistics to draw with
+        (default: :class:`WindStats`' estimate now; a worker thread is handed the estimate of the
+        offer's instant, so it never reads the statistics while the tick path feeds them)."""
         s, tab = self.settings, self.tables
         K, m = s.n_steps, tab.m
         c0, g0 = tab.start(snap.x, snap.phase_rad, snap.omega_rad_s)
@@ -321,11 +327,16 @@ class LookAhead:
         if self.plant:
             if snap.driveline_state is None:
                 raise ValueError("snapshot: plant-mode look-ahead needs the driveline state")
-            mean, sigma = self.wind.estimate()
+            mean, sigma = self.wind.estimate() if wind is None else wind
             rng = np.random.default_rng([int(s.seed), int(snap.t_ns) & 0x7FFFFFFFFFFFFFFF])
             hold = s.wind_hold_steps
-            winds = np.ascontiguousarray(kaimal_futures(inputs.wind_m_s, mean, sigma, -(-K // hold), hold * s.step_s,
-                                                        s.members, rng))
+            n_w = -(-K // hold)
+            if inputs.wind_plan is not None:
+                t, w = (np.asarray(a, dtype=float) for a in inputs.wind_plan)
+                winds = np.tile(np.interp(np.arange(n_w) * hold * s.step_s, t, w), (s.members, 1))
+            else:
+                winds = np.ascontiguousarray(kaimal_futures(inputs.wind_m_s, mean, sigma, n_w, hold * s.step_s,
+                                                            s.members, rng))
             n = s.members
             first_k = np.empty((n, m), dtype=np.int64)
             peak = np.empty((n, m))

@@ -59,13 +59,13 @@ class LookAheadWorker:
         self.offered += 1
         self.lookahead.observe(snapshot.t_s, inputs)
         if self.sync:
-            self._finish(*self._timed(snapshot, inputs))
+            self._finish(*self._timed(snapshot, inputs, None))
             return True
         with self._lock:
             if self._running or self._job is not None:
                 self.skipped += 1
                 return False
-            self._job = (snapshot, inputs)
+            self._job = (snapshot, inputs, self.lookahead.wind.estimate() if self.lookahead.plant else None)
             self._running = True
         self._wake.set()
         return True
@@ -96,10 +96,10 @@ class LookAheadWorker:
             time.sleep(0.001)
         return False
 
-    def _timed(self, snapshot, inputs):
+    def _timed(self, snapshot, inputs, wind):
         t0, c0 = time.perf_counter(), time.thread_time()
         try:
-            r, err = self.lookahead.run(snapshot, inputs), None
+            r, err = self.lookahead.run(snapshot, inputs, wind=wind), None
         except Exception as exc:               # handed to the caller at its next poll
             r, err = None, exc
         return r, err, time.perf_counter() - t0, time.thread_time() - c0
