@@ -190,7 +190,8 @@ def cmd_forecast_score(args):
            "scenario_seeds": [args.scenario_seed, args.scenario_seed + args.turbulent - 1] if args.turbulent else [],
            "runs": per_run, "scores": summaries,
            "look_ahead_cost_ms": {"median": float(np.median(costs) * 1e3), "p90": float(np.quantile(costs, 0.9) * 1e3)},
-           "missed": {k: v.missed for k, v in total.items()}, "false_alarms": {k: v.false for k, v in total.items()}}
+           "missed": {k: v.missed for k, v in total.items()}, "false_alarms": {k: v.false for k, v in total.items()},
+           "lead_times_s": {k: v.lead_times_s for k, v in total.items()}}
     if args.png:
         _plot(summaries, args.png, f"{len(runs)} run(s), horizon {args.horizon_s:g} s, threshold {args.threshold:g}")
         out["png"] = args.png
