@@ -129,3 +129,18 @@ def test_the_worker_skips_an_offer_while_a_run_is_going_and_never_queues(tables,
 def test_bad_settings_name_the_field(kw, key):
     with pytest.raises(ValueError, match=f"^{key}: "):
         LookAheadSettings(**kw)
+
+
+def test_the_cost_probe_does_the_work_it_reports():
+    """tools/bench/lookahead_cost.py on a tiny case: the ticks and the runs it counts happened."""
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+    root = Path(__file__).resolve().parent.parent
+    r = subprocess.run([sys.executable, str(root / "tools/bench/lookahead_cost.py"), "--duration", "1.5", "--members",
+                        "2", "--json"], capture_output=True, text=True, cwd=root, timeout=600)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["ticks"] == 150 and out["offered"] == 2 and out["runs"] + out["skipped"] == 2 and out["runs"] >= 1
+    assert out["cpu_with"] > 0 and out["worker_cpu_per_run_ms"] > 0

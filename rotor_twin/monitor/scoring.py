@@ -73,8 +73,20 @@ class RunScore:
         }
 
 
+def _wilson(k, n, z=1.96):
+    """95 % Wilson score interval of a frequency k / n."""
+    if n == 0:
+        return float("nan"), float("nan")
+    f = k / n
+    d = 1.0 + z * z / n
+    c = (f + z * z / (2 * n)) / d
+    h = z * np.sqrt(f * (1 - f) / n + z * z / (4 * n * n)) / d
+    return float(c - h), float(c + h)
+
+
 def reliability(p, o, edges=BINS):
-    """Per probability bin: its edges, the pairs in it, their mean p and observed frequency (list of dicts)."""
+    """Per probability bin: its edges, the pairs in it, their mean p, the observed frequency and its 95 %
+    (Wilson) interval ``ci95`` (list of dicts)."""
     p, o = np.asarray(p, dtype=float), np.asarray(o, dtype=float)
     idx = np.clip(np.searchsorted(edges, p, side="right") - 1, 0, len(edges) - 2)
     out = []
@@ -83,7 +95,8 @@ def reliability(p, o, edges=BINS):
         k = int(sel.sum())
         out.append({"lo": float(edges[b]), "hi": float(edges[b + 1]), "count": k,
                     "mean_p": float(p[sel].mean()) if k else float("nan"),
-                    "observed": float(o[sel].mean()) if k else float("nan")})
+                    "observed": float(o[sel].mean()) if k else float("nan"),
+                    "ci95": _wilson(float(o[sel].sum()), k)})
     return out
 
 
