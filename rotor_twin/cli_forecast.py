@@ -81,7 +81,7 @@ def run_scenario(twin, tables, settings, la_settings, wind, t_end_s):
         if due and health.forecast_result is not None:
             tte = health.forecast_result.channel_time_to_exceed_s
             st_t.append(out.t_s)
-            st_p.append(((tte > 0.0) & (tte <= H)).astype(float))
+            st_p.append(((tte >= 0.0) & (tte <= H)).astype(float))      # 0: already at the steady amplitude
         if k % period == 0:
             inp = ForecastInputs(wind_m_s=float(wind.at(out.t_s)))
             la.observe(out.t_s, inp)
@@ -172,6 +172,10 @@ def cmd_forecast_score(args):
                "look_aheads": int(r["look_t_s"].size), "output_instants": int(r["t_s"].size),
                "look_ahead_cost_ms_median": float(np.median(r["cost_s"]) * 1e3)}
         costs.extend(r["cost_s"].tolist())
+        if args.save_runs:
+            from pathlib import Path
+            Path(args.save_runs).mkdir(parents=True, exist_ok=True)
+            np.savez_compressed(Path(args.save_runs) / f"{name}.npz", **{k: np.asarray(v) for k, v in r.items()})
         for key, t, p in ((STEADY, r["steady_t_s"], r["steady_p"]), (LOOK, r["look_t_s"], r["look_p"])):
             sc = score_run(r["t_s"], r["on"], t, p, args.horizon_s, args.threshold, args.min_lead_s, name,
                            r["channels"])
@@ -227,5 +231,6 @@ def register(sub):
     p.add_argument("--threshold", type=float, default=0.5, help="warning probability threshold (default 0.5)")
     p.add_argument("--min-lead-s", type=float, default=10.0, help="least lead for a forecast episode [s] (default 10)")
     p.add_argument("--png", default=None, help="reliability diagram (PNG)")
+    p.add_argument("--save-runs", default=None, help="directory: each run's alarm and forecasts as <run>.npz")
     p.add_argument("--json", action="store_true", help="JSON on stdout")
     p.set_defaults(func=cmd_forecast_score)

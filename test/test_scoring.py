@@ -48,3 +48,11 @@ def test_brier_and_reliability_of_a_perfect_and_a_climatological_forecast():
     assert rel[0]["count"] == 2 and rel[0]["observed"] == 0.5 and rel[9]["observed"] == 1.0
     both = combine([score_run(t, on, ft, o[:, None], 30.0)] * 2).summary()
     assert both["episodes"] == 2 and both["pairs"] == 2 * perfect["pairs"]
+
+
+def test_an_onset_soon_after_the_alarm_cleared_continues_the_episode():
+    t, on = _truth([100.0, 105.0, 140.0])                 # 105: 3 s after the first cleared; 140: 33 s after
+    ft = np.arange(0.0, 201.0)
+    p = ((ft >= 85.0) & (ft < 100.0) | (ft >= 125.0) & (ft < 140.0)).astype(float)[:, None]
+    s = score_run(t, on, ft, p, 30.0).summary()
+    assert (s["episodes"], s["forecast_episodes"]) == (2, 2)

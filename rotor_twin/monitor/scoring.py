@@ -8,7 +8,9 @@ look-ahead ensemble), or 0/1 (a deterministic forecast).  Definitions (:func:`sc
   it is *true* when the channel's alarm is on at some instant in (t, t + horizon], else a *false
   alarm*; **precision** = true warnings / warnings; **false alarms per hour** over the time the
   forecasts cover;
-- an *exceedance episode* starts at a rising edge of the alarm (OK -> WARN or above); it was
+- an *exceedance episode* starts at a rising edge of the alarm (OK -> WARN or above) more than
+  ``min_lead_s`` after the alarm on that channel last cleared (a sooner one continues the episode
+  before: no forecast made while the alarm was off could have led it by ``min_lead_s``); it was
   *forecast* when the warning was on at every forecast instant from some time at least
   ``min_lead_s`` before the onset up to the onset; its **lead time** is the onset minus the
   start of that unbroken stretch; **recall** = forecast episodes / episodes (those whose
@@ -158,10 +160,14 @@ def score_run(truth_t_s, truth_on, fc_t_s, fc_p, horizon_s, threshold=0.5, min_l
                 sc.true_warnings += 1
             else:
                 sc.false.append((run, names[c], float(ft[i])))
+        offs = tt[np.flatnonzero(~on[1:, c] & on[:-1, c]) + 1]          # the alarm's falling edges
         for j in _rising(on[:, c]):
             onset = tt[j]
             if j == 0 or onset - horizon_s < ft[0] - 1e-9:
                 continue                                    # no forecast could have seen it coming
+            prev = offs[offs < onset]
+            if prev.size and onset - prev[-1] <= min_lead_s:
+                continue                                    # continues the episode before
             sc.episodes += 1
             before = np.flatnonzero(ft < onset)
             k = before[-1] if before.size else -1
