@@ -64,6 +64,6 @@ twin_node:
       settle_s: 5.0                                   # steady variant: the first seconds with the full covariance update [s]
       baseline_s: 120.0                               # fault detection learns the healthy NIS and amplitudes over this time [s]
       alarms_per_day: 1.0                             # false-alarm budget of the fault detection [1/day]
-      model_error: 0.003                              # relative one-step model error of the process noise [-]
+      model_error: 0.0002                             # relative one-step model error of the process noise [-]
       amplitude_walk: 0.002                           # random-walk rate of the excitation amplitude factors [1/sqrt(s)]
       grid_step_rpm: 0.25                             # speed grid of the filter tables, 0 to max_speed_rpm [rpm]

@@ -211,7 +211,9 @@ def _parse_rating(r: Node) -> RatingSpec:
                           if r.has("restart_wind_m_s") else None),
         restart_delay_s=r.number("restart_delay_s", 0.0, lo=0.0, hi=86400.0))
     r.reject_unknown()
-    if spec.restart_wind_m_s is not None and spec.restart_wind_m_s > spec.cut_out_wind_m_s:
+    # a cut-out wind not above rated is reported first, by the check of the whole driveline
+    if (spec.restart_wind_m_s is not None and spec.cut_out_wind_m_s > spec.rated_wind_m_s
+            and spec.restart_wind_m_s > spec.cut_out_wind_m_s):
         raise r.err("restart_wind_m_s", f"{spec.restart_wind_m_s:g} m/s is above cut_out_wind_m_s; allowed range "
                                         f"(0, {spec.cut_out_wind_m_s:g}] m/s")
     return spec

@@ -92,7 +92,7 @@ class CoreSnapshot:
     omega_rad_s, theta_rad : float
         Shaft speed [rad/s] and angle (modulo 2 pi) [rad].
     driveline_state : ndarray or None
-        Plant mode: the driveline's packed state (:mod:`rotor_twin.driveline.layout`), controller
+        Plant mode: the driveline kernel's packed state (the sim layer reads it), controller
         states included; None in follow mode.
     """
 

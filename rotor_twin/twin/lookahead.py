@@ -5,7 +5,7 @@ state with its controllers' states) :class:`LookAhead` runs an ensemble of futur
 bearing-force channel, how likely its warn limit is reached within the horizon, when, and how high
 the force gets.  The physics is the twin's, on coarser steps:
 
-- *plant mode*: the driveline kernel itself (:func:`~rotor_twin.driveline.plant.plant_step`,
+- *plant mode*: the driveline kernel itself (:func:`~rotor_twin.sim.lookahead_kernel.plant_envelope_members`,
   the built-in controllers, or the external commands held at their last values) at
   ``driveline_step_s`` (10 ms: the speed within 0.05 rpm of the 0.5 ms run over the paper's
   start-up); each member with its own wind future, drawn from the IEC Kaimal model conditioned on
@@ -31,12 +31,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._jit import njit
-from ..driveline.layout import N_OUT, X_THETA, X_TIME
-from ..driveline.plant import filter_gains, plant_step
 from ..driveline.turbulence import kaimal_futures, ntm_sigma_m_s
 from ..monitor.levels import OK, WARN
-from ..sim.envelope import EnvelopeTables, envelope_step, envelope_steps, rebase
+from ..sim.envelope import EnvelopeTables, envelope_steps
+from ..sim.lookahead_kernel import plant_envelope_members
 from .core import CoreSnapshot
 
 __all__ = ["LookAheadSettings", "ForecastInputs", "LookAheadResult", "WindStats", "LookAhead"]
@@ -230,51 +228,6 @@ class WindStats:
         return mean, math.sqrt(var)
 
 
-@njit(nogil=True)
-def _plant_members(x0, winds, hold, dt_dl, sub, p, tables, has_g, g_cmd, has_b, b_cmd, c0, g0, lam, decay, V, Vinv,
-                   b, CV, d, pm, amp_coef, grid_start, grid_step, h, warn, first_k, peak, speed, env_out):
-    """Every member: the driveline ``sub`` steps per envelope step, then the envelope step (no GIL).
-
-    ``winds`` (members, ceil(K / hold)): each member's raw wind, each sample held over ``hold``
-    envelope steps [m/s]."""
-    n_mem, n_env = speed.shape
-    m = warn.shape[0]
-    n_grid = lam.shape[0]
-    gains = filter_gains(dt_dl, p)
-    y = np.empty(N_OUT)
-    env = np.empty(m)
-    tmp = np.empty(c0.shape[1], dtype=np.complex128)
-    keep = env_out.shape[0] > 0
-    for i in range(n_mem):
-        x = x0.copy()
-        t0 = x0[X_TIME]
-        c = c0.copy()
-        g = g0
-        for r in range(m):
-            first_k[i, r] = -1
-            peak[i, r] = 0.0
-        for k in range(n_env):
-            th0 = x[X_THETA]
-            for j in range(sub):
-                x[X_TIME] = t0 + (k * sub + j) * dt_dl
-                plant_step(x, winds[i, k // hold], dt_dl, p, tables, gains, has_g, g_cmd, has_b, b_cmd, y)
-            dth = x[X_THETA] - th0
-            w = dth / h
-            speed[i, k] = w
-            gk = min(max(int(round((w - grid_start) / grid_step)), 0), n_grid - 1)
-            if gk != g:
-                rebase(c, V, Vinv, g, gk, tmp)
-                g = gk
-            envelope_step(c, g, lam, decay, b, CV, d, pm, amp_coef, h, w, dth, env)
-            for r in range(m):
-                if env[r] > peak[i, r]:
-                    peak[i, r] = env[r]
-                if first_k[i, r] < 0 and env[r] >= warn[r]:
-                    first_k[i, r] = k
-            if keep:
-                env_out[i, k, :] = env
-
-
 class LookAhead:
     """The ensemble look-ahead of one twin (synchronous; :class:`~rotor_twin.twin.lookahead_worker.
     LookAheadWorker` runs it off the tick path).
@@ -342,11 +295,12 @@ class LookAhead:
             peak = np.empty((n, m))
             speed = np.empty((n, K))
             g, b = inputs.torque_cmd_n_m, inputs.pitch_cmd_rad
-            _plant_members(np.ascontiguousarray(snap.driveline_state), winds, hold, s.driveline_step_s, s.substeps,
-                           self.params.p, self.params.tables, g is not None, 0.0 if g is None else float(g),
-                           b is not None, 0.0 if b is None else float(b), c0, g0, tab.lam, self.decay, tab.V, tab.Vinv,
-                           tab.b, tab.CV, tab.d, tab.pole_multiples, tab.amp_coef, tab.grid_start_rad_s,
-                           tab.grid_step_rad_s, s.step_s, self.warn_n, first_k, peak, speed, keep)
+            plant_envelope_members(np.ascontiguousarray(snap.driveline_state), winds, hold, s.driveline_step_s,
+                                   s.substeps, self.params.p, self.params.tables, g is not None,
+                                   0.0 if g is None else float(g), b is not None, 0.0 if b is None else float(b), c0,
+                                   g0, tab.lam, self.decay, tab.V, tab.Vinv, tab.b, tab.CV, tab.d, tab.pole_multiples,
+                                   tab.amp_coef, tab.grid_start_rad_s, tab.grid_step_rad_s, s.step_s, self.warn_n,
+                                   first_k, peak, speed, keep)
         else:
             mean = sigma = math.nan
             speed = self.predict_speed(snap.omega_rad_s, inputs)[None, :]

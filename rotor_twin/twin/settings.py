@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from ..config import ConfigError
 from ..config.params import check_value, defaults, param, param_table, unknown_message
 from ..config.scenario import WIND_FILTER_TIME_CONSTANT_S
+from ..estimate.tables import NoiseSettings
 from ..fatigue.settings import FatigueSettings
 from ..methods import METHOD_HELP, METHODS
 from .modes import Controller, Mode, choices
@@ -137,10 +138,11 @@ class TwinSettings:
     estimator_alarms_per_day: float = param(1.0, "false-alarm budget of the fault detection [1/day] (the NIS "
                                             "test takes half, the excitation tests the other half)", 1e-6, 1e4,
                                             group="estimator")
-    estimator_model_error: float = param(0.003, "relative one-step model error of the process noise [-] (the "
-                                         "tuning rule of rotor_twin.estimate.tables)", 0.0, 10.0, group="estimator")
-    estimator_amplitude_walk: float = param(0.002, "random-walk rate of the excitation amplitude "
-                                                       "factors [1/sqrt(s)]", 1e-9, 10.0, group="estimator")
+    estimator_model_error: float = param(NoiseSettings.model_error, "relative one-step model error of the "
+                                         "process noise [-] (the tuning rule of rotor_twin.estimate.tables)",
+                                         0.0, 10.0, group="estimator")
+    estimator_amplitude_walk: float = param(NoiseSettings.amplitude_walk_per_sqrt_s, "random-walk rate of the "
+                                            "excitation amplitude factors [1/sqrt(s)]", 1e-9, 10.0, group="estimator")
     estimator_grid_step_rpm: float = param(0.25, "speed grid of the filter tables, 0 to max_speed_rpm [rpm]",
                                            0.01, 10.0, group="estimator")
 
