@@ -2,6 +2,7 @@
 a worker SIGKILLed mid-sweep) and the CLI outputs.  Tiny sweeps (seconds of simulated time)."""
 import json
 import os
+import platform
 import signal
 import subprocess
 import sys
@@ -235,6 +236,12 @@ def test_separately_started_workers_refuse_a_model_from_other_rotor_twin_sources
     prep, _ = prepared(settings)
     with Client(dask_processes[0]) as client, pytest.raises(ConfigError, match="same rotor_twin on every worker"):
         client.register_plugin(SweepModel("t-other", settings, replace(prep, sources="0" * 16)), name="t-other")
+
+
+@pytest.mark.skipif(platform.libc_ver()[0] != "glibc", reason="mallopt is glibc's")
+def test_worker_heap_settings_take_on_glibc():
+    from rotor_twin.sweep.plugin import heap_for_large_arrays
+    assert heap_for_large_arrays() is True
 
 
 def test_a_separately_started_worker_killed_mid_sweep_is_replaced_and_the_results_are_unchanged(dask_processes, spec):

@@ -6,7 +6,9 @@ worker that replaces a killed one, a node that comes up late), so the tasks carr
 the wind speed and the seed, and no task depends on data that a dying worker could take with it.
 Needs ``distributed`` (imported by :func:`.run.run_sweep` only when a sweep runs on Dask).
 """
+import ctypes
 import os
+import sys
 
 from distributed.diagnostics.plugin import WorkerPlugin
 
@@ -29,10 +31,31 @@ class SweepModel(WorkerPlugin):
 
     def setup(self, worker):
         prepared(self.settings, self.prep)
+        heap_for_large_arrays()
         _INSTALLED[self.token] = self.settings
 
     def teardown(self, worker):
         _INSTALLED.pop(self.token, None)
+
+
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3      # glibc mallopt parameters (malloc.h)
+
+
+def heap_for_large_arrays():
+    """Let glibc serve a case's arrays (up to 32 MiB) from the heap and keep up to 64 MiB of it.
+
+    A Dask nanny starts its worker with ``MALLOC_TRIM_THRESHOLD_=65536``, which also freezes
+    glibc's mmap threshold at 128 kB: every array of a 30 s chunk is then mapped and unmapped
+    again, and a case costs about 40 % more CPU (0.36 s against 0.26 s, 6.6 times the page faults;
+    docs/performance.md).  Returns whether both settings took (False off glibc: nothing to do).
+    """
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        libc = ctypes.CDLL("libc.so.6")
+        return bool(libc.mallopt(_M_MMAP_THRESHOLD, 32 << 20)) and bool(libc.mallopt(_M_TRIM_THRESHOLD, 64 << 20))
+    except (OSError, AttributeError):   # not glibc (musl has no mallopt)
+        return False
 
 
 def run_installed_case(token, wind_m_s, seed):
