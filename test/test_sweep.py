@@ -264,6 +264,15 @@ def test_a_separately_started_worker_killed_mid_sweep_is_replaced_and_the_result
         client.wait_for_workers(2, timeout=120)       # the killed worker's nanny replaced it
 
 
+def test_cli_names_a_scheduler_it_cannot_reach_in_one_line(tmp_path, capsys):
+    import dask
+    with dask.config.set({"distributed.comm.timeouts.connect": "1s"}):
+        code = main(["sweep", str(config_path("turbine_10mw.yaml")), "--scheduler", "tcp://127.0.0.1:1",
+                     "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert code == 2 and err.startswith("rotor-twin: error: --scheduler: cannot connect to") and err.count("\n") == 1
+
+
 @pytest.mark.parametrize("args, key", [(["--wind-speeds", "4:2:1"], "--wind-speeds"), (["--seeds", "0"], "--seeds"),
                                        (["--workers", "-1"], "--workers"), (["--duration", "0"], "--duration")])
 def test_cli_rejects_bad_input_with_one_line(tmp_path, capsys, args, key):

@@ -65,11 +65,11 @@ def run_sweep(settings: SweepSettings, cases, workers=None, scheduler=None, prog
         from ..config import ConfigError
         raise ConfigError("rotor-twin sweep needs dask.distributed: pip install 'rotor_twin[sweep]' "
                           "(or --workers 0 to run the cases serially)") from None
-    prep, built = prepared(settings, warm=scheduler is None)    # local workers fork with the kernels loaded
-    prepare_s = time.perf_counter() - t0
     cluster = None
     with dask.config.set({"distributed.worker.multiprocessing-method": _start_method()}):
         if scheduler is None:
+            prep, built = prepared(settings)          # before the workers fork: they start with it
+            prepare_s = time.perf_counter() - t0
             n = workers or os.cpu_count() or 1
             # CRITICAL: a worker's heartbeat racing the shutdown logs a harmless traceback at ERROR; task
             # errors still reach us through fut.result(), and the processes that ran cases are counted
@@ -86,6 +86,10 @@ def run_sweep(settings: SweepSettings, cases, workers=None, scheduler=None, prog
             engine = f"scheduler {scheduler}"
         token = None
         try:
+            if cluster is None:
+                t1 = time.perf_counter()
+                prep, built = prepared(settings, warm=False)  # this client never calls the kernels
+                prepare_s = time.perf_counter() - t1
             from .plugin import SweepModel, run_installed_case
             token = f"rotor-twin-sweep-{uuid.uuid4().hex[:12]}"
             client.register_plugin(SweepModel(token, settings, prep), name=token)
