@@ -4,8 +4,8 @@
 kernels are built once per process (:func:`prepared`) and reused by every later case in that
 process; they are tabulated over a fixed speed range (not the case's own), so a case gives the
 same bits whichever process runs it and whatever ran there before.  A sweep on Dask prepares them
-once in the client and hands the same object to every worker (``prep``), so no worker builds a
-model and every worker, on any machine, steps with the same tables.  The run is integrated in
+once in the client and installs that object in every worker (``prepared(settings, given)``), so no
+worker builds a model and every worker, on any machine, steps with the same tables.  The run is integrated in
 chunks and its forces feed a streaming rainflow counter, so a 600 s case keeps no full series.
 """
 import os
@@ -149,10 +149,8 @@ def _initial_speed(spec, v):
     return min(r.optimal_tsr * v / spec.driveline.aero.radius_m, rated)
 
 
-def run_case(settings: SweepSettings, wind_m_s, seed, prep=None):
+def run_case(settings: SweepSettings, wind_m_s, seed):
     """Run one case; returns a dict of plain numbers.
-
-    ``prep``: the prepared model from :func:`prepared` in another process (None: prepare here).
 
     Keys: ``wind_m_s``, ``seed``, statistics of the analysed window (``mean_wind_m_s``,
     ``sigma_wind_m_s``, ``max_speed_rpm``, ``mean_power_w``, ``cut_out``: the controller shut the
@@ -163,7 +161,7 @@ def run_case(settings: SweepSettings, wind_m_s, seed, prep=None):
     ``peak_rss_mb`` (of the process so far).
     """
     t_wall = time.perf_counter()
-    prep, built = prepared(settings, prep)
+    prep, built = prepared(settings)
     spec, s = settings.spec, settings
     fat = spec.fatigue or default_fatigue(len(spec.bearings))
     total_s = s.lead_in_s + s.duration_s
