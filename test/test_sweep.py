@@ -2,6 +2,7 @@
 a worker SIGKILLed mid-sweep) and the CLI outputs.  Tiny sweeps (seconds of simulated time)."""
 import json
 import os
+import platform
 import signal
 import subprocess
 import sys
@@ -237,6 +238,12 @@ def test_separately_started_workers_refuse_a_model_from_other_rotor_twin_sources
         client.register_plugin(SweepModel("t-other", settings, replace(prep, sources="0" * 16)), name="t-other")
 
 
+@pytest.mark.skipif(platform.libc_ver()[0] != "glibc", reason="mallopt is glibc's")
+def test_worker_heap_settings_take_on_glibc():
+    from rotor_twin.sweep.plugin import heap_for_large_arrays
+    assert heap_for_large_arrays() is True
+
+
 def test_a_separately_started_worker_killed_mid_sweep_is_replaced_and_the_results_are_unchanged(dask_processes, spec):
     address, workers = dask_processes
     settings = tiny(spec, duration_s=3.0)
@@ -255,6 +262,15 @@ def test_a_separately_started_worker_killed_mid_sweep_is_replaced_and_the_result
     from distributed import Client
     with Client(address) as client:
         client.wait_for_workers(2, timeout=120)       # the killed worker's nanny replaced it
+
+
+def test_cli_names_a_scheduler_it_cannot_reach_in_one_line(tmp_path, capsys):
+    import dask
+    with dask.config.set({"distributed.comm.timeouts.connect": "1s"}):
+        code = main(["sweep", str(config_path("turbine_10mw.yaml")), "--scheduler", "tcp://127.0.0.1:1",
+                     "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert code == 2 and err.startswith("rotor-twin: error: --scheduler: cannot connect to") and err.count("\n") == 1
 
 
 @pytest.mark.parametrize("args, key", [(["--wind-speeds", "4:2:1"], "--wind-speeds"), (["--seeds", "0"], "--seeds"),

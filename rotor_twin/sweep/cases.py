@@ -4,8 +4,8 @@
 kernels are built once per process (:func:`prepared`) and reused by every later case in that
 process; they are tabulated over a fixed speed range (not the case's own), so a case gives the
 same bits whichever process runs it and whatever ran there before.  A sweep on Dask prepares them
-once in the client and hands the same object to every worker (``prep``), so no worker builds a
-model and every worker, on any machine, steps with the same tables.  The run is integrated in
+once in the client and installs that object in every worker (``prepared(settings, given)``), so no
+worker builds a model and every worker, on any machine, steps with the same tables.  The run is integrated in
 chunks and its forces feed a streaming rainflow counter, so a 600 s case keeps no full series.
 
 A design-load-case run (:class:`CaseRun`, from ``sweep --dlc``) sets the case's own kind and
@@ -192,14 +192,12 @@ def _start(params, spec, kind, v):
     return params.initial_state(_initial_speed(spec, v), v, 0.0, 0.0)
 
 
-def run_case(settings: SweepSettings, wind_m_s, seed, wind_series=None, run: CaseRun | None = None,
-             prep=None):
+def run_case(settings: SweepSettings, wind_m_s, seed, wind_series=None, run: CaseRun | None = None):
     """Run one case; returns a dict of plain numbers.
 
     The wind is IEC normal turbulence about ``wind_m_s`` from ``seed``, or ``wind_series``
     ``(t_s, wind_m_s)`` (arrays, shape (n,); a TurbSim or OpenFAST file's wind, linear in between and
-    covering ``lead_in_s + duration_s``), whose mean is then ``wind_m_s``.  ``prep``: the prepared
-    model from :func:`prepared` in another process (None: prepare here).
+    covering ``lead_in_s + duration_s``), whose mean is then ``wind_m_s``.
 
     Keys: ``wind_m_s``, ``seed``, statistics of the analysed window (``mean_wind_m_s``,
     ``sigma_wind_m_s``, ``max_speed_rpm``, ``mean_power_w``, ``cut_out``: the controller shut the
@@ -216,7 +214,7 @@ def run_case(settings: SweepSettings, wind_m_s, seed, wind_series=None, run: Cas
     rainflow range-mean counts (``range_mean``) of the analysed window (:mod:`.spectra`).
     """
     t_wall = time.perf_counter()
-    prep, built = prepared(settings, prep)
+    prep, built = prepared(settings)
     spec, s = settings.spec, settings
     fat = spec.fatigue or default_fatigue(len(spec.bearings))
     lead_s, dur_s = (s.lead_in_s, s.duration_s) if run is None else (run.lead_in_s, run.duration_s)
