@@ -108,3 +108,21 @@ def test_twin_bench_receives_every_output_of_a_farm_and_the_floor():
     assert fl["ticks_published"] > 0 and fl["messages_received"] == fl["ticks_published"], fl
     assert fl["dt_ns"] == round(DT_S * 1e9) and fl["steps_integrated"] == fl["target_ns"] // fl["dt_ns"] > 0, fl
     assert out["cpu_ratio_to_floor"] > 0
+
+
+def test_twin_bench_runs_the_estimator_side_by_side_and_the_estimator_works():
+    """bench-twin --estimator: twin_node without and with the estimator in one run, the second fed
+    sensor batches; every output instant each counts arrived, and the estimator filtered steps with
+    samples and published estimates (its own counts on estimator/status) in the window."""
+    r = subprocess.run([sys.executable, "-m", "rotor_twin.entry", "rotor-twin", "bench-twin", "--duration", "3",
+                        "--estimator", "--json"], capture_output=True, text=True, env=ros_env(fresh_domain_id()),
+                       timeout=600)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert [t["twin"] for t in out["twins_detail"]] == ["/without", "/with_estimator"]
+    for t in out["twins_detail"]:        # (every output arriving is the farm test's; here: both worked)
+        assert t["outputs"] > 0 and 0 < t["messages"] <= t["outputs"], t
+    est = out["estimator"]
+    assert est["estimates_received"] > 0 and est["steps_in_window"] > 0, est
+    assert est["samples_used"] > 0 and est["steps"] >= est["steps_in_window"], est
+    assert est["cpu_ratio_with_to_without"] > 0

@@ -98,6 +98,25 @@ def test_the_live_estimate_is_the_offline_one_with_batches_out_of_order_within_t
     assert est.sensors[0].out_of_order == 1 and est.sensors[0].counts["late"] == 0
 
 
+def test_samples_up_to_the_delay_before_the_first_one_are_used_and_the_filter_starts_at_the_earliest(tables, run):
+    """The first sample's grace: batch 1 arrives first, batch 0 (50 ms earlier) right after it."""
+    y = run[:1000]
+    est, hist = make(tables, **{"estimator.delay_s": 0.12})
+    order = [1, 0, *range(2, 20)]
+    forces = feed(est, hist, y, order)
+    ref = reference(tables, y, hist)
+    got = np.array([forces[k] for k in range(len(y) - 120)])
+    assert np.array_equal(got, ref.forces_n[:len(got)])              # as if batch 0 had come first
+    assert est.start_ns == T0 and all(s.counts["late"] == 0 and s.out_of_order == 1 for s in est.sensors)
+    est, hist = make(tables, **{"estimator.delay_s": 0.03})         # 10 ms batches, batch 4 first: 0-9 ms too early
+    forces = feed(est, hist, y, [4, 0, 1, 2, 3, *range(5, 100)], batch=10)
+    assert all(s.counts["late"] == 10 for s in est.sensors) and est.start_ns == T0 + 10 * DT_NS
+    omega, theta = hist.at(T0 + DT_NS * np.arange(10, len(y)))
+    ref = KalmanEstimator(tables, "steady", omega[0], theta[0]).run(omega, theta, y[10:])
+    got = np.array([forces[k] for k in range(10, len(y) - 40)])
+    assert np.array_equal(got, ref.forces_n[:len(got)])
+
+
 def test_samples_later_than_the_delay_are_counted_dropped_and_the_step_only_predicts(tables, run):
     y = run[:1000]
     est, hist = make(tables, **{"estimator.delay_s": 0.06})

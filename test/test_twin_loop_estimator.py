@@ -13,7 +13,7 @@ from test_twin_loop import RPM, STAMP0, Sink
 
 from rotor_twin.config.params import defaults
 from rotor_twin.estimate import KalmanEstimator
-from rotor_twin.twin.build import build_estimation, forecast_table
+from rotor_twin.twin.build import build_estimation, forecast_sources, forecast_table
 from rotor_twin.twin.cache import ModelCache
 from rotor_twin.twin.core import TwinCore
 from rotor_twin.twin.fatigue_hook import TwinFatigue
@@ -46,13 +46,13 @@ def built(spec):
     return spec, model, s, est.tables, speeds, amp
 
 
-def make_loop(built, fatigue=True):
+def make_loop(built, fatigue=True, orders=None):
     from rotor_twin.twin.estimation import LiveEstimation
     spec, model, s, tables, speeds, amp = built
     s = dataclasses.replace(s, fatigue_enabled=fatigue)
     core = TwinCore(model, s.dt_s, s.max_speed_rpm * RPM)
     names = ("bearing_1", "bearing_2", "bearing_3", "bearing_4")
-    health = TwinHealth(s, names, speeds, amp)
+    health = TwinHealth(s, names, speeds, amp, forecast_orders=orders)
     sensors = [sp for sp in _sensors(spec)]
     est = LiveEstimation(tables, sensors, s, s.dt_ns, [e.name for e in spec.excitation])
     fat = TwinFatigue(spec, s, names, s.dt_s) if fatigue else None
@@ -114,3 +114,44 @@ def test_without_samples_nothing_is_published_and_the_estimator_says_why(built):
     assert sink.outputs == [] and len(sink.acks) == 2                # twin/status goes on
     name, level, message, _ = next(st for st in loop.statuses(0) if st[0].endswith("estimator"))
     assert level == 1 and "waiting for the first sensor sample" in message
+
+
+def test_the_forecast_follows_the_identified_excitation_amplitude(built):
+    """The forecast's steady table is linear in the excitation force: scaled by the identified amplitude
+    factor (one source here: the table x factor), rebuilt only past FORECAST_RESCALE, and the loop feeds it
+    the estimator's factor."""
+    from rotor_twin.twin.health import FORECAST_RESCALE
+    spec, model, s, tables, speeds, amp = built
+    orders = forecast_sources(model, s.max_speed_rpm * RPM, step_rpm=1.0)
+    assert orders[0].shape == (len(speeds), 1, amp.shape[1]) and list(orders[1]) == [0]
+    np.testing.assert_allclose(orders[0][:, 0, :], amp, rtol=1e-12)        # one source: its share is the table
+    j = int(np.argmin(np.abs(speeds - 9.0 * RPM)))
+    warn = 1.15 * float(amp[j].max())                                       # above the nominal, below x 1.3
+    s_warn = dataclasses.replace(s, alarm_warn_force_n=(warn,), alarm_error_force_n=(2 * warn,))
+    health = TwinHealth(s_warn, ("bearing_1", "bearing_2", "bearing_3", "bearing_4"), speeds, amp,
+                        forecast_orders=orders)
+    assert health.forecast.update(0.0, speeds[j]).values["already_above"] == ""
+    health.scale_forecast(np.array([1.3]))
+    np.testing.assert_allclose(health.forecast.amplitude_n, 1.3 * amp, rtol=1e-12)
+    assert health.forecast.update(0.1, speeds[j]).values["already_above"] != ""
+    table = health.forecast
+    health.scale_forecast(np.array([1.3 * (1 + 0.5 * FORECAST_RESCALE)]))   # within the tolerance: kept
+    assert health.forecast is table
+    health.scale_forecast(np.array([1.0]))
+    np.testing.assert_allclose(health.forecast.amplitude_n, amp, rtol=1e-12)
+    # the loop hands the estimator's identified factor on
+    loop, sink = make_loop(built, fatigue=False, orders=orders)
+    loop.offer("speed", 8.6 * RPM, now_ns=0)
+    y = 1e-4 * np.random.default_rng(2).standard_normal((2000, 4))
+    names = [sp.name for sp in _sensors(spec)]
+    for k in range(1, 101):
+        now = k * 10 * MS
+        if now % (50 * MS) == 0:
+            b = now // (50 * MS) - 1
+            for i, name in enumerate(names):
+                loop.offer_samples(name, STAMP0 + b * 50 * MS, DT_NS * np.arange(100), y[100 * b:100 * b + 100, i],
+                                   now_ns=now)
+        loop.tick(now, now)
+    f = loop.health.forecast_scale               # noise only: the identified factor falls far below the nominal 1
+    assert f is not None and 0 <= f[0] < 0.1 and loop._report.amplitude_factor[0] < 0.1, f
+    np.testing.assert_allclose(loop.health.forecast.amplitude_n, f[0] * amp, rtol=1e-12)

@@ -21,7 +21,8 @@ from .core import TwinCore
 from .modes import Mode
 from .settings import TwinSettings
 
-__all__ = ["Twin", "build_twin", "build_loop", "check_twin", "forecast_table", "build_estimation", "estimator_sensors"]
+__all__ = ["Twin", "build_twin", "build_loop", "check_twin", "forecast_table", "forecast_sources", "build_estimation",
+           "estimator_sensors"]
 
 
 @dataclass
@@ -44,6 +45,21 @@ def forecast_table(model: ReducedModel, max_speed_rad_s, step_rpm=0.05):
     """Steady-state bearing-force amplitude over speed: (speeds (s,), amplitude (s, m)) [rad/s, N]."""
     speeds = np.arange(0.0, max_speed_rad_s + 1e-12, step_rpm * RPM_TO_RAD_S)
     return speeds, harmonic_response(model, speeds).amplitude_n
+
+
+def forecast_sources(model: ReducedModel, max_speed_rad_s, step_rpm=0.05):
+    """Each excitation order's share of :func:`forecast_table`'s amplitude, and whose it is.
+
+    Returns (moduli (s, P, m) of each distinct order's force phasors [N], whose sum over the orders is
+    the table; source (P,) int: the one source of each order, or -1 where several sources share it).
+    An order's share is linear in its source's force, which the estimator identifies."""
+    speeds = np.arange(0.0, max_speed_rad_s + 1e-12, step_rpm * RPM_TO_RAD_S)
+    h = harmonic_response(model, speeds)
+    src = []
+    for p in h.orders:
+        of = [s for s, e in enumerate(model.excitation) if e.pole_multiple == p]
+        src.append(of[0] if len(of) == 1 else -1)
+    return np.abs(h.phasors_n), np.array(src, dtype=np.int64)
 
 
 def check_twin(spec: ModelSpec, settings: TwinSettings):
@@ -111,7 +127,11 @@ def build_twin(spec: ModelSpec, settings: TwinSettings, log=None, sim_time=False
                     mode=settings.mode, wind_filter_time_constant_s=settings.wind_filter_time_constant_s,
                     initial_speed_rad_s=settings.initial_speed_rpm * RPM_TO_RAD_S)
     names = tuple(model.bearing_labels[2 * b].split(".")[0] for b in range(len(model.bearing_z_m)))
-    health = TwinHealth(settings, names, speeds, amp, sim_time=sim_time)
+    sources = None
+    if settings.estimator_enabled:          # the forecast then follows the identified excitation
+        sources = cache.get_or_build(("forecast_sources", spec.sha256, settings.method, dof, settings.max_speed_rpm),
+                                     lambda: forecast_sources(model, max_speed))
+    health = TwinHealth(settings, names, speeds, amp, sim_time=sim_time, forecast_orders=sources)
     estimation = None
     if settings.estimator_enabled:
         if log:

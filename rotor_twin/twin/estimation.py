@@ -22,8 +22,11 @@ unknown sensor, a batch whose offsets and values differ in length or that is emp
 :data:`MAX_BATCH`, a NaN or inf value, a value beyond the physical limit of its quantity
 (:data:`QUANTITY_LIMITS`), a stamp more than :data:`GRID_TOL` of a period off the sample grid, a
 second sample for one grid step, a stamp more than ``future_tolerance_s`` ahead of the twin's time,
-and one for a step already filtered (late).  A batch with samples in time for the filter but older
-than the newest sample already taken from its sensor counts as out of order (and is used).  The sample grid is the
+and one for a step already filtered (late; before the filter starts, the steps up to ``delay`` before
+the first accepted sample are open, so a sensor whose first batch comes after another's earlier one
+loses nothing, and the filter starts at the earliest step with a sample).  A batch with samples in
+time for the filter but older than the newest sample already taken from its sensor counts as out of
+order (and is used).  The sample grid is the
 first accepted sample's stamp plus whole periods (the sensors share one sample clock); it is set
 again by the first sample after every sensor has gone STALE (a sensor restarted on another phase).
 A sensor without a sample for ``sensor_timeout_s`` is STALE; the filter then runs on the others (a
@@ -95,7 +98,8 @@ class EstimateReport:
     ``forces_n``, ``force_std_n`` (mf,) [N]; ``amplitude_n``, ``amplitude_std_n``, ``phase_rad``,
     ``phase_std_rad`` (S,) each source's identified amplitude [N] and phase xi + delta [rad];
     ``excitation_n`` (S, 2) each source's force F_x, F_y [N] at ``t_ns`` (as ``/truth/excitation``
-    has it); ``nis`` the normalised innovation squared of the step (NaN: no sample used).
+    has it); ``nis`` the normalised innovation squared of the step (NaN: no sample used);
+    ``amplitude_factor`` (S,) each source's identified amplitude relative to the model file's law [-].
     """
 
     t_ns: int
@@ -109,6 +113,7 @@ class EstimateReport:
     phase_std_rad: np.ndarray
     excitation_n: np.ndarray
     nis: float
+    amplitude_factor: np.ndarray = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -282,8 +287,8 @@ class LiveEstimation:
 
     def _lock(self, t_ns):
         """Put the sample grid through ``t_ns``: the first sample, or the first after every sensor went STALE."""
-        if self.grid0_ns is None:
-            self.grid0_ns, self.next_k = t_ns, 0
+        if self.grid0_ns is None:                  # the first sample's grace: steps up to delay before it are open
+            self.grid0_ns, self.next_k = t_ns, -(self.delay_ns // self.dt_ns)
             return
         t_next = self.grid0_ns + self.next_k * self.dt_ns      # the next step to filter, on the new phase
         self.grid0_ns = t_ns
@@ -298,6 +303,8 @@ class LiveEstimation:
             return None
         k_end = min((now_ns - self.delay_ns - self.grid0_ns) // self.dt_ns,
                     (history.end_ns - 1 - self.grid0_ns) // self.dt_ns)
+        if self.filter is None and not self._first_step(history, k_end):
+            return None
         if k_end < self.next_k:
             return None
         if self.grid0_ns + self.next_k * self.dt_ns < history.first_ns:
@@ -333,10 +340,25 @@ class LiveEstimation:
         j = len(k) - 1
         phi = self._orders * theta[j] + b.phase_rad[j]
         exc = b.amplitude_n[j, :, None] * np.stack([np.cos(phi), np.sin(phi)], axis=1)
-        self.last = EstimateReport(int(t[j]), float(omega[j]), float(theta[j]), b.forces_n[j].copy(),
-                                   b.force_std_n[j].copy(), b.amplitude_n[j].copy(), b.amplitude_std_n[j].copy(),
-                                   b.phase_rad[j].copy(), b.phase_std_rad[j].copy(), exc, float(b.nis[j]))
+        self.last = EstimateReport(int(t[j]), float(omega[j]), float(theta[j]), b.forces_n[j], b.force_std_n[j],
+                                   b.amplitude_n[j], b.amplitude_std_n[j], b.phase_rad[j], b.phase_std_rad[j], exc,
+                                   float(b.nis[j]), b.amplitude_factor[j])   # rows of this run's own arrays
         return StepEstimates(t, b.forces_n, self.last)
+
+    def _first_step(self, history, k_end):
+        """Before the filter starts: move ``next_k`` to the earliest step up to ``k_end`` with a sample (the
+        steps before it carry nothing), not before the twin's first kept step; False while there is none."""
+        lo = max(self.next_k, -((self.grid0_ns - history.first_ns) // self.dt_ns))
+        if k_end < lo:
+            return False
+        k = np.arange(lo, k_end + 1)
+        have = np.flatnonzero(~np.isnan(self.ybuf[k % self.L]).all(axis=1))
+        if not len(have):
+            return False
+        first = int(k[have[0]])
+        self.ybuf[np.arange(self.next_k, first) % self.L] = np.nan    # before the twin's first step (none, as a rule)
+        self.next_k = first
+        return True
 
     def _gate(self):
         g = self.settings.estimator_gate_sigma

@@ -33,7 +33,12 @@ from ..units import RPM_TO_RAD_S
 from .modes import Controller, Mode
 from .settings import TwinSettings
 
-__all__ = ["TwinHealth", "channel_limits"]
+FORECAST_RESCALE = 0.005
+"""The forecast's table follows the identified amplitude factors (:meth:`TwinHealth.scale_forecast`) when one
+moved by more than this share since the table in use (0.5 %: well inside the forecast's own accuracy; a
+steady factor then costs nothing)."""
+
+__all__ = ["TwinHealth", "channel_limits", "FORECAST_RESCALE"]
 
 PREFIX = "rotor_twin: "
 MIN_FORECAST_RATE_RAD_S2 = 0.01 * RPM_TO_RAD_S      # slower trends than 0.01 rpm/s are "steady"
@@ -62,14 +67,21 @@ class TwinHealth:
         The model's steady-state bearing-force amplitude over speed.
     sim_time : bool
         The node runs on /clock (loop health then has no real-time target).
+    forecast_orders : (ndarray (s, P, 2 n_bearings), ndarray (P,) int), optional
+        Each excitation order's share of that amplitude (its phasors' moduli; the table is their sum)
+        and its one source (-1: several share it) (:func:`~rotor_twin.twin.build.forecast_sources`):
+        with it, :meth:`scale_forecast` scales the forecast by identified amplitude factors.
     """
 
     def __init__(self, settings: TwinSettings, bearing_names, forecast_speeds_rad_s, forecast_amplitude_n,
-                 sim_time=False):
+                 sim_time=False, forecast_orders=None):
         self.names = tuple(bearing_names)
         self.channels = tuple(f"{b}.{a}" for b in self.names for a in ("fx", "fy"))
         self.speeds = np.asarray(forecast_speeds_rad_s)
         self.amp = np.asarray(forecast_amplitude_n)
+        self.order_amp, self.order_source = (None, None) if forecast_orders is None else forecast_orders
+        self.forecast_scale = None                # the amplitude factors the forecast's table is scaled by
+        self._forecast_amp = self.amp
         self.sim_time = sim_time
         s = settings
         self.inputs = {"speed": SpeedInput(s.max_speed_rpm * RPM_TO_RAD_S, s.speed_timeout_s)}
@@ -100,10 +112,38 @@ class TwinHealth:
         self._fed_peak = self._env = None         # the read-only peaks fed last, the window maximum then
         self.alarm = ExceedanceAlarm(ExceedanceSettings(warn, err, s.alarm_hysteresis, s.alarm_on_delay_s,
                                                         s.alarm_off_delay_s), self.channels)
+        self._warn = warn
+        self._build_forecast()
+
+    def _build_forecast(self):
+        s = self.settings
         self.forecast = None
         if s.predict_enabled:
-            self.forecast = ExceedanceForecast(self.speeds, self.amp, warn, s.predict_horizon_s,
+            self.forecast = ExceedanceForecast(self.speeds, self._forecast_amp, self._warn, s.predict_horizon_s,
                                                MIN_FORECAST_RATE_RAD_S2, s.predict_trend_window_s, self.channels)
+
+    def scale_forecast(self, factors):
+        """The estimator identified each source's amplitude factor (S,) [-]: the forecast's steady table,
+        linear in each order's force, becomes sum_p factor_p |y_p(Omega)| with the factor of the order's
+        source (the nominal table at factors 1; an order several sources share keeps its nominal share:
+        their sum depends on their phases too).  Rebuilt only when a factor moved by more than
+        :data:`FORECAST_RESCALE` since the table in use (the speed trend carries over).  Without the
+        orders' shares: nothing."""
+        if self.order_amp is None:
+            return
+        f = np.maximum(np.asarray(factors, dtype=float), 0.0)
+        if not np.all(np.isfinite(f)) or (len(self.order_source) and f.shape[0] <= self.order_source.max()):
+            return
+        old = self.forecast_scale
+        if old is not None and old.shape == f.shape and np.all(np.abs(f - old) <= FORECAST_RESCALE * old):
+            return
+        self.forecast_scale = f
+        per_order = np.where(self.order_source >= 0, f[np.maximum(self.order_source, 0)], 1.0)
+        self._forecast_amp = np.einsum("p,gpm->gm", per_order, self.order_amp)
+        if self.forecast is not None:
+            trend = self.forecast.trend
+            self._build_forecast()
+            self.forecast.trend = trend
 
     def update_settings(self, s: TwinSettings):
         """Apply changed alarm / forecast settings (the live-changeable parameters)."""

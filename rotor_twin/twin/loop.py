@@ -336,6 +336,8 @@ class LiveLoop:
         """One output instant: the envelope is fed every time, the peaks go out every ``peaks_every``."""
         self.outputs += 1
         due = self._due(self.outputs)
+        if due and self.estimation is not None and self._report is not None:
+            self.health.scale_forecast(self._report.amplitude_factor)    # the forecast on the identified excitation
         env = self.health.after_tick(out, forecast=due)
         self.sink.output(stamp_ns, out, env if due else None)
 
