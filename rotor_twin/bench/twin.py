@@ -23,9 +23,9 @@ over ``duration_s``:
 ``config/sensors_bearings_2_3.yaml``: four accelerometers at 2 kHz), fed the same speed; the second
 also gets, every :data:`BATCH_S`, one trajectory_msgs/JointTrajectory batch per sensor (noise of
 the sensor's std, stamped on one 2 kHz sample grid of ROS time, published when its last sample is
-due, as a live sensor driver would).  Reported beside the rows: the CPU ratio with / without, and
-the work the estimator did (estimates received on ``estimator/status`` in the window, its own counts
-of samples used, late and rejected, and of steps filtered).
+due, as a live sensor driver would: the feeder wakes for it).  Reported beside the rows: the CPU
+ratio with / without, and the work the estimator did (estimates received on ``estimator/status`` in
+the window, its own counts of samples used, late and rejected, and of steps filtered).
 """
 import json
 import math
@@ -129,6 +129,12 @@ class _Sensors:
 
     def start(self, ros_now_ns):
         self.grid0_ns = int(ros_now_ns)
+        self._clocks = (time.monotonic(), int(ros_now_ns))     # to wake when a batch completes
+
+    def next_due_monotonic(self):
+        """When the next batch's last sample is due, on the monotonic clock [s]."""
+        mono0, ros0 = self._clocks
+        return mono0 + (self.grid0_ns + ((self.sent + 1) * self.n - 1) * self.dt_ns - ros0) * 1e-9
 
     def due(self, ros_now_ns):
         """Publish every batch whose last sample is due by ROS time ``ros_now_ns`` [ns]."""
@@ -254,10 +260,16 @@ def run_bench(duration_s=60.0, dt_s=5e-4, rate_hz=100.0, method="sde", dof=0, sp
             msg = Float64(data=w)
             for tw in fed:
                 tw.pub.publish(msg)
-            if feeds is not None:
-                feeds.due(ros_now())
             k += 1
-            time.sleep(max(0.0, t0 + k / 100.0 - time.monotonic()))
+            while True:                 # the sensor batches as each completes, until the next speed is due
+                if feeds is not None:
+                    feeds.due(ros_now())
+                wake = t0 + k / 100.0
+                if feeds is not None:
+                    wake = min(wake, feeds.next_due_monotonic())
+                time.sleep(max(0.0, wake - time.monotonic()))
+                if time.monotonic() >= t0 + k / 100.0:
+                    break
             if progress and k % 500 == 0:
                 sys.stderr.write(f"\rbench: {t:5.1f} / {duration_s:g} s")
                 sys.stderr.flush()

@@ -41,20 +41,28 @@ class Twin:
     estimation: object = None
 
 
-def forecast_table(model: ReducedModel, max_speed_rad_s, step_rpm=0.05):
+FORECAST_STEP_RPM = 0.05
+"""Speed step of the forecast's steady-state table [rpm]."""
+
+
+def forecast_table(model: ReducedModel, max_speed_rad_s, step_rpm=FORECAST_STEP_RPM):
     """Steady-state bearing-force amplitude over speed: (speeds (s,), amplitude (s, m)) [rad/s, N]."""
     speeds = np.arange(0.0, max_speed_rad_s + 1e-12, step_rpm * RPM_TO_RAD_S)
     return speeds, harmonic_response(model, speeds).amplitude_n
 
 
-def forecast_sources(model: ReducedModel, max_speed_rad_s, step_rpm=0.05):
+def forecast_sources(model: ReducedModel, max_speed_rad_s, step_rpm=FORECAST_STEP_RPM):
     """Each excitation order's share of :func:`forecast_table`'s amplitude, and whose it is.
 
     Returns (moduli (s, P, m) of each distinct order's force phasors [N], whose sum over the orders is
     the table; source (P,) int: the one source of each order, or -1 where several sources share it).
     An order's share is linear in its source's force, which the estimator identifies."""
     speeds = np.arange(0.0, max_speed_rad_s + 1e-12, step_rpm * RPM_TO_RAD_S)
-    h = harmonic_response(model, speeds)
+    return order_shares(model, harmonic_response(model, speeds))
+
+
+def order_shares(model, h):
+    """:func:`forecast_sources` of a harmonic response ``h`` already solved."""
     src = []
     for p in h.orders:
         of = [s for s, e in enumerate(model.excitation) if e.pole_multiple == p]
@@ -121,16 +129,21 @@ def build_twin(spec: ModelSpec, settings: TwinSettings, log=None, sim_time=False
     max_speed = settings.max_speed_rpm * RPM_TO_RAD_S
     model = cache.get_or_build(("model", spec.sha256, settings.method, dof),
                                lambda: build_reduced(spec, settings.method, dof))
-    speeds, amp = cache.get_or_build(("forecast", spec.sha256, settings.method, dof, settings.max_speed_rpm),
-                                     lambda: forecast_table(model, max_speed))
+    if settings.estimator_enabled:          # the forecast then follows the identified excitation: each order's share
+        def forecast():
+            speeds = np.arange(0.0, max_speed + 1e-12, FORECAST_STEP_RPM * RPM_TO_RAD_S)
+            h = harmonic_response(model, speeds)          # one solve for the table and its shares
+            return speeds, h.amplitude_n, order_shares(model, h)
+        speeds, amp, sources = cache.get_or_build(("forecast+orders", spec.sha256, settings.method, dof,
+                                                   settings.max_speed_rpm), forecast)
+    else:
+        sources = None
+        speeds, amp = cache.get_or_build(("forecast", spec.sha256, settings.method, dof, settings.max_speed_rpm),
+                                         lambda: forecast_table(model, max_speed))
     core = TwinCore(model, settings.dt_s, max_speed, driveline=spec if settings.mode == Mode.PLANT else None,
                     mode=settings.mode, wind_filter_time_constant_s=settings.wind_filter_time_constant_s,
                     initial_speed_rad_s=settings.initial_speed_rpm * RPM_TO_RAD_S)
     names = tuple(model.bearing_labels[2 * b].split(".")[0] for b in range(len(model.bearing_z_m)))
-    sources = None
-    if settings.estimator_enabled:          # the forecast then follows the identified excitation
-        sources = cache.get_or_build(("forecast_sources", spec.sha256, settings.method, dof, settings.max_speed_rpm),
-                                     lambda: forecast_sources(model, max_speed))
     health = TwinHealth(settings, names, speeds, amp, sim_time=sim_time, forecast_orders=sources)
     estimation = None
     if settings.estimator_enabled:
