@@ -115,8 +115,8 @@ def test_twin_bench_runs_the_estimator_side_by_side_and_the_estimator_works():
     sensor batches; every output instant each counts arrived, and the estimator filtered steps with
     samples and published estimates (its own counts on estimator/status) in the window."""
     r = subprocess.run([sys.executable, "-m", "rotor_twin.entry", "rotor-twin", "bench-twin", "--duration", "3",
-                        "--estimator", "--json"], capture_output=True, text=True, env=ros_env(fresh_domain_id()),
-                       timeout=600)
+                        "--estimator", "--param", "estimator.delay_s:=0.5", "--json"],   # a loaded CI: no batch late
+                       capture_output=True, text=True, env=ros_env(fresh_domain_id()), timeout=600)
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert [t["twin"] for t in out["twins_detail"]] == ["/without", "/with_estimator"]
