@@ -43,8 +43,11 @@ def scenarios(paper, turbulent, duration_s, wind_range, classes, seed0):
     return out
 
 
-def run_scenario(twin, tables, settings, la_settings, wind, t_end_s):
+def run_scenario(twin, tables, settings, la_settings, wind, t_end_s, oracle=False):
     """One run: the alarm's state at every output instant and both forecasts at their instants.
+
+    ``oracle``: every member follows the scenario's own future wind (a wind plan): the look-ahead's
+    physics alone, without the wind's uncertainty (a diagnostic).
 
     Returns a dict: ``t_s`` (T,), ``on`` (T, m) bool, ``steady_t_s`` (F1,), ``steady_p`` (F1, m) 0/1,
     ``look_t_s`` (F2,), ``look_p`` (F2, m), ``cost_s`` (F2,) per look-ahead, ``omega_rad_s`` (T,),
@@ -83,7 +86,11 @@ def run_scenario(twin, tables, settings, la_settings, wind, t_end_s):
             st_t.append(out.t_s)
             st_p.append(((tte >= 0.0) & (tte <= H)).astype(float))      # 0: already at the steady amplitude
         if k % period == 0:
-            inp = ForecastInputs(wind_m_s=float(wind.at(out.t_s)))
+            plan = None
+            if oracle:
+                tau = np.arange(0.0, H + 0.5, 0.25)
+                plan = (tau, np.asarray(wind.at(out.t_s + tau), dtype=float))
+            inp = ForecastInputs(wind_m_s=float(wind.at(out.t_s)), wind_plan=plan)
             la.observe(out.t_s, inp)
             c0 = time.perf_counter()
             r = la.run(core.snapshot(), inp)
@@ -167,7 +174,7 @@ def cmd_forecast_score(args):
     per_run, costs = [], []
     for i, (name, wind, t_end) in enumerate(runs):
         t0 = time.perf_counter()
-        r = run_scenario(twin, tables, settings, la_settings, wind, t_end)
+        r = run_scenario(twin, tables, settings, la_settings, wind, t_end, oracle=args.oracle_wind)
         row = {"run": name, "duration_s": t_end, "wall_s": time.perf_counter() - t0,
                "look_aheads": int(r["look_t_s"].size), "output_instants": int(r["t_s"].size),
                "look_ahead_cost_ms_median": float(np.median(r["cost_s"]) * 1e3)}
@@ -231,6 +238,8 @@ def register(sub):
     p.add_argument("--threshold", type=float, default=0.5, help="warning probability threshold (default 0.5)")
     p.add_argument("--min-lead-s", type=float, default=10.0, help="least lead for a forecast episode [s] (default 10)")
     p.add_argument("--png", default=None, help="reliability diagram (PNG)")
+    p.add_argument("--oracle-wind", action="store_true", help="diagnostic: the look-ahead's members follow the "
+                   "scenario's own future wind (its physics alone, without the wind's uncertainty)")
     p.add_argument("--save-runs", default=None, help="directory: each run's alarm and forecasts as <run>.npz")
     p.add_argument("--json", action="store_true", help="JSON on stdout")
     p.set_defaults(func=cmd_forecast_score)
