@@ -157,7 +157,8 @@ def cmd_forecast_score(args):
                           f"got {args.classes!r}")
     try:
         la_settings = LookAheadSettings(horizon_s=args.horizon_s, members=args.members,
-                                        probability_threshold=args.threshold, seed=args.seed)
+                                        probability_threshold=args.threshold, seed=args.seed,
+                                        driveline_step_s=args.driveline_step_s, wind_sample_s=args.wind_sample_s)
     except ValueError as exc:
         field, what = str(exc).split(":", 1)
         option = {"probability_threshold": "threshold"}.get(field, field).replace("_", "-")
@@ -223,6 +224,7 @@ def cmd_forecast_score(args):
 
 def register(sub):
     """Add ``forecast-score`` to the rotor-twin parser."""
+    from .twin.lookahead import LookAheadSettings
     p = sub.add_parser("forecast-score", help="run scenarios through the twin and score its exceedance forecasts "
                                               "(look-ahead ensemble against today's steady-state forecast)")
     p.add_argument("model", nargs="?", default=None, help="model file (default: the packaged 10 MW model)")
@@ -238,6 +240,10 @@ def register(sub):
     p.add_argument("--threshold", type=float, default=0.5, help="warning probability threshold (default 0.5)")
     p.add_argument("--min-lead-s", type=float, default=10.0, help="least lead for a forecast episode [s] (default 10)")
     p.add_argument("--png", default=None, help="reliability diagram (PNG)")
+    p.add_argument("--driveline-step-s", type=float, default=LookAheadSettings.driveline_step_s,
+                   help="the look-ahead's driveline step [s]")
+    p.add_argument("--wind-sample-s", type=float, default=LookAheadSettings.wind_sample_s,
+                   help="spacing of the look-ahead's wind samples [s]")
     p.add_argument("--oracle-wind", action="store_true", help="diagnostic: the look-ahead's members follow the "
                    "scenario's own future wind (its physics alone, without the wind's uncertainty)")
     p.add_argument("--save-runs", default=None, help="directory: each run's alarm and forecasts as <run>.npz")

@@ -24,12 +24,28 @@ def _run(tab, c, g, omega, dtheta):
 
 
 def test_the_start_represents_the_state_exactly(tables, sde24):
-    """Re(V c e^{i phi}) = x0 for the analytic start (any state, phase and speed)."""
+    """Re(V c e^{i phi}) = x0 for the start (any state, phase and speed)."""
     rng = np.random.default_rng(3)
     x0 = rng.normal(size=sde24.n_states)
     c, g = tables.start(x0, np.array([1.234]), 6.0 * RPM)
     x = (tables.V[g] @ c[0] * np.exp(1.234j)).real
     np.testing.assert_allclose(x, x0, rtol=0, atol=1e-8 * np.abs(x0).max())   # the eigenvectors' conditioning
+
+
+def test_a_steady_state_starts_at_its_harmonic_amplitude(tables, sde24):
+    """The steady response's state at 6.6 rpm, Re(z* e^{i phi}) at several phases, starts the envelope
+    at the harmonic amplitude (the harmonic solve, 1 %) and it stays there (1e-6)."""
+    w = 6.6 * RPM
+    g = tables.grid_index(w)
+    f = tables.amp_coef[0, 0] + tables.amp_coef[0, 1] * w * w
+    z_ss = tables.V[g] @ (-tables.b[g, 0] * f / (tables.lam[g] - 1j * tables.pole_multiples[0] * w))
+    ref = harmonic_response(sde24, np.array([w])).amplitude_n[0]
+    big = ref > 0.05 * ref.max()
+    for phi in (0.0, 1.0, 2.5):
+        c, g = tables.start((z_ss * np.exp(1j * phi)).real, np.array([phi]), w)
+        env = _run(tables, c, g, np.full(40, w), np.full(40, w * H))
+        np.testing.assert_allclose(env[0][big], ref[big], rtol=0.01)
+        np.testing.assert_allclose(env, np.broadcast_to(env[0], env.shape), rtol=1e-6, atol=1e-3)
 
 
 @pytest.mark.parametrize("rpm", [3.0, 6.6, 10.0])

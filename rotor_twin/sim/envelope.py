@@ -26,9 +26,11 @@ The *envelope* of a bearing force is |w|, w = C V c + D (1, -i) F: the amplitude
 reaches over an excitation cycle (exact in the steady state; a transient's free vibration adds
 to it as a beat).  Which complex z represents a given real state x0 is a choice (z and z + i r
 e^{-i phi} with real r give the same x); the start takes the analytic one: each mode pair's
-positive-frequency half, doubled (:meth:`EnvelopeTables.start`), so that a free vibration's
-envelope is its amplitude, not its instantaneous value.  Several sources add their envelopes
-(an upper bound of the total; exact for one source, the models shipped).
+positive-frequency half, doubled, for the state less its steady response at the current speed
+(:meth:`EnvelopeTables.start`), so that a free vibration's envelope is its amplitude, not its
+instantaneous value, and the steady part's is the harmonic amplitude from the first step on.
+Several sources add their envelopes (an upper bound of the total; exact for one source, the
+models shipped).
 
 :func:`envelope_steps` is the numba kernel (``nogil``: a worker thread runs it beside the twin's
 ticks); :class:`EnvelopeTables` builds the tables once per model.
@@ -113,17 +115,30 @@ class EnvelopeTables:
     def start(self, x0, phase_rad, omega_rad_s):
         """Envelope coordinates (S, N) complex and the grid index of a real state ``x0`` (N,).
 
-        ``phase_rad`` (S,) is each source's excitation phase at ``x0`` [rad]: the state goes into
-        source 0's envelope as the analytic signal of its modes at the nearest grid speed (each
-        oscillating pair's positive-frequency half doubled, real modes as they are), so that
-        Re(V c e^{i phi}) = x0 exactly.
+        ``phase_rad`` (S,) is each source's excitation phase at ``x0`` [rad].  The state is split
+        into the steady response at ``omega_rad_s`` (each source's c* = -b F / (lambda - i p
+        Omega), exactly what :func:`envelope_step` holds at that speed) and the rest, a free
+        vibration, which goes into source 0's envelope as the analytic signal of its modes (each
+        oscillating pair's positive-frequency half doubled, real modes as they are).  Either way
+        Re(sum_s V c_s e^{i phi_s}) = x0 exactly; the split makes |C V c| each force's amplitude
+        from the first step on, where putting all of x0 into the analytic signal would leave the
+        negative-frequency half of the steady response beating in the envelope until it decays.
         """
         g = self.grid_index(omega_rad_s)
-        c = np.zeros((len(self.pole_multiples), self.n_state), dtype=complex)
-        m0 = self.Vinv[g] @ np.asarray(x0, dtype=float)
-        im = self.lam[g].imag
-        tol = 1e-9 * np.abs(self.lam[g]).max()
-        c[0] = np.where(im > tol, 2.0 * m0, np.where(im < -tol, 0.0, m0)) * np.exp(-1j * float(phase_rad[0]))
+        w = float(omega_rad_s)
+        S = len(self.pole_multiples)
+        lam = self.lam[g]
+        c = np.zeros((S, self.n_state), dtype=complex)
+        rest = np.asarray(x0, dtype=float).astype(complex)
+        for s in range(S):
+            f = self.amp_coef[s, 0] + self.amp_coef[s, 1] * w * w
+            nu = lam - 1j * self.pole_multiples[s] * w
+            c[s] = -self.b[g, s] * f / nu
+            rest -= (self.V[g] @ c[s] * np.exp(1j * float(phase_rad[s]))).real
+        m0 = self.Vinv[g] @ rest.real
+        im = lam.imag
+        tol = 1e-9 * np.abs(lam).max()
+        c[0] += np.where(im > tol, 2.0 * m0, np.where(im < -tol, 0.0, m0)) * np.exp(-1j * float(phase_rad[0]))
         return c, g
 
 
