@@ -43,8 +43,11 @@ def scenarios(paper, turbulent, duration_s, wind_range, classes, seed0):
     return out
 
 
-def run_scenario(twin, tables, settings, la_settings, wind, t_end_s):
+def run_scenario(twin, tables, settings, la_settings, wind, t_end_s, oracle=False):
     """One run: the alarm's state at every output instant and both forecasts at their instants.
+
+    ``oracle``: every member follows the scenario's own future wind (a wind plan): the look-ahead's
+    physics alone, without the wind's uncertainty (a diagnostic).
 
     Returns a dict: ``t_s`` (T,), ``on`` (T, m) bool, ``steady_t_s`` (F1,), ``steady_p`` (F1, m) 0/1,
     ``look_t_s`` (F2,), ``look_p`` (F2, m), ``cost_s`` (F2,) per look-ahead, ``omega_rad_s`` (T,),
@@ -83,7 +86,11 @@ def run_scenario(twin, tables, settings, la_settings, wind, t_end_s):
             st_t.append(out.t_s)
             st_p.append(((tte >= 0.0) & (tte <= H)).astype(float))      # 0: already at the steady amplitude
         if k % period == 0:
-            inp = ForecastInputs(wind_m_s=float(wind.at(out.t_s)))
+            plan = None
+            if oracle:
+                tau = np.arange(0.0, H + 0.5, 0.25)
+                plan = (tau, np.asarray(wind.at(out.t_s + tau), dtype=float))
+            inp = ForecastInputs(wind_m_s=float(wind.at(out.t_s)), wind_plan=plan)
             la.observe(out.t_s, inp)
             c0 = time.perf_counter()
             r = la.run(core.snapshot(), inp)
@@ -150,7 +157,8 @@ def cmd_forecast_score(args):
                           f"got {args.classes!r}")
     try:
         la_settings = LookAheadSettings(horizon_s=args.horizon_s, members=args.members,
-                                        probability_threshold=args.threshold, seed=args.seed)
+                                        probability_threshold=args.threshold, seed=args.seed,
+                                        driveline_step_s=args.driveline_step_s, wind_sample_s=args.wind_sample_s)
     except ValueError as exc:
         field, what = str(exc).split(":", 1)
         option = {"probability_threshold": "threshold"}.get(field, field).replace("_", "-")
@@ -167,7 +175,7 @@ def cmd_forecast_score(args):
     per_run, costs = [], []
     for i, (name, wind, t_end) in enumerate(runs):
         t0 = time.perf_counter()
-        r = run_scenario(twin, tables, settings, la_settings, wind, t_end)
+        r = run_scenario(twin, tables, settings, la_settings, wind, t_end, oracle=args.oracle_wind)
         row = {"run": name, "duration_s": t_end, "wall_s": time.perf_counter() - t0,
                "look_aheads": int(r["look_t_s"].size), "output_instants": int(r["t_s"].size),
                "look_ahead_cost_ms_median": float(np.median(r["cost_s"]) * 1e3)}
@@ -216,6 +224,7 @@ def cmd_forecast_score(args):
 
 def register(sub):
     """Add ``forecast-score`` to the rotor-twin parser."""
+    from .twin.lookahead import LookAheadSettings
     p = sub.add_parser("forecast-score", help="run scenarios through the twin and score its exceedance forecasts "
                                               "(look-ahead ensemble against today's steady-state forecast)")
     p.add_argument("model", nargs="?", default=None, help="model file (default: the packaged 10 MW model)")
@@ -231,6 +240,12 @@ def register(sub):
     p.add_argument("--threshold", type=float, default=0.5, help="warning probability threshold (default 0.5)")
     p.add_argument("--min-lead-s", type=float, default=10.0, help="least lead for a forecast episode [s] (default 10)")
     p.add_argument("--png", default=None, help="reliability diagram (PNG)")
+    p.add_argument("--driveline-step-s", type=float, default=LookAheadSettings.driveline_step_s,
+                   help="the look-ahead's driveline step [s]")
+    p.add_argument("--wind-sample-s", type=float, default=LookAheadSettings.wind_sample_s,
+                   help="spacing of the look-ahead's wind samples [s]")
+    p.add_argument("--oracle-wind", action="store_true", help="diagnostic: the look-ahead's members follow the "
+                   "scenario's own future wind (its physics alone, without the wind's uncertainty)")
     p.add_argument("--save-runs", default=None, help="directory: each run's alarm and forecasts as <run>.npz")
     p.add_argument("--json", action="store_true", help="JSON on stdout")
     p.set_defaults(func=cmd_forecast_score)
