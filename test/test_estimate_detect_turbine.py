@@ -104,4 +104,4 @@ def test_bearing_3_stiffness_down_20_percent_is_detected_in_the_nis_within_30_s(
     print(f"bearing_3 stiffness x0.8 on SDE 20: NIS mean {before:.3f} -> {after:.3f}, {a.kind} alarm after "
           f"{delay:.2f} s, onset {a.onset_ns * 1e-9:.2f} s")
     assert 0.0 < delay < 30.0, a
-    assert a.onset_ns * 1e-9 <= T_STEP <= a.t_ns * 1e-9
+    assert a.onset_ns <= round(T_STEP * 1e9) <= a.t_ns

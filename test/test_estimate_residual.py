@@ -165,6 +165,29 @@ def test_partial_rows_judge_each_window_by_its_dof_and_keep_the_budget():
     assert np.mean(run.window_sum[np.isfinite(run.window_sum)] >= test.thresholds.window_error) < 0.05
 
 
+def test_a_window_against_a_learned_baseline_keeps_its_probability_by_the_f_law():
+    """600 healthy runs, each learning its baseline from 6 s and judging ten 1 s windows: the share of windows
+    over the limit is the design 0.05 (per-run counts are independent; the windows of a run share the baseline).
+    The chi-square limit, blind to the baseline's own error, would be passed by about 0.064 of them."""
+    rate, per_day = 100.0, 2.0 * 0.05 * SECONDS_PER_DAY              # per-window alpha 0.05 at W = 100
+    s = ResidualSettings(M, rate, alarms_per_day=per_day, warn_per_day=per_day, window_s=1.0, settle_s=6.0)
+    rng = np.random.default_rng(23)
+    runs, n = 600, 1600
+    counts, chi2_counts = [], []
+    test = ResidualTest(s)                                          # its heights solved once
+    for _ in range(runs):
+        test.reset()
+        r = test.run(stamps(n, rate), rng.chisquare(M, n))
+        ws = r.window_sum[np.isfinite(r.window_sum)]
+        assert len(ws) == 10 and test.baseline_dof == 600 * M
+        counts.append(sum(a.kind == "window" for a in r.alarms))
+        chi2_counts.append(int(np.sum(ws >= test.thresholds.window_error)))
+    assert test.window_limit == pytest.approx(M * 100 * stats.f.isf(0.05, M * 100, 600 * M), rel=1e-12)
+    frac, se = np.mean(counts) / 10, np.std(counts) / 10 / np.sqrt(runs)
+    assert abs(frac - 0.05) < 4 * se, (frac, se)
+    assert np.mean(chi2_counts) / 10 > 0.05 + 3 * se
+
+
 def test_dof_of_full_rows_is_the_test_without_dof_and_zero_dof_is_skipped():
     n = 5000
     rng = np.random.default_rng(3)
@@ -192,13 +215,14 @@ def test_a_speed_dependent_baseline_is_judged_against_its_shape():
     speeds, shape = (0.6, 0.8, 1.0), (1.0, 0.98, 0.90)
     omega = 0.8 + 0.2 * np.sin(2 * np.pi * t / 300.0)
     nis = 3.9 / 4.0 * np.interp(omega, speeds, shape) * rng.chisquare(M, n)
-    s = ResidualSettings(M, RATE, settle_s=60.0, baseline_shape_speeds_rad_s=speeds, baseline_shape=shape)
+    s = ResidualSettings(M, RATE, settle_s=60.0, window_s=10.0, baseline_shape_speeds_rad_s=speeds,
+                         baseline_shape=shape)                     # 10 s windows: the ones a drift shows in
     test = ResidualTest(s)
     run = test.run(stamps(n), nis, omega)
     c = 3.9 * np.mean(np.interp(omega[:int(60 * RATE)], speeds, shape)) / np.mean(np.interp(omega[:int(60 * RATE)],
                                                                                             speeds, shape))
     assert test.baseline == pytest.approx(c, rel=0.01) and run.alarms == []
-    flat = ResidualTest(ResidualSettings(M, RATE, settle_s=60.0)).run(stamps(n), nis)
+    flat = ResidualTest(ResidualSettings(M, RATE, settle_s=60.0, window_s=10.0)).run(stamps(n), nis)
     assert len(flat.alarms) > 5
     with pytest.raises(ValueError, match="^omega_rad_s: "):
         ResidualTest(s).run(stamps(10), nis[:10])

@@ -19,7 +19,8 @@ step x0.8 instead leaves it raised by 5-12 % for good).  So the rule:
 
 1. an amplitude alarm (onset t_o, raised at t_a) names the excitation; it opens the interval
    [t_o - ``decorrelation_s``, t_a + ``attribution_s``] (the onset is late by up to one judgement
-   spacing), and its test learns its baseline again from the new level (``relearn_after_alarm``),
+   spacing), and its test learns its baseline again from the new level once the interval has closed
+   (``relearn_after_alarm``, ``relearn_delay_s`` = ``attribution_s``: the filter has re-tracked),
    so it does not alarm again for the same change and blind the residual test with new intervals;
 2. a residual alarm inside such an interval is the excitation's too (the re-tracking transient);
 3. when an interval closes the residual test restarts (:meth:`~.residual.ResidualTest.restart`):
@@ -93,7 +94,7 @@ class DetectorSettings:
     alarms_per_day: float = 1.0
     warn_per_day: float = 24.0
     residual_share: float = 0.5
-    window_s: float = 10.0
+    window_s: float = 1.0
     shift: float = 1.5
     settle_s: float = 60.0
     decorrelation_s: float = 5.0
@@ -130,7 +131,7 @@ class DetectorSettings:
         r = (1.0 - float(self.residual_share)) / int(n_sources)
         return TrackedSettings(r * self.alarms_per_day, r * self.warn_per_day, self.decorrelation_s,
                                self.shift_sigma, self.amplitude_settle_s, None, self.direction, self.learn_scale,
-                               True)
+                               True, self.attribution_s)
 
 
 class FaultAlarm(NamedTuple):
@@ -307,9 +308,9 @@ class FaultDetector:
         if len(ws):
             mean = float(self.residual.settings.n_sensors * self.residual.settings.window_steps)
             self.tails["window"] = max(self.tails["window"],
-                                       (float(np.max(ws)) - mean) / (th.window_error - mean))
+                                       (float(np.max(ws)) - mean) / (self.residual.window_limit - mean))
             if self.keep_window_ratios:
-                self.window_ratios.extend((ws / th.window_error).tolist())
+                self.window_ratios.extend((ws / self.residual.window_limit).tolist())
         for al in r.alarms:
             if al.kind == "cusum":
                 self.tails["cusum"] = max(self.tails["cusum"], al.value / th.cusum_error)

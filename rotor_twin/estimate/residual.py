@@ -21,6 +21,16 @@ so a fault must raise the NIS mean by the design ``shift`` over the healthy one,
 the scaling does not cover: model error also colours the innovations (correlated NIS samples), which
 shortens the true ARL; check it on the healthy data of the case at hand (the 6 h test).
 
+**The learned baseline's own error.**  mu_0 learned from D degrees of freedom (the settling samples)
+is itself a chi-square mean, so a window's sum of q is W m times an F(W m, D) variable, not a
+chi-square one: its spread is sqrt(1 + W / N) times larger (N settling samples).  For a 10 s window
+against 60 s of learning that is 1.08, enough to raise the window alarms 2 to 4 times over the budget
+on healthy data whose NIS is otherwise exactly chi-square (the 10 MW shaft with cm 40 on the 0.05
+rpm truth grid: mean 4.002, variance 8.01, P(NIS > chi2_4 quantiles 0.01, 0.001) = 0.0100, 0.00099).
+Once learned, the window limits are the F quantiles (:func:`.thresholds.window_threshold` with
+``baseline_dof``; :attr:`ResidualTest.baseline_dof` = D).  The CUSUM keeps its chi-square height: a
+baseline off by its 0.2 % sampling error moves its increments by 0.2 % of a design shift of 50 %.
+
 **Speed (a baseline shape).**  The model error, and so mu_0, depends on the speed: on the 10 MW
 shaft with a cm 40 twin in turbulence the healthy mean NIS falls from 3.87 below 6.75 rpm to 3.56 at
 9.25 rpm (of m = 4), the same in every wind and seed, while a 10 s window's mean has a chi-square
@@ -100,7 +110,7 @@ class ResidualSettings:
     rate_hz: float
     alarms_per_day: float = 1.0
     warn_per_day: float = 24.0
-    window_s: float = 10.0
+    window_s: float = 1.0
     shift: float = 1.5
     settle_s: float = 60.0
     baseline_nis_mean: float = None
@@ -205,6 +215,8 @@ class ResidualTest:
         s = self.settings
         self.t0_ns = None
         self._settle_sum, self._settle_n, self._settle_dof, self._settle_partial = 0.0, 0, 0, False
+        self._settle_d = 0                               # degrees of freedom learned from (the F law's D)
+        self.baseline_dof = None                         # D once learned; None: a given baseline
         self._limits = {}
         self.last_window_error, self.last_window_warn = self.thresholds.window_error, self.thresholds.window_warn
         if s.baseline_nis_mean is not None:
@@ -228,16 +240,21 @@ class ResidualTest:
         self.last_window_sum = np.nan
 
     def _window_limits(self, dof):
-        """(error, warn) limits of a window sum with ``dof`` degrees of freedom in all."""
+        """(error, warn) limits of a window sum with ``dof`` degrees of freedom in all (F law once learned)."""
         s, th = self.settings, self.thresholds
         W = s.window_steps
-        if dof == W * int(s.n_sensors):
+        if dof == W * int(s.n_sensors) and self.baseline_dof is None:
             return th.window_error, th.window_warn
         if dof not in self._limits:
-            r = float(s.rate_hz)
-            self._limits[dof] = (window_threshold(0.5 * float(s.alarms_per_day), r, W, dof / W),
-                                 window_threshold(0.5 * float(s.warn_per_day), r, W, dof / W))
+            r, D = float(s.rate_hz), self.baseline_dof
+            self._limits[dof] = (window_threshold(0.5 * float(s.alarms_per_day), r, W, dof / W, D),
+                                 window_threshold(0.5 * float(s.warn_per_day), r, W, dof / W, D))
         return self._limits[dof]
+
+    @property
+    def window_limit(self):
+        """The alarm limit of a full window's sum of q [-] (:attr:`thresholds` until a baseline is learned)."""
+        return self._window_limits(self.settings.window_steps * int(self.settings.n_sensors))[0]
 
     def run(self, t_ns, nis, omega_rad_s=None, dof=None) -> ResidualRun:
         """Judge K samples: stamps (K,) [ns, int], NIS (K,) [-], with a baseline shape the speeds (K,)
@@ -283,6 +300,7 @@ class ResidualTest:
                         self._settle_sum += v
                         self._settle_n += sh
                         self._settle_dof += dk * sh
+                        self._settle_d += dk
                         self._settle_partial |= dk != mi
                     g_out[k] = g
                     continue
@@ -290,6 +308,10 @@ class ResidualTest:
                     self.baseline = self._settle_sum / self._settle_n if self._settle_n else m
                 else:                                      # partial rows: per degree of freedom, times m
                     self.baseline = m * self._settle_sum / self._settle_dof
+                if self._settle_d:
+                    self.baseline_dof = self._settle_d
+                    self._limits = {}
+                    self.last_window_error, self.last_window_warn = self._window_limits(W * mi)
             if v - v != 0.0:                             # NaN or inf: skipped
                 g_out[k] = g
                 continue

@@ -166,17 +166,27 @@ def judgements_per_alarm(alarms_per_day, judgements_per_s):
     return SECONDS_PER_DAY * judgements_per_s / alarms_per_day
 
 
-def window_threshold(alarms_per_day, rate_hz, window_steps, dof_per_sample):
-    """Upper chi-square quantile of a sum of ``window_steps`` NIS samples judged once per window.
+def window_threshold(alarms_per_day, rate_hz, window_steps, dof_per_sample, baseline_dof=None):
+    """Upper quantile of a sum of ``window_steps`` NIS samples judged once per window.
 
     Non-overlapping windows of W samples at ``rate_hz`` give 86400 rate / W judgements a day, each a
     chi-square variable with W m degrees of freedom under the healthy hypothesis; the threshold is
     its upper quantile of probability ``alarms_per_day W / (86400 rate)`` [-].
+
+    With ``baseline_dof`` D the sum is of q = m NIS / mu_0 with mu_0 itself a healthy NIS mean learned
+    from samples of D degrees of freedom in all (:mod:`.residual`): then sum / (W m) is the ratio of two
+    independent chi-square means, F(W m, D) distributed, and the threshold is W m times its quantile.
+    The learned baseline's own sampling error is in it: a 10 s window at 2 kHz against 60 s of
+    learning has a spread sqrt(1 + 1/6) = 1.08 times the chi-square one, which with the chi-square
+    quantile raised window alarms 2 to 4 times the budget on the 10 MW shaft (docs/validation.md).
     """
     alpha = alarms_per_day * window_steps / (SECONDS_PER_DAY * rate_hz)
     if not 0.0 < alpha < 1.0:
         raise ValueError(f"alarms_per_day: {alarms_per_day} gives a per-window probability {alpha:.3g} outside (0, 1)")
-    return float(stats.chi2.isf(alpha, window_steps * dof_per_sample))
+    dof = window_steps * dof_per_sample
+    if baseline_dof is None:
+        return float(stats.chi2.isf(alpha, dof))
+    return float(dof * stats.f.isf(alpha, dof, float(baseline_dof)))
 
 
 def chi2_llr(dof, shift):

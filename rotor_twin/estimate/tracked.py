@@ -29,7 +29,10 @@ ERROR until :meth:`TrackedTest.reset`; the CUSUM restarts after each.
 ``learn_scale`` the test learns c^2 = var(alpha) / mean(sigma^2) over every sample of the settling
 period (not only the judged ones: more samples, correlated but unbiased) and judges
 z = (alpha - alpha_0) / (c sqrt(sigma^2 + sigma_0^2)), with c >= 1 (never more confident than the
-filter).
+filter).  The wander does not shrink where the filter's std does (at speeds where the excitation is
+better observed): on the 10 MW shaft the std went from 0.0028 to 0.0015 with the speed while the
+deviations stayed about 0.002, and a scale learned at the larger std raised a growth alarm there.  So
+the denominator is also at least the deviations' own learned std, sqrt(var(alpha) + sigma_0^2).
 """
 from dataclasses import dataclass
 
@@ -91,6 +94,11 @@ class TrackedSettings:
         After an alarm, learn the baseline (and scale) again over ``settle_s`` from the next sample, so
         the test then judges changes from the new level (the alarm stays latched); needs ``baseline``
         None.  Else the CUSUM restarts against the old baseline and alarms again while the change lasts.
+    relearn_delay_s : float
+        With ``relearn_after_alarm``, samples in this long after the alarm are skipped before learning
+        starts [s], >= 0: an alarm comes while the filter is still tracking the step, and a baseline
+        learned from that tail is biased low (on the 10 MW shaft, an excitation step x1.2 relearned at
+        once raised a second growth alarm 140 s later).
     """
     alarms_per_day: float = 1.0
     warn_per_day: float = 24.0
@@ -101,11 +109,13 @@ class TrackedSettings:
     direction: str = "up"
     learn_scale: bool = False
     relearn_after_alarm: bool = False
+    relearn_delay_s: float = 0.0
 
     def __post_init__(self):
         check_budgets(self.alarms_per_day, self.warn_per_day)
         check_positive("decorrelation_s", self.decorrelation_s)
         check_positive("shift_sigma", self.shift_sigma)
+        check_positive("relearn_delay_s", self.relearn_delay_s, strict=False)
         if self.baseline is None:
             check_positive("settle_s", self.settle_s)
         else:
@@ -146,11 +156,13 @@ class TrackedTest:
         self.alarms = AlarmLog()
         self._relearn()
 
-    def _relearn(self):
+    def _relearn(self, hold_until_ns=None):
+        self.hold_until_ns = hold_until_ns               # samples before it are skipped (relearn_delay_s)
         s = self.settings
         self.baseline = None if s.baseline is None else float(s.baseline)
         self.baseline_std = 0.0
         self.scale = 1.0
+        self.floor = 0.0                                 # the learned deviations' std (learn_scale) [-]
         self._acc = [0.0, 0.0, 0]                        # sum alpha, sum sigma^2, n judged while settling
         self._all = [0.0, 0.0, 0.0, 0]                   # sum alpha, alpha^2, sigma^2, n of every settling sample
         self.t0_ns = self.next_ns = None
@@ -185,6 +197,11 @@ class TrackedTest:
             if not (ak - ak == 0.0 and sk - sk == 0.0 and sk > 0.0):      # NaN, inf or std <= 0
                 g_out[k] = self.g_up
                 continue
+            if self.hold_until_ns is not None:
+                if tk < self.hold_until_ns:
+                    g_out[k] = self.g_up
+                    continue
+                self.hold_until_ns = None
             if self.t0_ns is None:
                 self.t0_ns, self.next_ns = tk, tk
                 self.zero_up_ns = self.zero_dn_ns = tk
@@ -211,7 +228,8 @@ class TrackedTest:
                     sa, saa, sss, na = self._all
                     var = max(saa / na - (sa / na) ** 2, 0.0)
                     self.scale = max(1.0, (var / (sss / na)) ** 0.5)
-            z = (ak - self.baseline) / (self.scale * (sk * sk + self.baseline_std ** 2) ** 0.5)
+                    self.floor = (var + self.baseline_std ** 2) ** 0.5
+            z = (ak - self.baseline) / max(self.scale * (sk * sk + self.baseline_std ** 2) ** 0.5, self.floor)
             self.z = z_out[k] = z
             self.g_up = max(0.0, self.g_up + d * z - half_d2)
             if self.g_up == 0.0:
@@ -228,7 +246,7 @@ class TrackedTest:
                     self.g_dn, self.zero_dn_ns = 0.0, tk
             g_out[k] = self.g_up
             if s.relearn_after_alarm and new and new[-1].t_ns == tk:
-                self._relearn()
+                self._relearn(tk + int(round(s.relearn_delay_s * 1e9)))
         self.alarms.extend(new)
         return z_out, g_out, new
 

@@ -235,6 +235,8 @@ def parser():
     p.add_argument("--part", choices=("faults", "healthy", "all"), default="all")
     p.add_argument("--winds", default="8,11,14", help="mean winds [m/s] (default 8,11,14)")
     p.add_argument("--fault-seeds", default="1", help="wind seeds of the fault runs (default 1)")
+    p.add_argument("--faults", default=",".join(FAULTS),
+                   help=f"cases of the fault part (default {','.join(FAULTS)}: the healthy one is the seed's own)")
     p.add_argument("--healthy-seeds", default="101-112", help="wind seeds of the healthy runs (default 101-112)")
     p.add_argument("--duration", type=float, default=600.0, help="each run [s] (default 600)")
     p.add_argument("--fault-time", type=float, default=300.0, help="fault onset [s] (default 300)")
@@ -267,6 +269,56 @@ def profile(cases, settings: DetectorSettings, step_rpm=0.25):
     return tuple(speeds.tolist()), tuple((mean / mean.mean()).tolist())
 
 
+LADDER_PER_DAY = (3000.0, 1000.0, 300.0)
+"""Budgets [1/day] at which the healthy runs are long enough to count each test's alarms (:func:`ladder`)."""
+
+
+def rate_upper(n, days, confidence=0.95):
+    """Upper confidence bound of a Poisson rate from ``n`` events in ``days`` [1/day]."""
+    from scipy import stats
+    return float(stats.chi2.ppf(confidence, 2 * (n + 1)) / 2.0 / days)
+
+
+def ladder(cases, settings: DetectorSettings, budgets=LADDER_PER_DAY, n_sensors=4):
+    """Each test alone on the healthy cases at budgets high enough to alarm: counted against the expected count.
+
+    At the default budget a few hours of healthy data show no alarm whatever the truth, so they cannot
+    tell a kept budget from one missed tenfold.  At budgets of hundreds a day the same data give tens
+    of alarms per test: if the counts follow the budget there, the thresholds' law holds on this data
+    (the NIS chi-square, the amplitude's learned scale), and the default threshold, further out in the
+    same law, keeps its budget too.  Every test restarts after an alarm (no re-learning: no dead time).
+    Returns rows of budget [1/day], test, alarms, expected.
+    """
+    from rotor_twin.estimate.residual import ResidualTest
+    from rotor_twin.estimate.tracked import TrackedTest
+    rows = []
+    for b in budgets:
+        s = replace(settings, alarms_per_day=float(b), warn_per_day=float(b))
+        counts = {"window": 0, "cusum": 0, "amplitude": 0}
+        days = {"window": 0.0, "cusum": 0.0, "amplitude": 0.0}
+        for c in cases:
+            dt = float(c["dt_s"])
+            k0 = int(round(s.start_s / dt))
+            t_ns = np.round(np.arange(len(c["nis"])) * dt * 1e9).astype(np.int64)
+            res = ResidualTest(s.residual(n_sensors, 1.0 / dt))
+            r = res.run(t_ns[k0:], c["nis"][k0:], nis_speeds(c)[k0:] if s.baseline_shape else None)
+            for al in r.alarms:
+                counts[al.kind] += 1
+            judged = (len(c["nis"]) - k0) * dt - s.settle_s
+            days["window"] += judged / 86400.0
+            days["cusum"] += judged / 86400.0
+            tr = TrackedTest(replace(s.tracked(1), relearn_after_alarm=False))
+            j0 = -(-k0 // DECIMATE)
+            counts["amplitude"] += len(tr.run(t_ns[::DECIMATE][j0:], c["alpha"][j0:], c["alpha_std"][j0:])[2])
+            days["amplitude"] += ((len(c["nis"]) - k0) * dt - s.amplitude_settle_s) / 86400.0
+        share = {"window": 0.5 * s.residual_share, "cusum": 0.5 * s.residual_share,
+                 "amplitude": 1.0 - s.residual_share}
+        for k in counts:
+            rows.append({"budget_per_day": float(b), "test": k, "alarms": counts[k],
+                         "expected": share[k] * float(b) * days[k]})
+    return rows
+
+
 def nis_speeds(case):
     """The speed at each NIS sample (the stored speed held over its DECIMATE steps) [rad/s]."""
     return np.repeat(case["omega"], DECIMATE)[:len(case["nis"])]
@@ -279,7 +331,11 @@ def run(a, setup=CaseSetup(), settings=None):
     runner = Runner(setup, a.cache or None, _log)
     jobs = []
     if a.part in ("faults", "all"):
-        jobs += [(w, sd, f) for w in winds for sd in parse_seeds(a.fault_seeds) for f in FAULTS]
+        names = [f for f in a.faults.split(",") if f]
+        bad = [f for f in names if f not in FAULTS]
+        if bad:
+            raise SystemExit(f"--faults: {', '.join(bad)} not one of {', '.join(FAULTS)}")
+        jobs += [(w, sd, f) for w in winds for sd in parse_seeds(a.fault_seeds) for f in names]
     if a.part in ("healthy", "all"):
         jobs += [(w, sd, "healthy") for sd in parse_seeds(a.healthy_seeds) for w in winds]
     t_start = time.perf_counter()
@@ -311,12 +367,22 @@ def run(a, setup=CaseSetup(), settings=None):
                          for k in ("cusum", "window", "amplitude")},
                "thresholds": {"window_sum": th.window_error, "window_steps": det.residual.settings.window_steps,
                               "cusum": th.cusum_error, "amplitude_cusum": det.tracked[0].height}}
+    days = summary["healthy_hours"] / 24.0
+    if days > 0:
+        summary["false_alarms_per_day_upper95"] = rate_upper(summary["false_alarms"], days)
+    hc = [c for (w, sd, f), c in zip(jobs, cases) if f == "healthy" and sd not in parse_seeds(a.fault_seeds)]
+    summary["ladder"] = ladder(hc, settings) if hc else []
     report = {"setup": asdict(setup), "settings": asdict(settings), "summary": summary, "rows": rows}
     print(table(rows))
+    if summary["ladder"]:
+        print("\n| budget [1/day] | test | alarms | expected |\n|---|---|---|---|")
+        for r in summary["ladder"]:
+            print(f"| {r['budget_per_day']:g} | {r['test']} | {r['alarms']} | {r['expected']:.1f} |")
     print(f"\nvalidation (seeds not used in tuning): {summary['healthy_runs']} healthy runs, "
           f"{summary['healthy_hours']:.2f} h, {summary['false_alarms']} false alarms; largest statistic over its "
           f"threshold: NIS CUSUM {summary['tails']['cusum']:.3f}, window {summary['tails']['window']:.3f}, "
-          f"amplitude CUSUM {summary['tails']['amplitude']:.3f}")
+          f"amplitude CUSUM {summary['tails']['amplitude']:.3f}"
+          + (f"; false-alarm rate < {summary['false_alarms_per_day_upper95']:.3g} a day (95 %)" if days > 0 else ""))
     if a.out:
         out = Path(a.out)
         out.mkdir(parents=True, exist_ok=True)
