@@ -421,7 +421,7 @@ def plots(report, cases, jobs, out, settings):
             ax[1].axvline(1.0, color="r", lw=1, label="threshold")
             ax[1].set_xlabel("window sum of q / threshold")
             ax[1].set_ylabel("P(larger)")
-            ax[1].set_title("10 s window NIS: survival")
+            ax[1].set_title(f"{settings.window_s:g} s window NIS: survival (chi2: a known baseline)")
             ax[1].legend()
         fig.tight_layout()
         files.append(out / "fault_detection_tail.png")
