@@ -46,6 +46,8 @@ def test_a_tiny_case_is_simulated_cached_judged_and_reported(fd, tmp_path, capsy
     assert (tmp_path / "out" / "fault_detection_tail.png").stat().st_size > 0
     assert (tmp_path / "out" / "fault_detection_faults.png").stat().st_size > 0
     out = capsys.readouterr().out
-    assert out.count("\n| ") == len(rows) and "healthy runs" in out     # a table row per case
+    cases_table = out.split("\n\n")[0]
+    assert cases_table.count("\n| ") == len(rows) and "healthy runs" in out     # a table row per case
+    assert "| budget [1/day] | test | alarms | expected |" in out and len(report["summary"]["ladder"]) == 9
     again = fd.run(fd.parser().parse_args(argv[:-2] + ["--simulate-only"]), setup=setup, settings=settings)
     assert again == []                                          # every case from the cache
