@@ -19,7 +19,7 @@ the force gets.  The physics is the twin's, on coarser steps:
   sweep through it too fast for the response to build up does not reach the steady amplitude.
 
 Accuracy against the full-resolution twin (0.5 ms kernel along the same speed, paper scenario,
-30 s from 15, 21, 25, 40, 60 and 70 s): the largest force over each 1 s window within 3.3 % of
+30 s from 15, 21, 25, 40, 60 and 70 s): the largest force over each 1 s window within 0.1-3.3 % of
 the full run's largest force (``test/test_lookahead.py`` checks 5 %); one 30 s member costs
 about 1 ms (envelope 0.6 ms, driveline 0.4 ms), against 15-20 ms for the full resolution.
 
