@@ -153,6 +153,7 @@ def cmd_estimate(args):
     from .twin.estimate_bag import EstimateBag
     from .twin.lockstep import LockstepFeed
     from .twin.settings import validate
+    from .twin.sink import NullSink
     spec = load_model(args.model, parse_sets(args.set))
     check_dof(spec, args.method, args.dof)
     settle_s = check_number(args.settle_s, "--settle-s", lo=0.0, hi=3600.0, unit="s")
@@ -186,8 +187,8 @@ def cmd_estimate(args):
                 from .outputs import SafeOutput
                 safe = SafeOutput(out, "--out")
 
-            def make_sink(twin):
-                return EstimateBag(str(safe.tmp), settings, twin.bearing_names, sources) if mcap else _NullSink()
+            def make_sink(twin):      # without --out est.mcap nothing is needed: the steps come from the estimator
+                return EstimateBag(str(safe.tmp), settings, twin.bearing_names, sources) if mcap else NullSink()
             loop = build_loop(spec, settings, make_sink, sim_time=True)
             est = loop.estimation
             loop.warm_up()
@@ -234,31 +235,6 @@ _STATUS_KEYS = ("steps", "steps_missing_samples", "used", "rejected", "late", "s
 class _Run:
     def __init__(self, estimate, open_loop):
         self.estimate, self.open_loop = estimate, open_loop
-
-
-class _NullSink:
-    """The loop's outputs are not needed (the steps are recorded from the estimator)."""
-
-    def output(self, stamp_ns, out, peaks):
-        pass
-
-    def estimate(self, stamp_ns, report, values):
-        pass
-
-    def damage(self, stamp_ns, report, channels):
-        pass
-
-    def input(self, item, stamp_ns):
-        pass
-
-    def clock(self, item, stamp_ns):
-        pass
-
-    def status(self, stamp_ns, values, record):
-        pass
-
-    def warn(self, message):
-        pass
 
 
 def _columns(t_ns, omega, theta, est, plant, spec):

@@ -13,6 +13,7 @@ estimator outputs (:mod:`rotor_twin.ros.twin_io`), through :class:`~rotor_twin.r
 from ..replay import BagWriter
 from ..replay.types import FLOAT64_MULTI_ARRAY, WRENCH_STAMPED
 from .estimation import ESTIMATOR_STATUS_FIELDS, IDENTIFIED_FIELDS
+from .sink import NullSink
 
 __all__ = ["EstimateBag"]
 
@@ -35,7 +36,7 @@ def _layout(fields, columns=None):
     return {"dim": dims, "data_offset": 0}
 
 
-class EstimateBag:
+class EstimateBag(NullSink):
     """Writes the estimator's outputs of a :class:`~rotor_twin.twin.loop.LiveLoop` to ``path`` (.mcap or a directory).
 
     Parameters
@@ -74,21 +75,6 @@ class EstimateBag:
                        stamp_ns)
         self.bag.write(self.status_topic, FLOAT64_MULTI_ARRAY,
                        {"layout": self.status_layout, "data": [float(v) for v in values]}, stamp_ns)
-
-    def damage(self, stamp_ns, report, channels):
-        pass
-
-    def input(self, item, stamp_ns):
-        pass
-
-    def clock(self, item, stamp_ns):
-        pass
-
-    def status(self, stamp_ns, values, record):
-        pass
-
-    def warn(self, message):
-        pass
 
     def close(self):
         self.bag.close()

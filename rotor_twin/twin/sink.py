@@ -9,7 +9,7 @@ from typing import Protocol
 
 import numpy as np
 
-__all__ = ["LoopSink", "STATUS_FIELDS", "status_description"]
+__all__ = ["LoopSink", "NullSink", "STATUS_FIELDS", "status_description"]
 
 STATUS_FIELDS = ("sim_time_s", "ticks", "late_ticks", "inputs_received", "sim_time_sec", "sim_time_nanosec",
                  "matched_inputs", "outputs")
@@ -65,3 +65,28 @@ class LoopSink(Protocol):
 
     def warn(self, message: str) -> None:
         """A one-off warning for the log."""
+
+
+class NullSink:
+    """A :class:`LoopSink` that drops everything: a base for sinks that take only some outputs."""
+
+    def output(self, stamp_ns, out, peaks):
+        pass
+
+    def estimate(self, stamp_ns, report, values):
+        pass
+
+    def damage(self, stamp_ns, report, channels):
+        pass
+
+    def input(self, item, stamp_ns):
+        pass
+
+    def clock(self, item, stamp_ns):
+        pass
+
+    def status(self, stamp_ns, values, record):
+        pass
+
+    def warn(self, message):
+        pass
