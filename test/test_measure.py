@@ -187,3 +187,16 @@ def test_cli_writes_a_bag_from_the_200_dof_truth(tmp_path):
     bad = subprocess.run(cmd[:-5] + ["--dt", "0.0003", "--out", str(tmp_path / "b.mcap")], capture_output=True,
                          text=True, timeout=900, cwd=ROOT)
     assert bad.returncode != 0 and "sample_rate_hz: 2000 Hz is not a whole number of steps" in bad.stderr
+
+
+def test_a_faulty_spec_has_its_own_cache_identity():
+    """The model caches key on ModelSpec.sha256: a spec with bearing faults applied must not share
+    the healthy file's, and the same faults give the same one."""
+    from rotor_twin.config import load_model
+    from rotor_twin.config.faults import FaultSpec
+    from rotor_twin.sim.measure import faulty_spec
+    spec = load_model(MODEL)
+    f = [FaultSpec("bearing_stiffness", "bearing_3", 0.0, factor=0.8)]
+    a, b = faulty_spec(spec, f), faulty_spec(spec, list(f))
+    other = faulty_spec(spec, [FaultSpec("bearing_stiffness", "bearing_3", 0.0, factor=0.9)])
+    assert a.sha256 == b.sha256 and len({spec.sha256, a.sha256, other.sha256}) == 3

@@ -18,6 +18,7 @@ the state changes far more slowly than a step.  This needs coordinates that do n
 bearings: the lumped-mass model (physical DOFs) or Craig-Bampton (its basis is built from the
 shaft without bearings), so the state carries over unchanged.
 """
+import hashlib
 import math
 from dataclasses import dataclass, replace
 
@@ -65,7 +66,10 @@ class MeasureChunk:
 
 
 def faulty_spec(spec, faults):
-    """The model spec with every bearing fault applied (factors on the tables), or None if none."""
+    """The model spec with every bearing fault applied (factors on the tables), or None if none.
+
+    Its ``sha256`` is the file's with the faults hashed in, so a model cache (keyed on it) never
+    hands the healthy model for the faulty spec or the other way round."""
     bf = [f for f in faults if f.kind.startswith("bearing")]
     if not bf:
         return None
@@ -76,7 +80,8 @@ def faulty_spec(spec, faults):
         keys = [k for k in TABLE_KEYS if k[0] == ("k" if f.kind == "bearing_stiffness" else "d")]
         t = replace(t, **{k: tuple(f.factor * v for v in getattr(t, k)) for k in keys})
         bearings[i] = replace(bearings[i], table=t)
-    return replace(spec, bearings=tuple(bearings))
+    digest = hashlib.sha256((spec.sha256 + repr(tuple(bf))).encode()).hexdigest()
+    return replace(spec, bearings=tuple(bearings), sha256=digest)
 
 
 def sample_periods(sensors, dt_s):
