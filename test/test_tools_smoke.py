@@ -1,4 +1,4 @@
-"""Smoke tests of the developer tools whose figures the docs and issue notes quote
+"""Smoke tests of the developer tools whose figures the docs quote
 (tools/cut_out_plots.py, tools/dlc_transients.py, tools/bench/sweep_scaling.py): each runs on a
 tiny case as a process, and the test checks it did the work it reports."""
 import json
